@@ -1,0 +1,80 @@
+#pragma once
+// Pointwise kinetic theory of smooth inelastic hard disks (d = 2) and spheres (d = 3).
+// Units: sigma = 1, m = 1, k_B = 1 (physics.md section 1). Every formula cites the section of
+// ../shared/physics.md it implements. These functions are the single source of truth used by the
+// particle engine's checks, the continuum solver, the linear theory and the tests.
+
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+namespace granflow::physics {
+
+// v_d: volume of a particle of unit diameter (physics.md section 1).
+inline double particle_volume(int d) {
+    return d == 2 ? std::numbers::pi / 4.0 : std::numbers::pi / 6.0;
+}
+
+inline double volume_fraction(int d, double number_density) {
+    return number_density * particle_volume(d);
+}
+
+inline double number_density(int d, double phi) { return phi / particle_volume(d); }
+
+// chi(phi): pair correlation at contact. 2D Henderson, 3D Carnahan-Starling (section 2).
+inline double contact_value(int d, double phi) {
+    if (d == 2) return (1.0 - 7.0 * phi / 16.0) / ((1.0 - phi) * (1.0 - phi));
+    return (1.0 - 0.5 * phi) / ((1.0 - phi) * (1.0 - phi) * (1.0 - phi));
+}
+
+// d ln chi / d phi, analytic derivative of contact_value.
+inline double contact_value_log_derivative(int d, double phi) {
+    if (d == 2) return -7.0 / (16.0 - 7.0 * phi) + 2.0 / (1.0 - phi);
+    return -0.5 / (1.0 - 0.5 * phi) + 3.0 / (1.0 - phi);
+}
+
+// p* = p/(nT) = 1 + 2^{d-2} (1 + alpha) phi chi (section 4).
+inline double reduced_pressure(int d, double phi, double alpha) {
+    const double prefactor = d == 2 ? 1.0 : 2.0;
+    return 1.0 + prefactor * (1.0 + alpha) * phi * contact_value(d, phi);
+}
+
+// v_0 = sqrt(2T/m).
+inline double thermal_speed(double T) { return std::sqrt(2.0 * T); }
+
+// Enskog collision frequency per particle omega (section 2):
+// 2D sqrt(2 pi) n sigma chi v_0, 3D 2 sqrt(2 pi) n sigma^2 chi v_0.
+inline double collision_frequency(int d, double n, double T) {
+    const double phi = volume_fraction(d, n);
+    const double geometric = d == 2 ? std::sqrt(2.0 * std::numbers::pi)
+                                    : 2.0 * std::sqrt(2.0 * std::numbers::pi);
+    return geometric * n * contact_value(d, phi) * thermal_speed(T);
+}
+
+// gamma_0 = (1 - alpha^2)/(2d): fractional energy loss per collision per particle (section 2).
+inline double gamma0(int d, double alpha) { return (1.0 - alpha * alpha) / (2.0 * d); }
+
+// a_2(alpha): first Sonine coefficient of the HCS (van Noije & Ernst 1998), section 2.
+inline double sonine_a2(int d, double alpha) {
+    const double num = 16.0 * (1.0 - alpha) * (1.0 - 2.0 * alpha * alpha);
+    const double den = 9.0 + 24.0 * d - alpha * (41.0 - 8.0 * d) +
+                       30.0 * (1.0 - alpha) * alpha * alpha;
+    return num / den;
+}
+
+// -d ln T / d tau in the HCS, tau = collisions per particle. To first Sonine order the energy
+// lost per collision grows by (1 + 3 a2/16) and the collision frequency by (1 - a2/16), so per
+// collision the rate is their ratio; physics.md quotes only the numerator (they differ by
+// a2/16, about 0.2% at alpha = 0.9).
+inline double hcs_decay_per_collision(int d, double alpha) {
+    const double a2 = sonine_a2(d, alpha);
+    return 2.0 * gamma0(d, alpha) * (1.0 + 3.0 * a2 / 16.0) / (1.0 - a2 / 16.0);
+}
+
+// Haff's law in real time: T(t)/T(0) = 1/(1 + t/t_e)^2 with t_e = t_0/gamma_0 (section 2).
+inline double haff_temperature_ratio(double t, double t_e) {
+    const double s = 1.0 + t / t_e;
+    return 1.0 / (s * s);
+}
+
+} // namespace granflow::physics

@@ -1,0 +1,518 @@
+#include "engine.hpp"
+
+#include "collision_rule.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <stdexcept>
+
+namespace granflow::particle {
+
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Cell width when the scene leaves it open: about 0.7 particles a cell on average, and never
+// narrower than sigma. Narrower cells mean fewer pair tests, wider cells fewer crossings; this
+// balance was measured with tests/bench/particle_bench at phi = 0.245 and phi = 0.05.
+template <int D>
+double automatic_cell_width(double n) {
+    constexpr double occupancy = 0.7;
+    return std::max(1.0, std::pow(occupancy / n, 1.0 / D));
+}
+} // namespace
+
+template <int D>
+Engine<D>::Engine(double L, const std::vector<Vec<D>>& positions,
+                  const std::vector<Vec<D>>& velocities, const EngineOptions& options)
+    : alpha_(options.alpha), tc_real_(options.tc), rescale_factor_(options.rescale_factor),
+      sort_interval_(options.sort_interval) {
+    const std::size_t n = positions.size();
+    if (n < 2 || velocities.size() != n)
+        throw std::invalid_argument("engine needs at least 2 particles with one velocity each");
+    if (!(alpha_ > 0.0 && alpha_ <= 1.0))
+        throw std::invalid_argument("alpha = " + std::to_string(alpha_) + " outside (0, 1]");
+    if (!(rescale_factor_ > 1.0))
+        throw std::invalid_argument("rescale_factor must exceed 1");
+    double density = static_cast<double>(n) / std::pow(L, D);
+    box_ = PeriodicBox<D>(L, options.cell_width > 0.0 ? options.cell_width
+                                                       : automatic_cell_width<D>(density));
+    if (sort_interval_ == 0.0) {
+        // Storage order matters only once the particles no longer fit in cache.
+        sort_interval_ = n * sizeof(Particle) > (std::size_t{2} << 20) ? 25.0 : -1.0;
+    }
+
+    particles_.resize(n);
+    id_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        Particle& p = particles_[i];
+        for (int k = 0; k < D; ++k) {
+            p.r[k] = box_.wrap(positions[i][k]);
+            p.v[k] = velocities[i][k];
+        }
+        p.t = 0.0;
+        p.collisions = 0;
+        p.cell = 0;
+        p.coll_time = kInf;
+        p.coll_partner = -1;
+        p.coll_partner_collisions = 0;
+        id_[i] = static_cast<std::int32_t>(i);
+    }
+    if (tc_real_ > 0.0) last_collision_.assign(n, -kInf);
+    crossings_.assign(n, Crossing{kInf, 0, 0});
+    next_.resize(n);
+    prev_.resize(n);
+    calendar_.resize(n);
+    refresh_energy();
+    energy_at_rescale_ = kinetic_energy_scaled_;
+    ln_initial_energy_ = std::log(kinetic_energy_scaled_);
+    rebuild();
+    reset_clock();
+}
+
+template <int D>
+void Engine<D>::reset_clock() {
+    rebase_clock(1.0);
+    time_offset_ = 0.0L;
+    refresh_energy();
+    ln_initial_energy_ = std::log(kinetic_energy_scaled_) - 2.0 * ln_velocity_scale_;
+    stats_ = EngineStatistics{};
+    virial_ = 0.0;
+    next_sort_ = sort_interval_ > 0.0
+                     ? static_cast<std::uint64_t>(sort_interval_ * 0.5 * particles_.size())
+                     : std::numeric_limits<std::uint64_t>::max();
+}
+
+template <int D>
+void Engine<D>::advance(Particle& p) const {
+    const double dt = now_ - p.t;
+    for (int k = 0; k < D; ++k) p.r[k] += p.v[k] * dt;
+    p.t = now_;
+}
+
+template <int D>
+void Engine<D>::insert_in_cell(std::int32_t i, std::int32_t cell) {
+    particles_[i].cell = cell;
+    const std::int32_t head = cell_head_[cell];
+    next_[i] = head;
+    prev_[i] = -1;
+    if (head >= 0) prev_[head] = i;
+    cell_head_[cell] = i;
+}
+
+template <int D>
+void Engine<D>::remove_from_cell(std::int32_t i) {
+    const std::int32_t cell = particles_[i].cell;
+    if (prev_[i] >= 0)
+        next_[prev_[i]] = next_[i];
+    else
+        cell_head_[cell] = next_[i];
+    if (next_[i] >= 0) prev_[next_[i]] = prev_[i];
+}
+
+// Collision time of i (at now_) with j, whose image is shifted by `shift`; keeps the earliest.
+template <int D>
+inline void Engine<D>::test_pair(std::int32_t i, std::int32_t j, const Vec<D>& shift,
+                                 double& best_time, std::int32_t& best_partner) {
+    const Particle& a = particles_[i];
+    const Particle& b = particles_[j];
+    const double dtj = now_ - b.t;
+    Vec<D> dr, dv;
+    for (int k = 0; k < D; ++k) {
+        dr[k] = a.r[k] - (b.r[k] + b.v[k] * dtj) + shift[k];
+        dv[k] = a.v[k] - b.v[k];
+    }
+    const double bdot = dot<D>(dr, dv);
+    if (bdot >= 0.0) return; // receding: never collide on these trajectories
+    const double c = dot<D>(dr, dr) - 1.0;
+    double t;
+    if (c <= 0.0) {
+        t = now_; // in contact or overlapping by round-off and approaching: collide now
+    } else {
+        const double v2 = dot<D>(dv, dv);
+        const double disc = bdot * bdot - v2 * c;
+        if (disc <= 0.0) return;
+        // Numerically stable root of v2 t^2 + 2 b t + c = 0 (the smaller one).
+        t = now_ + c / (-bdot + std::sqrt(disc));
+    }
+    if (t > b.coll_time || t >= best_time) return; // j rescans before then
+    best_time = t;
+    best_partner = j;
+}
+
+template <int D>
+void Engine<D>::scan_cell(std::int32_t i, const std::array<int, D>& cell, double& best_time,
+                          std::int32_t& best_partner) {
+    const int nc = box_.cells_per_side;
+    std::array<int, D> c{};
+    Vec<D> shift{};
+    for (int k = 0; k < D; ++k) {
+        c[k] = cell[k];
+        shift[k] = 0.0;
+        if (c[k] < 0) {
+            c[k] += nc;
+            shift[k] = box_.L; // neighbour's image lies at x - L
+        } else if (c[k] >= nc) {
+            c[k] -= nc;
+            shift[k] = -box_.L;
+        }
+    }
+    for (std::int32_t j = cell_head_[box_.cell_of_coords(c)]; j >= 0; j = next_[j])
+        if (j != i) test_pair(i, j, shift, best_time, best_partner);
+}
+
+template <int D>
+void Engine<D>::predict_all_neighbours(std::int32_t i) {
+    Particle& p = particles_[i];
+    const auto home = box_.coords_of_cell(p.cell);
+    double best_time = kInf;
+    std::int32_t best_partner = -1;
+    std::array<int, D> c{};
+    if constexpr (D == 2) {
+        for (int oy = -1; oy <= 1; ++oy)
+            for (int ox = -1; ox <= 1; ++ox) {
+                c = {home[0] + ox, home[1] + oy};
+                scan_cell(i, c, best_time, best_partner);
+            }
+    } else {
+        for (int oz = -1; oz <= 1; ++oz)
+            for (int oy = -1; oy <= 1; ++oy)
+                for (int ox = -1; ox <= 1; ++ox) {
+                    c = {home[0] + ox, home[1] + oy, home[2] + oz};
+                    scan_cell(i, c, best_time, best_partner);
+                }
+    }
+    p.coll_time = best_time;
+    p.coll_partner = best_partner;
+    p.coll_partner_collisions = best_partner >= 0 ? particles_[best_partner].collisions : 0;
+    predict_crossing(i);
+    schedule(i);
+}
+
+template <int D>
+void Engine<D>::predict_after_crossing(std::int32_t i, int dim, int dir) {
+    Particle& p = particles_[i];
+    const auto home = box_.coords_of_cell(p.cell);
+    double best_time = p.coll_time; // still a valid (or harmlessly stale) prediction
+    std::int32_t best_partner = p.coll_partner;
+    std::array<int, D> c{};
+    // The slab of cells that became adjacent: offset `dir` along `dim`, any offset elsewhere.
+    if constexpr (D == 2) {
+        const int other = 1 - dim;
+        for (int o = -1; o <= 1; ++o) {
+            c[dim] = home[dim] + dir;
+            c[other] = home[other] + o;
+            scan_cell(i, c, best_time, best_partner);
+        }
+    } else {
+        const int a = (dim + 1) % 3, b = (dim + 2) % 3;
+        for (int oa = -1; oa <= 1; ++oa)
+            for (int ob = -1; ob <= 1; ++ob) {
+                c[dim] = home[dim] + dir;
+                c[a] = home[a] + oa;
+                c[b] = home[b] + ob;
+                scan_cell(i, c, best_time, best_partner);
+            }
+    }
+    if (best_partner != p.coll_partner || best_time != p.coll_time) {
+        p.coll_time = best_time;
+        p.coll_partner = best_partner;
+        p.coll_partner_collisions = particles_[best_partner].collisions;
+    }
+    predict_crossing(i);
+    schedule(i);
+}
+
+template <int D>
+void Engine<D>::predict_crossing(std::int32_t i) {
+    const Particle& p = particles_[i];
+    const auto home = box_.coords_of_cell(p.cell);
+    Crossing best{kInf, 0, 0};
+    for (int k = 0; k < D; ++k) {
+        double dt;
+        int dir;
+        if (p.v[k] > 0.0) {
+            dt = ((home[k] + 1) * box_.cell_width - p.r[k]) / p.v[k];
+            dir = 1;
+        } else if (p.v[k] < 0.0) {
+            dt = (home[k] * box_.cell_width - p.r[k]) / p.v[k];
+            dir = -1;
+        } else {
+            continue;
+        }
+        dt = std::max(dt, 0.0);
+        if (now_ + dt < best.time) best = {now_ + dt, k, dir};
+    }
+    crossings_[i] = best;
+}
+
+template <int D>
+inline void Engine<D>::schedule(std::int32_t i) {
+    calendar_.update(i, std::min(particles_[i].coll_time, crossings_[i].time));
+}
+
+template <int D>
+void Engine<D>::collide(std::int32_t i, std::int32_t j) {
+    Particle& a = particles_[i];
+    Particle& b = particles_[j];
+    advance(a);
+    advance(b);
+    const Vec<D> sep = box_.separation(a.r, b.r);
+    double alpha = alpha_;
+    if (!last_collision_.empty()) {
+        const double tc_scaled = tc_real_ / static_cast<double>(velocity_scale_);
+        if (tc_model_makes_elastic(now_, last_collision_[i], last_collision_[j], tc_scaled)) {
+            alpha = 1.0;
+            ++stats_.tc_collisions;
+        }
+        last_collision_[i] = now_;
+        last_collision_[j] = now_;
+    }
+    if (dot<D>(sep, sep) < 1.0 - 1e-12) ++stats_.contact_collisions;
+    const CollisionResult res = apply_collision<D>(sep, a.v, b.v, alpha);
+    kinetic_energy_scaled_ -= res.energy_loss;
+    virial_ += res.virial / static_cast<double>(velocity_scale_);
+    ++a.collisions;
+    ++b.collisions;
+    ++stats_.collisions;
+    predict_all_neighbours(i);
+    predict_all_neighbours(j);
+}
+
+template <int D>
+void Engine<D>::cross(std::int32_t i) {
+    Particle& p = particles_[i];
+    advance(p);
+    const Crossing x = crossings_[i];
+    auto c = box_.coords_of_cell(p.cell);
+    c[x.dim] += x.dir;
+    if (c[x.dim] < 0) {
+        c[x.dim] += box_.cells_per_side;
+        p.r[x.dim] += box_.L;
+    } else if (c[x.dim] >= box_.cells_per_side) {
+        c[x.dim] -= box_.cells_per_side;
+        p.r[x.dim] -= box_.L;
+    }
+    remove_from_cell(i);
+    insert_in_cell(i, box_.cell_of_coords(c));
+    ++stats_.cell_crossings;
+    predict_after_crossing(i, x.dim, x.dir);
+}
+
+template <int D>
+bool Engine<D>::run_until_collisions(std::uint64_t target) {
+    while (stats_.collisions < target) {
+        const EventCalendar::Entry e = calendar_.top();
+        if (e.time == kInf) return false;
+        now_ = e.time;
+        const std::int32_t i = e.index;
+        const Particle& p = particles_[i];
+        if (p.coll_time <= crossings_[i].time) {
+            const std::int32_t j = p.coll_partner;
+            if (particles_[j].collisions != p.coll_partner_collisions) {
+                ++stats_.stale_events;
+                advance(particles_[i]);
+                predict_all_neighbours(i);
+                continue;
+            }
+            collide(i, j);
+            if (kinetic_energy_scaled_ * rescale_factor_ < energy_at_rescale_)
+                rescale_velocities();
+            if (stats_.collisions >= next_sort_) {
+                rebuild();
+                next_sort_ += static_cast<std::uint64_t>(sort_interval_ * 0.5 * particles_.size());
+            }
+        } else {
+            cross(i);
+        }
+    }
+    return true;
+}
+
+// New scaled clock t' = (t - now)/s with velocities v' = s v: every trajectory is unchanged in
+// real space and the order of all pending events is preserved.
+template <int D>
+void Engine<D>::rebase_clock(double s) {
+    const double t0 = now_;
+    time_offset_ += velocity_scale_ * static_cast<long double>(now_);
+    auto shift = [t0, s](double t) { return t == kInf ? kInf : (t - t0) / s; };
+    for (Particle& p : particles_) {
+        p.t = shift(p.t);
+        p.coll_time = shift(p.coll_time);
+        for (int k = 0; k < D; ++k) p.v[k] *= s;
+    }
+    for (Crossing& x : crossings_) x.time = shift(x.time);
+    for (double& t : last_collision_) t = t == -kInf ? -kInf : (t - t0) / s;
+    now_ = 0.0;
+    velocity_scale_ *= s;
+    ln_velocity_scale_ += std::log(s);
+    kinetic_energy_scaled_ *= s * s;
+    calendar_.assign(particles_.size(), [this](std::size_t i) {
+        return std::min(particles_[i].coll_time, crossings_[i].time);
+    });
+}
+
+template <int D>
+void Engine<D>::rescale_velocities() {
+    refresh_energy();
+    const double s = std::sqrt(energy_at_rescale_ / kinetic_energy_scaled_);
+    rebase_clock(s);
+    ++stats_.rescalings;
+}
+
+template <int D>
+void Engine<D>::rebuild() {
+    const std::size_t n = particles_.size();
+    rebase_clock(1.0); // keeps the scaled clock small, so positions keep full precision
+    for (Particle& p : particles_) advance(p);
+    // Counting sort of the storage by cell: neighbours in space become neighbours in memory.
+    const std::int64_t ncell = box_.cell_count();
+    std::vector<std::int32_t> count(static_cast<std::size_t>(ncell) + 1, 0);
+    std::vector<std::int32_t> cell(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        for (int k = 0; k < D; ++k) particles_[i].r[k] = box_.wrap(particles_[i].r[k]);
+        cell[i] = box_.cell_of_position(particles_[i].r);
+        ++count[static_cast<std::size_t>(cell[i]) + 1];
+    }
+    std::partial_sum(count.begin(), count.end(), count.begin());
+    std::vector<std::int32_t> order(n);
+    for (std::size_t i = 0; i < n; ++i) order[static_cast<std::size_t>(count[cell[i]]++)] = i;
+    std::vector<Particle> sorted(n);
+    std::vector<std::int32_t> sorted_id(n);
+    std::vector<double> sorted_last(last_collision_.size());
+    for (std::size_t k = 0; k < n; ++k) {
+        sorted[k] = particles_[order[k]];
+        sorted_id[k] = id_[order[k]];
+        if (!last_collision_.empty()) sorted_last[k] = last_collision_[order[k]];
+    }
+    particles_.swap(sorted);
+    id_.swap(sorted_id);
+    last_collision_.swap(sorted_last);
+
+    cell_head_.assign(static_cast<std::size_t>(ncell), -1);
+    for (std::size_t i = n; i-- > 0;)
+        insert_in_cell(static_cast<std::int32_t>(i), box_.cell_of_position(particles_[i].r));
+    // Predict from scratch. Predictions not yet made count as "never", so no pair is skipped
+    // on the strength of a stale time (see test_pair).
+    for (Particle& p : particles_) {
+        p.coll_time = kInf;
+        p.coll_partner = -1;
+    }
+    for (std::size_t i = 0; i < n; ++i) predict_all_neighbours(static_cast<std::int32_t>(i));
+    ++stats_.resorts;
+}
+
+template <int D>
+void Engine<D>::refresh_energy() {
+    double e = 0.0;
+    for (const Particle& p : particles_) e += 0.5 * dot<D>(p.v, p.v);
+    kinetic_energy_scaled_ = e;
+}
+
+template <int D>
+double Engine<D>::ln_energy_ratio() const {
+    return std::log(kinetic_energy_scaled_) - 2.0 * ln_velocity_scale_ - ln_initial_energy_;
+}
+
+template <int D>
+double Engine<D>::energy_ratio() const {
+    return std::exp(ln_energy_ratio());
+}
+
+template <int D>
+long double Engine<D>::kinetic_energy() const {
+    return static_cast<long double>(kinetic_energy_scaled_) / (velocity_scale_ * velocity_scale_) /
+           static_cast<long double>(particles_.size());
+}
+
+template <int D>
+std::vector<Vec<D>> Engine<D>::positions() const {
+    std::vector<Vec<D>> out(particles_.size());
+    for (std::size_t i = 0; i < particles_.size(); ++i) {
+        const Particle& p = particles_[i];
+        Vec<D>& r = out[static_cast<std::size_t>(id_[i])];
+        for (int k = 0; k < D; ++k) r[k] = box_.wrap(p.r[k] + p.v[k] * (now_ - p.t));
+    }
+    return out;
+}
+
+template <int D>
+std::vector<Vec<D>> Engine<D>::velocities() const {
+    std::vector<Vec<D>> out(particles_.size());
+    for (std::size_t i = 0; i < particles_.size(); ++i)
+        for (int k = 0; k < D; ++k)
+            out[static_cast<std::size_t>(id_[i])][k] =
+                static_cast<double>(particles_[i].v[k] / velocity_scale_);
+    return out;
+}
+
+template <int D>
+Vec<D> Engine<D>::total_momentum() const {
+    Vec<D> g{};
+    for (const Particle& p : particles_)
+        for (int k = 0; k < D; ++k) g[k] += p.v[k];
+    for (int k = 0; k < D; ++k) g[k] = static_cast<double>(g[k] / velocity_scale_);
+    return g;
+}
+
+template <int D>
+void Engine<D>::velocity_moments(double& v2, double& v4) const {
+    const double n = static_cast<double>(particles_.size());
+    Vec<D> mean{};
+    for (const Particle& p : particles_)
+        for (int k = 0; k < D; ++k) mean[k] += p.v[k] / n;
+    double s2 = 0.0, s4 = 0.0;
+    for (const Particle& p : particles_) {
+        double c2 = 0.0;
+        for (int k = 0; k < D; ++k) c2 += (p.v[k] - mean[k]) * (p.v[k] - mean[k]);
+        s2 += c2;
+        s4 += c2 * c2;
+    }
+    const double scale2 = static_cast<double>(1.0L / (velocity_scale_ * velocity_scale_));
+    v2 = s2 / n * scale2;
+    v4 = s4 / n * scale2 * scale2;
+}
+
+template <int D>
+std::size_t Engine<D>::count_overlaps(double tolerance) const {
+    const double limit = (1.0 - tolerance) * (1.0 - tolerance);
+    std::vector<Vec<D>> r(particles_.size());
+    for (std::size_t i = 0; i < particles_.size(); ++i)
+        for (int k = 0; k < D; ++k)
+            r[i][k] = particles_[i].r[k] + particles_[i].v[k] * (now_ - particles_[i].t);
+    std::size_t overlaps = 0;
+    for (std::size_t i = 0; i < particles_.size(); ++i) {
+        const auto home = box_.coords_of_cell(particles_[i].cell);
+        const int span = 3;
+        const int cells = D == 2 ? span * span : span * span * span;
+        for (int o = 0; o < cells; ++o) {
+            std::array<int, D> c{};
+            int rem = o;
+            for (int k = 0; k < D; ++k) {
+                c[k] = (home[k] + rem % span - 1 + box_.cells_per_side) % box_.cells_per_side;
+                rem /= span;
+            }
+            for (std::int32_t j = cell_head_[box_.cell_of_coords(c)]; j >= 0; j = next_[j]) {
+                if (static_cast<std::size_t>(j) <= i) continue;
+                const Vec<D> d = box_.separation(r[i], r[static_cast<std::size_t>(j)]);
+                if (dot<D>(d, d) < limit) ++overlaps;
+            }
+        }
+    }
+    return overlaps;
+}
+
+template <int D>
+std::size_t Engine<D>::memory_bytes() const {
+    return particles_.capacity() * sizeof(Particle) + crossings_.capacity() * sizeof(Crossing) +
+           last_collision_.capacity() * sizeof(double) +
+           (id_.capacity() + cell_head_.capacity() + next_.capacity() + prev_.capacity()) *
+               sizeof(std::int32_t) +
+           calendar_.memory_bytes();
+}
+
+template class Engine<2>;
+template class Engine<3>;
+
+} // namespace granflow::particle

@@ -1,0 +1,72 @@
+// granflow: the command-line driver. It reads a scene, hands it to the module its run.kind
+// names, and reports errors on one line (exit 2 for bad input, 1 for a failed run).
+
+#include "granflow/scene.hpp"
+#include "granflow/version.hpp"
+
+#include "particle_run.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+namespace {
+
+int run_scene(const std::string& scene_path, const std::string& out_dir,
+              const std::vector<std::string>& overrides, bool quiet) {
+    const granflow::Scene scene = granflow::Scene::from_file(scene_path, overrides);
+    const std::string kind = scene.get_string("run.kind", "particles");
+    std::filesystem::path out =
+        out_dir.empty() ? std::filesystem::path("out") / std::filesystem::path(scene_path).stem()
+                        : std::filesystem::path(out_dir);
+    if (kind == "particles") {
+        const auto config = granflow::particle::read_particle_config(scene);
+        scene.finish();
+        std::fprintf(stderr, "granflow: particles d=%d N=%lld L=%.6g phi=%.4g alpha=%.6g to tau=%.6g -> %s\n",
+                     config.system.dimension, static_cast<long long>(config.system.N),
+                     config.system.L, config.system.phi, config.system.alpha, config.tau_end,
+                     out.string().c_str());
+        granflow::particle::RunOptions options{out, !quiet};
+        const std::string summary = granflow::particle::run_particles(scene, config, options);
+        if (!quiet) std::cout << summary;
+        return 0;
+    }
+    scene.fail("run.kind", "unknown kind of run (known: particles)");
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+    CLI::App app{"granflow: freely cooling granular gases, particles and continuum"};
+    app.set_version_flag("--version", granflow::kVersion);
+    app.require_subcommand(1);
+
+    auto* run = app.add_subcommand("run", "run a scene (TOML)");
+    std::string scene_path, out_dir;
+    std::vector<std::string> overrides;
+    bool quiet = false;
+    run->add_option("scene", scene_path, "scene file")->required();
+    run->add_option("--out", out_dir, "output directory (default out/<scene name>)");
+    run->add_option("--set", overrides, "override a scene key: section.key=value")
+        ->take_all()
+        ->allow_extra_args(false);
+    run->add_flag("--quiet", quiet, "no progress line, no summary on stdout");
+
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        return app.exit(e) == 0 ? 0 : 2;
+    }
+    try {
+        if (*run) return run_scene(scene_path, out_dir, overrides, quiet);
+    } catch (const granflow::InputError& e) {
+        std::fprintf(stderr, "granflow: error: %s\n", e.what());
+        return 2;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "granflow: error: %s\n", e.what());
+        return 1;
+    }
+    return 0;
+}

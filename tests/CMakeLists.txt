@@ -1,0 +1,38 @@
+include(GoogleTest)
+
+# Fast unit tests (seconds).
+add_executable(granflow_unit_tests
+  core/test_scene.cpp
+  core/test_hdf5.cpp
+  core/test_kinetic_theory.cpp
+  particle/test_event_calendar.cpp
+  particle/test_collision_rule.cpp
+  particle/test_initial_state.cpp
+  particle/test_observables.cpp
+  particle/test_engine.cpp
+  particle/test_cli.cpp)
+target_link_libraries(granflow_unit_tests PRIVATE granflow_particle GTest::gtest_main)
+target_compile_definitions(granflow_unit_tests PRIVATE
+  GRANFLOW_EXE="$<TARGET_FILE:granflow>"
+  GRANFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(granflow_unit_tests granflow)
+gtest_discover_tests(granflow_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# Physics validation (minutes): the engine against independent numbers.
+add_executable(granflow_validation
+  particle/validate_elastic.cpp
+  particle/validate_cooling.cpp)
+target_link_libraries(granflow_validation PRIVATE granflow_particle GTest::gtest_main)
+gtest_discover_tests(granflow_validation PROPERTIES LABELS validation TIMEOUT 1200
+                     DISCOVERY_TIMEOUT 60)
+
+# The output layout read back with h5py (Debian's python3, not the first python3 on PATH).
+add_test(NAME h5md_layout_python
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/check_particle_output.py
+          $<TARGET_FILE:granflow> ${PROJECT_SOURCE_DIR}/cases/default.toml
+          ${CMAKE_CURRENT_BINARY_DIR}/h5md_layout_out)
+set_tests_properties(h5md_layout_python PROPERTIES LABELS unit)
+
+# Benchmarks are programs that print figures; they are built, never run as tests.
+add_executable(particle_bench bench/particle_bench.cpp)
+target_link_libraries(particle_bench PRIVATE granflow_particle)
