@@ -61,8 +61,6 @@ Engine<D>::Engine(double L, const std::vector<Vec<D>>& positions,
     }
     if (tc_real_ > 0.0) last_collision_.assign(n, -kInf);
     crossings_.assign(n, Crossing{kInf, 0, 0});
-    next_.resize(n);
-    prev_.resize(n);
     calendar_.resize(n);
     refresh_energy();
     energy_at_rescale_ = kinetic_energy_scaled_;
@@ -91,134 +89,111 @@ void Engine<D>::advance(Particle& p) const {
     p.t = now_;
 }
 
+// Copies the slot blocks of the cells at offsets lo..hi around `home` into candidates_;
+// returns how many are real particles (the copy is branch-free, only counts are summed).
 template <int D>
-void Engine<D>::insert_in_cell(std::int32_t i, std::int32_t cell) {
-    particles_[i].cell = cell;
-    const std::int32_t head = cell_head_[cell];
-    next_[i] = head;
-    prev_[i] = -1;
-    if (head >= 0) prev_[head] = i;
-    cell_head_[cell] = i;
-}
-
-template <int D>
-void Engine<D>::remove_from_cell(std::int32_t i) {
-    const std::int32_t cell = particles_[i].cell;
-    if (prev_[i] >= 0)
-        next_[prev_[i]] = next_[i];
-    else
-        cell_head_[cell] = next_[i];
-    if (next_[i] >= 0) prev_[next_[i]] = prev_[i];
-}
-
-// Collision time of i (at now_) with j, whose image is shifted by `shift`; keeps the earliest.
-template <int D>
-inline void Engine<D>::test_pair(std::int32_t i, std::int32_t j, const Vec<D>& shift,
-                                 double& best_time, std::int32_t& best_partner) {
-    const Particle& a = particles_[i];
-    const Particle& b = particles_[j];
-    const double dtj = now_ - b.t;
-    Vec<D> dr, dv;
-    for (int k = 0; k < D; ++k) {
-        dr[k] = a.r[k] - (b.r[k] + b.v[k] * dtj) + shift[k];
-        dv[k] = a.v[k] - b.v[k];
-    }
-    const double bdot = dot<D>(dr, dv);
-    if (bdot >= 0.0) return; // receding: never collide on these trajectories
-    const double c = dot<D>(dr, dr) - 1.0;
-    double t;
-    if (c <= 0.0) {
-        t = now_; // in contact or overlapping by round-off and approaching: collide now
-    } else {
-        const double v2 = dot<D>(dv, dv);
-        const double disc = bdot * bdot - v2 * c;
-        if (disc <= 0.0) return;
-        // Numerically stable root of v2 t^2 + 2 b t + c = 0 (the smaller one).
-        t = now_ + c / (-bdot + std::sqrt(disc));
-    }
-    if (t > b.coll_time || t >= best_time) return; // j rescans before then
-    best_time = t;
-    best_partner = j;
-}
-
-template <int D>
-void Engine<D>::scan_cell(std::int32_t i, const std::array<int, D>& cell, double& best_time,
-                          std::int32_t& best_partner) {
+int Engine<D>::gather(const std::array<int, D>& home, const std::array<int, D>& lo,
+                      const std::array<int, D>& hi) {
     const int nc = box_.cells_per_side;
-    std::array<int, D> c{};
-    Vec<D> shift{};
-    for (int k = 0; k < D; ++k) {
-        c[k] = cell[k];
-        shift[k] = 0.0;
-        if (c[k] < 0) {
-            c[k] += nc;
-            shift[k] = box_.L; // neighbour's image lies at x - L
-        } else if (c[k] >= nc) {
-            c[k] -= nc;
-            shift[k] = -box_.L;
+    const int stride = cells_.stride();
+    std::int32_t* out = candidates_.data();
+    int n = 0;
+    auto wrap = [nc](int c) { return c < 0 ? c + nc : (c >= nc ? c - nc : c); };
+    auto take = [&](std::int32_t cell) {
+        const std::int32_t* s = cells_.slots(cell);
+        for (int k = 0; k < stride; ++k) out[n + k] = s[k];
+        n += cells_.count(cell);
+    };
+    if constexpr (D == 2) {
+        for (int oy = lo[1]; oy <= hi[1]; ++oy) {
+            const int row = wrap(home[1] + oy) * nc;
+            for (int ox = lo[0]; ox <= hi[0]; ++ox) take(row + wrap(home[0] + ox));
+        }
+    } else {
+        for (int oz = lo[2]; oz <= hi[2]; ++oz) {
+            const int plane = wrap(home[2] + oz) * nc;
+            for (int oy = lo[1]; oy <= hi[1]; ++oy) {
+                const int row = (plane + wrap(home[1] + oy)) * nc;
+                for (int ox = lo[0]; ox <= hi[0]; ++ox) take(row + wrap(home[0] + ox));
+            }
         }
     }
-    for (std::int32_t j = cell_head_[box_.cell_of_coords(c)]; j >= 0; j = next_[j])
-        if (j != i) test_pair(i, j, shift, best_time, best_partner);
+    return n;
+}
+
+// Earliest collision of i (at now_) with the gathered candidates, written without branches on
+// the data so that the unpredictable outcomes cost no mispredictions. Rules per pair:
+//  - approaching (r.v < 0) is required: receding pairs (and i itself, r = v = 0) never collide;
+//  - in contact or overlapping by round-off (r^2 <= sigma^2) and approaching: collide now;
+//  - otherwise the smaller root of |r + v t|^2 = sigma^2, in its cancellation-free form;
+//  - a pair whose collision lies after j's own predicted collision is left to j, which
+//    rescans its whole neighbourhood by then.
+template <int D>
+void Engine<D>::earliest_collision(std::int32_t i, int candidates, double& best_time,
+                                   std::int32_t& best_partner) const {
+    const Particle& a = particles_[static_cast<std::size_t>(i)];
+    const double L = box_.L, inv_L = 1.0 / box_.L;
+    for (int c = 0; c < candidates; ++c) {
+        const std::int32_t j = candidates_[static_cast<std::size_t>(c)];
+        const Particle& b = particles_[static_cast<std::size_t>(j)];
+        const double dtj = now_ - b.t;
+        double bdot = 0.0, r2 = 0.0, v2 = 0.0;
+        for (int k = 0; k < D; ++k) {
+            double dr = a.r[k] - (b.r[k] + b.v[k] * dtj);
+            dr -= L * std::floor(dr * inv_L + 0.5); // minimum image
+            const double dv = a.v[k] - b.v[k];
+            bdot += dr * dv;
+            r2 += dr * dr;
+            v2 += dv * dv;
+        }
+        const double cgap = r2 - 1.0;
+        const double disc = bdot * bdot - v2 * cgap;
+        const double root = cgap / (-bdot + std::sqrt(std::max(disc, 0.0)));
+        const bool touching = cgap <= 0.0;
+        const double t = now_ + (touching ? 0.0 : root);
+        const bool hit = (bdot < 0.0) & (touching | (disc > 0.0)) & (t <= b.coll_time);
+        const bool better = hit & (t < best_time);
+        best_time = better ? t : best_time;
+        best_partner = better ? j : best_partner;
+    }
 }
 
 template <int D>
 void Engine<D>::predict_all_neighbours(std::int32_t i) {
-    Particle& p = particles_[i];
+    Particle& p = particles_[static_cast<std::size_t>(i)];
     const auto home = box_.coords_of_cell(p.cell);
+    std::array<int, D> lo, hi;
+    lo.fill(-1);
+    hi.fill(1);
+    const int n = gather(home, lo, hi);
     double best_time = kInf;
     std::int32_t best_partner = -1;
-    std::array<int, D> c{};
-    if constexpr (D == 2) {
-        for (int oy = -1; oy <= 1; ++oy)
-            for (int ox = -1; ox <= 1; ++ox) {
-                c = {home[0] + ox, home[1] + oy};
-                scan_cell(i, c, best_time, best_partner);
-            }
-    } else {
-        for (int oz = -1; oz <= 1; ++oz)
-            for (int oy = -1; oy <= 1; ++oy)
-                for (int ox = -1; ox <= 1; ++ox) {
-                    c = {home[0] + ox, home[1] + oy, home[2] + oz};
-                    scan_cell(i, c, best_time, best_partner);
-                }
-    }
+    earliest_collision(i, n, best_time, best_partner);
     p.coll_time = best_time;
     p.coll_partner = best_partner;
-    p.coll_partner_collisions = best_partner >= 0 ? particles_[best_partner].collisions : 0;
+    p.coll_partner_collisions =
+        best_partner >= 0 ? particles_[static_cast<std::size_t>(best_partner)].collisions : 0;
     predict_crossing(i);
     schedule(i);
 }
 
 template <int D>
 void Engine<D>::predict_after_crossing(std::int32_t i, int dim, int dir) {
-    Particle& p = particles_[i];
+    Particle& p = particles_[static_cast<std::size_t>(i)];
     const auto home = box_.coords_of_cell(p.cell);
-    double best_time = p.coll_time; // still a valid (or harmlessly stale) prediction
+    // Only the slab of cells that just became adjacent: offset `dir` along `dim`.
+    std::array<int, D> lo, hi;
+    lo.fill(-1);
+    hi.fill(1);
+    lo[dim] = hi[dim] = dir;
+    const int n = gather(home, lo, hi);
+    double best_time = p.coll_time; // still valid (or harmlessly stale): keep unless beaten
     std::int32_t best_partner = p.coll_partner;
-    std::array<int, D> c{};
-    // The slab of cells that became adjacent: offset `dir` along `dim`, any offset elsewhere.
-    if constexpr (D == 2) {
-        const int other = 1 - dim;
-        for (int o = -1; o <= 1; ++o) {
-            c[dim] = home[dim] + dir;
-            c[other] = home[other] + o;
-            scan_cell(i, c, best_time, best_partner);
-        }
-    } else {
-        const int a = (dim + 1) % 3, b = (dim + 2) % 3;
-        for (int oa = -1; oa <= 1; ++oa)
-            for (int ob = -1; ob <= 1; ++ob) {
-                c[dim] = home[dim] + dir;
-                c[a] = home[a] + oa;
-                c[b] = home[b] + ob;
-                scan_cell(i, c, best_time, best_partner);
-            }
-    }
+    earliest_collision(i, n, best_time, best_partner);
     if (best_partner != p.coll_partner || best_time != p.coll_time) {
         p.coll_time = best_time;
         p.coll_partner = best_partner;
-        p.coll_partner_collisions = particles_[best_partner].collisions;
+        p.coll_partner_collisions = particles_[static_cast<std::size_t>(best_partner)].collisions;
     }
     predict_crossing(i);
     schedule(i);
@@ -226,25 +201,21 @@ void Engine<D>::predict_after_crossing(std::int32_t i, int dim, int dir) {
 
 template <int D>
 void Engine<D>::predict_crossing(std::int32_t i) {
-    const Particle& p = particles_[i];
+    const Particle& p = particles_[static_cast<std::size_t>(i)];
     const auto home = box_.coords_of_cell(p.cell);
     Crossing best{kInf, 0, 0};
     for (int k = 0; k < D; ++k) {
-        double dt;
-        int dir;
-        if (p.v[k] > 0.0) {
-            dt = ((home[k] + 1) * box_.cell_width - p.r[k]) / p.v[k];
-            dir = 1;
-        } else if (p.v[k] < 0.0) {
-            dt = (home[k] * box_.cell_width - p.r[k]) / p.v[k];
-            dir = -1;
-        } else {
-            continue;
-        }
-        dt = std::max(dt, 0.0);
-        if (now_ + dt < best.time) best = {now_ + dt, k, dir};
+        const bool up = p.v[k] > 0.0;
+        const double wall = (home[k] + (up ? 1 : 0)) * box_.cell_width;
+        double dt = (wall - p.r[k]) / p.v[k]; // +-inf or NaN when v = 0: never chosen
+        dt = dt > 0.0 ? dt : 0.0;             // already past the wall by round-off: now
+        const double t = p.v[k] != 0.0 ? now_ + dt : kInf;
+        const bool earlier = t < best.time;
+        best.time = earlier ? t : best.time;
+        best.dim = earlier ? k : best.dim;
+        best.dir = earlier ? (up ? 1 : -1) : best.dir;
     }
-    crossings_[i] = best;
+    crossings_[static_cast<std::size_t>(i)] = best;
 }
 
 template <int D>
@@ -294,8 +265,9 @@ void Engine<D>::cross(std::int32_t i) {
         c[x.dim] -= box_.cells_per_side;
         p.r[x.dim] -= box_.L;
     }
-    remove_from_cell(i);
-    insert_in_cell(i, box_.cell_of_coords(c));
+    cells_.remove(p.cell, i);
+    p.cell = box_.cell_of_coords(c);
+    cells_.insert(p.cell, i);
     ++stats_.cell_crossings;
     predict_after_crossing(i, x.dim, x.dir);
 }
@@ -390,11 +362,14 @@ void Engine<D>::rebuild() {
     id_.swap(sorted_id);
     last_collision_.swap(sorted_last);
 
-    cell_head_.assign(static_cast<std::size_t>(ncell), -1);
-    for (std::size_t i = n; i-- > 0;)
-        insert_in_cell(static_cast<std::int32_t>(i), box_.cell_of_position(particles_[i].r));
+    cells_.reset(static_cast<std::size_t>(ncell), CellList::capacity_for(box_.cell_width, D));
+    candidates_.assign(static_cast<std::size_t>(cells_.stride()) * (D == 2 ? 10 : 28), -1);
+    for (std::size_t i = 0; i < n; ++i) {
+        particles_[i].cell = box_.cell_of_position(particles_[i].r);
+        cells_.insert(particles_[i].cell, static_cast<std::int32_t>(i));
+    }
     // Predict from scratch. Predictions not yet made count as "never", so no pair is skipped
-    // on the strength of a stale time (see test_pair).
+    // on the strength of a stale time (see earliest_collision).
     for (Particle& p : particles_) {
         p.coll_time = kInf;
         p.coll_partner = -1;
@@ -493,7 +468,9 @@ std::size_t Engine<D>::count_overlaps(double tolerance) const {
                 c[k] = (home[k] + rem % span - 1 + box_.cells_per_side) % box_.cells_per_side;
                 rem /= span;
             }
-            for (std::int32_t j = cell_head_[box_.cell_of_coords(c)]; j >= 0; j = next_[j]) {
+            const std::int32_t cell = box_.cell_of_coords(c);
+            for (int s = 0; s < cells_.count(cell); ++s) {
+                const std::int32_t j = cells_.slots(cell)[s];
                 if (static_cast<std::size_t>(j) <= i) continue;
                 const Vec<D> d = box_.separation(r[i], r[static_cast<std::size_t>(j)]);
                 if (dot<D>(d, d) < limit) ++overlaps;
@@ -507,8 +484,8 @@ template <int D>
 std::size_t Engine<D>::memory_bytes() const {
     return particles_.capacity() * sizeof(Particle) + crossings_.capacity() * sizeof(Crossing) +
            last_collision_.capacity() * sizeof(double) +
-           (id_.capacity() + cell_head_.capacity() + next_.capacity() + prev_.capacity()) *
-               sizeof(std::int32_t) +
+           (id_.capacity() + candidates_.capacity()) * sizeof(std::int32_t) +
+           cells_.memory_bytes() +
            calendar_.memory_bytes();
 }
 

@@ -17,6 +17,7 @@
 //    is rebased, so that neither velocities nor times underflow in a cooling gas; the product of
 //    the scales is tracked so the real t and E are exact.
 
+#include "cell_list.hpp"
 #include "event_calendar.hpp"
 #include "periodic_box.hpp"
 #include "vec.hpp"
@@ -117,10 +118,10 @@ private:
     };
 
     void advance(Particle& p) const;
-    void test_pair(std::int32_t i, std::int32_t j, const Vec<D>& shift, double& best_time,
-                   std::int32_t& best_partner);
-    void scan_cell(std::int32_t i, const std::array<int, D>& cell, double& best_time,
-                   std::int32_t& best_partner);
+    int gather(const std::array<int, D>& home, const std::array<int, D>& lo,
+               const std::array<int, D>& hi);
+    void earliest_collision(std::int32_t i, int candidates, double& best_time,
+                            std::int32_t& best_partner) const;
     void predict_all_neighbours(std::int32_t i);
     void predict_after_crossing(std::int32_t i, int dim, int dir);
     void predict_crossing(std::int32_t i);
@@ -129,8 +130,6 @@ private:
     void cross(std::int32_t i);
     void rescale_velocities();
     void rebase_clock(double s);
-    void insert_in_cell(std::int32_t i, std::int32_t cell);
-    void remove_from_cell(std::int32_t i);
 
     PeriodicBox<D> box_;
     double alpha_;
@@ -142,7 +141,8 @@ private:
     std::vector<Crossing> crossings_;
     std::vector<double> last_collision_; // for the TC model (scaled clock); empty if tc = 0
     std::vector<std::int32_t> id_;       // storage index -> particle id
-    std::vector<std::int32_t> cell_head_, next_, prev_;
+    CellList cells_;
+    std::vector<std::int32_t> candidates_; // scratch for gather()
     EventCalendar calendar_;
 
     double now_ = 0.0;                 // scaled clock

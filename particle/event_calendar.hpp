@@ -37,23 +37,18 @@ public:
     const Entry& top() const { return nodes_[1]; }
 
     // Sets particle i's next event time and restores the invariant on the path to the root.
-    // Early exit: once the entry coming up from below neither was nor beats a node's winner,
-    // no ancestor can change (the node's winner already beat i's old time, which every entry
-    // below it that i beat is no earlier than).
+    // Replays the tournament along the leaf's path: at each level the running winner meets the
+    // sibling subtree's winner. The sibling addresses are known up front, so their loads overlap
+    // and only a compare-and-select per level is serial.
     void update(std::int32_t i, double time) {
         std::size_t k = leaves_ + static_cast<std::size_t>(i);
-        nodes_[k].time = time;
-        Entry up = nodes_[k];
-        for (k >>= 1; k >= 1; k >>= 1) {
-            Entry& node = nodes_[k];
-            if (node.index == i) {
-                node = better(nodes_[2 * k], nodes_[2 * k + 1]);
-            } else if (beats(up, node)) {
-                node = up;
-            } else {
-                return;
-            }
-            up = node;
+        Entry up{time, i};
+        nodes_[k] = up;
+        while (k > 1) {
+            const Entry& sibling = nodes_[k ^ 1];
+            up = beats(sibling, up) ? sibling : up;
+            k >>= 1;
+            nodes_[k] = up;
         }
     }
 
@@ -72,13 +67,16 @@ public:
     std::size_t memory_bytes() const { return nodes_.capacity() * sizeof(Entry); }
 
 private:
+    // Non-short-circuit logic: the comparisons are data-dependent coin flips, so no branches.
     static bool beats(const Entry& a, const Entry& b) {
-        return a.time < b.time || (a.time == b.time && a.index < b.index);
+        return (a.time < b.time) | ((a.time == b.time) & (a.index < b.index));
     }
-    static const Entry& better(const Entry& a, const Entry& b) { return beats(b, a) ? b : a; }
+    const Entry& better_child(std::size_t k) const {
+        return nodes_[2 * k + static_cast<std::size_t>(beats(nodes_[2 * k + 1], nodes_[2 * k]))];
+    }
     void rebuild() {
         for (std::size_t k = leaves_ - 1; k >= 1; --k)
-            nodes_[k] = better(nodes_[2 * k], nodes_[2 * k + 1]);
+            nodes_[k] = better_child(k);
     }
 
     std::size_t leaves_ = 1;

@@ -1,0 +1,69 @@
+#pragma once
+// Cell occupancy for neighbour search: each cell holds its particles in a fixed number of slots,
+// so a neighbourhood is gathered by copying whole slot blocks (no pointer chasing, no branch per
+// particle). The capacity is exact, not a guess: a cell of width w split into k^d sub-cells
+// whose diagonal w sqrt(d)/k is below sigma can hold at most one centre in each, so at most
+// k^d non-overlapping particles fit (k = 2 for sigma <= w < sigma sqrt(2) in 2D: 4 slots).
+
+#include <cmath>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace granflow::particle {
+
+class CellList {
+public:
+    static int capacity_for(double cell_width, int dimension) {
+        const int k = static_cast<int>(std::floor(cell_width * std::sqrt(dimension) / (1.0 - 1e-6))) + 1;
+        int cap = 1;
+        for (int d = 0; d < dimension; ++d) cap *= k;
+        return cap;
+    }
+
+    void reset(std::size_t cells, int capacity) {
+        stride_ = (capacity + 3) / 4 * 4; // whole 16-byte blocks
+        capacity_ = capacity;
+        slots_.assign(cells * static_cast<std::size_t>(stride_), -1);
+        count_.assign(cells, 0);
+    }
+
+    int stride() const { return stride_; }
+    int count(std::int32_t cell) const { return count_[static_cast<std::size_t>(cell)]; }
+    const std::int32_t* slots(std::int32_t cell) const {
+        return slots_.data() + static_cast<std::size_t>(cell) * static_cast<std::size_t>(stride_);
+    }
+
+    void insert(std::int32_t cell, std::int32_t i) {
+        auto& c = count_[static_cast<std::size_t>(cell)];
+        if (c >= capacity_)
+            throw std::logic_error("cell " + std::to_string(cell) + " over capacity: particles overlap");
+        slots_[static_cast<std::size_t>(cell) * static_cast<std::size_t>(stride_) + c] = i;
+        ++c;
+    }
+
+    void remove(std::int32_t cell, std::int32_t i) {
+        std::int32_t* s = slots_.data() + static_cast<std::size_t>(cell) * static_cast<std::size_t>(stride_);
+        auto& c = count_[static_cast<std::size_t>(cell)];
+        for (int k = 0; k < c; ++k)
+            if (s[k] == i) {
+                s[k] = s[c - 1];
+                s[c - 1] = -1;
+                --c;
+                return;
+            }
+        throw std::logic_error("particle " + std::to_string(i) + " missing from its cell");
+    }
+
+    std::size_t memory_bytes() const {
+        return slots_.capacity() * sizeof(std::int32_t) + count_.capacity();
+    }
+
+private:
+    int stride_ = 4, capacity_ = 4;
+    std::vector<std::int32_t> slots_;
+    std::vector<std::uint8_t> count_;
+};
+
+} // namespace granflow::particle
