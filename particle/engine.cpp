@@ -36,8 +36,9 @@ Engine<D>::Engine(double L, const std::vector<Vec<D>>& positions,
     if (!(rescale_factor_ > 1.0))
         throw std::invalid_argument("rescale_factor must exceed 1");
     double density = static_cast<double>(n) / std::pow(L, D);
-    box_ = PeriodicBox<D>(L, options.cell_width > 0.0 ? options.cell_width
-                                                       : automatic_cell_width<D>(density));
+    double width = options.cell_width;
+    if (width <= 0.0) width = std::min(automatic_cell_width<D>(density), L / 3.0 / (1.0 + 1e-8));
+    box_ = PeriodicBox<D>(L, width);
     if (sort_interval_ == 0.0) {
         // Storage order matters only once the particles no longer fit in cache.
         sort_interval_ = n * sizeof(Particle) > (std::size_t{2} << 20) ? 25.0 : -1.0;

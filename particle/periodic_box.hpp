@@ -26,9 +26,10 @@ struct PeriodicBox {
         const double w = std::max(min_cell_width, 1.0) * (1.0 + 1e-9);
         cells_per_side = static_cast<int>(std::floor(L / w));
         if (cells_per_side < 3)
-            throw std::invalid_argument("box side L = " + std::to_string(L) +
-                                        " is too small: it needs at least 3 neighbour cells of "
-                                        "width >= sigma a side (L > 3)");
+            throw std::invalid_argument(
+                "box side L = " + std::to_string(L) + " with cells of width " +
+                std::to_string(w) + " gives fewer than 3 cells a side (need L > 3 sigma and "
+                "cell_width <= L/3)");
         cell_width = L / cells_per_side;
     }
 

@@ -24,7 +24,8 @@ int run_scene(const std::string& scene_path, const std::string& out_dir,
     if (kind == "particles") {
         const auto config = granflow::particle::read_particle_config(scene);
         scene.finish();
-        std::fprintf(stderr, "granflow: particles d=%d N=%lld L=%.6g phi=%.4g alpha=%.6g to tau=%.6g -> %s\n",
+        if (!quiet)
+            std::fprintf(stderr, "granflow: particles d=%d N=%lld L=%.6g phi=%.4g alpha=%.6g to tau=%.6g -> %s\n",
                      config.system.dimension, static_cast<long long>(config.system.N),
                      config.system.L, config.system.phi, config.system.alpha, config.tau_end,
                      out.string().c_str());

@@ -11,7 +11,8 @@ add_executable(granflow_unit_tests
   particle/test_observables.cpp
   particle/test_engine.cpp
   particle/test_cli.cpp)
-target_link_libraries(granflow_unit_tests PRIVATE granflow_particle GTest::gtest_main)
+target_link_libraries(granflow_unit_tests PRIVATE granflow_particle GTest::gtest_main
+                      nlohmann_json::nlohmann_json)
 target_compile_definitions(granflow_unit_tests PRIVATE
   GRANFLOW_EXE="$<TARGET_FILE:granflow>"
   GRANFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

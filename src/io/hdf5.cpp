@@ -295,12 +295,14 @@ std::vector<std::int64_t> Group::read_integers(const std::string& name, Dims* di
 std::string Group::read_string(const std::string& name) const {
     hid_t ds = check(H5Dopen2(id_of(id_), name.c_str(), H5P_DEFAULT), file_,
                      "missing dataset " + join(path_, name));
-    hid_t ftype = H5Dget_type(ds);
-    std::size_t size = H5Tget_size(ftype);
-    H5Tclose(ftype);
-    hid_t type = H5Tcopy(H5T_C_S1);
-    H5Tset_size(type, size);
-    std::string out(size, '\0');
+    // Read in the file's own string type: HDF5 does not convert between character sets.
+    hid_t type = H5Dget_type(ds);
+    if (H5Tget_class(type) != H5T_STRING || H5Tis_variable_str(type) > 0) {
+        H5Tclose(type);
+        H5Dclose(ds);
+        fail(file_, join(path_, name) + " is not a fixed-length string");
+    }
+    std::string out(H5Tget_size(type), '\0');
     herr_t st = H5Dread(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data());
     H5Tclose(type);
     H5Dclose(ds);
@@ -336,12 +338,13 @@ std::int64_t Group::attribute_integer(const std::string& name) const {
 std::string Group::attribute_string(const std::string& name) const {
     hid_t a = check(H5Aopen(id_of(id_), name.c_str(), H5P_DEFAULT), file_,
                     "missing attribute " + join(path_, name));
-    hid_t ftype = H5Aget_type(a);
-    std::size_t size = H5Tget_size(ftype);
-    H5Tclose(ftype);
-    hid_t type = H5Tcopy(H5T_C_S1);
-    H5Tset_size(type, size);
-    std::string out(size, '\0');
+    hid_t type = H5Aget_type(a);
+    if (H5Tget_class(type) != H5T_STRING || H5Tis_variable_str(type) > 0) {
+        H5Tclose(type);
+        H5Aclose(a);
+        fail(file_, "attribute " + name + " is not a fixed-length string");
+    }
+    std::string out(H5Tget_size(type), '\0');
     herr_t st = H5Aread(a, type, out.data());
     H5Tclose(type);
     H5Aclose(a);

@@ -1,1 +1,87 @@
+#include "granflow/scene.hpp"
+#include "granflow/system_config.hpp"
+
 #include <gtest/gtest.h>
+
+#include <functional>
+
+using granflow::InputError;
+using granflow::Scene;
+
+namespace {
+std::string message_of(const std::function<void()>& f) {
+    try {
+        f();
+    } catch (const InputError& e) {
+        return e.what();
+    }
+    return "";
+}
+const char* kScene = R"([system]
+dimension = 2
+N = 100
+L = 20
+alpha = 0.9
+
+[run]
+tau_end = 5.0
+)";
+} // namespace
+
+TEST(Scene, ReadsTypedValuesAndFallbacks) {
+    const auto s = Scene::from_string(kScene, "a.toml");
+    EXPECT_EQ(s.get_int("system.N"), 100);
+    EXPECT_DOUBLE_EQ(s.get_double("system.L"), 20.0); // integer accepted as a number
+    EXPECT_DOUBLE_EQ(s.get_double("run.tau_end"), 5.0);
+    EXPECT_DOUBLE_EQ(s.get_double("run.missing", 7.0), 7.0);
+    EXPECT_EQ(s.get_string("run.kind", "particles"), "particles");
+}
+
+TEST(Scene, UnknownKeyIsAnErrorWithFileLineAndKey) {
+    const auto s = Scene::from_string(std::string(kScene) + "tua_end = 3\n", "a.toml");
+    (void)granflow::read_system(s, true);
+    s.get_double("run.tau_end");
+    const auto msg = message_of([&] { s.finish(); });
+    EXPECT_EQ(msg, "a.toml:9: run.tua_end = 3: unknown key (misspelt, or not used by this kind of run)");
+}
+
+TEST(Scene, WrongTypeAndMissingKeysNameTheKey) {
+    const auto s = Scene::from_string("[system]\ndimension = \"two\"\n", "b.toml");
+    EXPECT_EQ(message_of([&] { s.get_int("system.dimension"); }),
+              "b.toml:2: system.dimension = \"two\": expected an integer");
+    EXPECT_EQ(message_of([&] { s.get_double("run.tau_end"); }),
+              "b.toml: run.tau_end: missing required key");
+}
+
+TEST(Scene, SyntaxErrorIsOneLine) {
+    const auto msg = message_of([] { Scene::from_string("[system\nN = 3\n", "c.toml"); });
+    EXPECT_NE(msg.find("c.toml"), std::string::npos) << msg;
+    EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+}
+
+TEST(Scene, SetOverridesAndCreatesKeys) {
+    const auto s = Scene::from_string(kScene, "a.toml",
+                                      {"system.N=400", "run.kind=particles", "observables.fields_grid=8"});
+    EXPECT_EQ(s.get_int("system.N"), 400);
+    EXPECT_EQ(s.get_string("run.kind"), "particles"); // bare word taken as a string
+    EXPECT_EQ(s.get_int("observables.fields_grid"), 8);
+    EXPECT_NE(s.effective_text().find("400"), std::string::npos);
+    EXPECT_NE(message_of([] { Scene::from_string(kScene, "a.toml", {"novalue"}); }), "");
+}
+
+TEST(Scene, SystemValidationNamesTheKeyAndValue) {
+    auto bad = [](const std::string& replace_from, const std::string& replace_to) {
+        std::string text = kScene;
+        text.replace(text.find(replace_from), replace_from.size(), replace_to);
+        const auto s = Scene::from_string(text, "d.toml");
+        return message_of([&] { granflow::read_system(s, true); });
+    };
+    EXPECT_EQ(bad("alpha = 0.9", "alpha = 1.5"), "d.toml:5: system.alpha = 1.5: restitution must lie in (0, 1]");
+    EXPECT_EQ(bad("N = 100", "N = 1"), "d.toml:3: system.N = 1: need at least 2 particles");
+    EXPECT_EQ(bad("L = 20", "L = -3"), "d.toml:4: system.L = -3: box side must be positive");
+    EXPECT_EQ(bad("dimension = 2", "dimension = 4"), "d.toml:2: system.dimension = 4: must be 2 or 3");
+    EXPECT_NE(bad("L = 20", "phi = 0.3\nL = 20"), ""); // both L and phi
+    const auto ok = granflow::read_system(Scene::from_string(kScene), true);
+    EXPECT_NEAR(ok.phi, 100 * 0.785398163397448 / 400, 1e-12);
+    EXPECT_DOUBLE_EQ(ok.alpha, 0.9);
+}

@@ -1,1 +1,197 @@
+// The granflow program end to end: exit codes, one-line errors, no partial outputs, and scene
+// keys that arrive where they are used.
+
+#include "granflow/io/hdf5.hpp"
+
+#include <nlohmann/json.hpp>
+
 #include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result {
+    int code;
+    std::string err;
+};
+
+fs::path scratch(const std::string& name) {
+    const fs::path p = fs::temp_directory_path() / ("granflow_cli_" + name);
+    fs::remove_all(p);
+    fs::create_directories(p);
+    return p;
+}
+
+Result run(const std::string& args, const fs::path& dir) {
+    const auto err = dir / "stderr.txt";
+    const std::string cmd = std::string(GRANFLOW_EXE) + " " + args + " --quiet 2> " + err.string() + " > /dev/null";
+    const int status = std::system(cmd.c_str());
+    std::ifstream in(err);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return {WEXITSTATUS(status), ss.str()};
+}
+
+fs::path write_scene(const fs::path& dir, const std::string& text) {
+    const auto p = dir / "scene.toml";
+    std::ofstream(p) << text;
+    return p;
+}
+
+const char* kTiny = R"([run]
+kind = "particles"
+tau_end = 4.0
+
+[system]
+dimension = 2
+N = 300
+phi = 0.2
+epsilon = 0.2
+seed = 3
+
+[particles]
+equilibration = 2.0
+)";
+
+nlohmann::json summary(const fs::path& out) {
+    std::ifstream in(out / "summary.json");
+    return nlohmann::json::parse(in);
+}
+
+std::size_t lines(const std::string& s) {
+    std::size_t n = 0;
+    for (char c : s) n += c == '\n';
+    return n;
+}
+
+} // namespace
+
+TEST(Cli, TinySceneWritesSummaryAndH5md) {
+    const auto dir = scratch("tiny");
+    const auto scene = write_scene(dir, kTiny);
+    const auto r = run("run " + scene.string() + " --out " + (dir / "out").string(), dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto s = summary(dir / "out");
+    for (const char* key : {"tau", "t", "collisions", "energy_ratio", "tc_collisions", "overlaps",
+                            "wall_seconds", "collisions_per_second"})
+        EXPECT_TRUE(s.contains(key)) << key;
+    EXPECT_NEAR(s["tau"].get<double>(), 4.0, 1e-9);
+    EXPECT_EQ(s["collisions"].get<long>(), 600);
+    EXPECT_EQ(s["overlaps"].get<long>(), 0);
+    EXPECT_LT(s["energy_ratio"].get<double>(), 1.0);
+    auto f = granflow::h5::File::open((dir / "out" / "particles.h5").string());
+    auto root = f.root();
+    EXPECT_TRUE(root.exists("h5md"));
+    EXPECT_NE(root.group("parameters").read_string("scene").find("epsilon = 0.2"), std::string::npos);
+    for (const auto& e : fs::directory_iterator(dir / "out"))
+        EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
+}
+
+TEST(Cli, MisspeltKeyFailsWithOneLineNamingFileLineAndKey) {
+    const auto dir = scratch("misspelt");
+    std::string text = kTiny;
+    text.replace(text.find("equilibration"), 13, "equilibraton");
+    const auto scene = write_scene(dir, text);
+    const auto r = run("run " + scene.string() + " --out " + (dir / "out").string(), dir);
+    EXPECT_EQ(r.code, 2);
+    EXPECT_EQ(lines(r.err), 1u) << r.err;
+    EXPECT_NE(r.err.find(scene.string() + ":13: particles.equilibraton = 2.0"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir / "out" / "particles.h5"));
+}
+
+TEST(Cli, BadValuesExitTwoAndLeaveEarlierOutputsIntact) {
+    const auto dir = scratch("bad");
+    const auto scene = write_scene(dir, kTiny);
+    const auto out = dir / "out";
+    fs::create_directories(out);
+    std::ofstream(out / "summary.json") << "earlier";
+    struct Case {
+        std::string set, needle;
+    };
+    for (const Case& c : {Case{"system.epsilon=1.5", "system.epsilon = 1.5"},
+                          Case{"system.N=1", "system.N = 1"},
+                          Case{"run.tau_end=-1", "run.tau_end = -1"},
+                          Case{"system.phi=0.95", "system.phi = 0.95"},
+                          Case{"particles.tc=-0.1", "particles.tc = -0.1"},
+                          Case{"system.dimension=4", "system.dimension = 4"},
+                          Case{"run.kind=fluid", "run.kind = \"fluid\""}}) {
+        const auto r = run("run " + scene.string() + " --out " + out.string() + " --set " + c.set, dir);
+        EXPECT_EQ(r.code, 2) << c.set << ": " << r.err;
+        EXPECT_EQ(lines(r.err), 1u) << r.err;
+        EXPECT_NE(r.err.find(c.needle), std::string::npos) << r.err;
+    }
+    std::ifstream in(out / "summary.json");
+    std::string content;
+    in >> content;
+    EXPECT_EQ(content, "earlier");
+    EXPECT_FALSE(fs::exists(out / "particles.h5"));
+    for (const auto& e : fs::directory_iterator(out))
+        EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
+}
+
+TEST(Cli, UnwritableOutputAndMissingSceneFail) {
+    const auto dir = scratch("unwritable");
+    const auto scene = write_scene(dir, kTiny);
+    auto r = run("run " + scene.string() + " --out /proc/granflow_cannot_be_here", dir);
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("/proc/granflow_cannot_be_here"), std::string::npos) << r.err;
+    r = run("run " + (dir / "nope.toml").string(), dir);
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("nope.toml"), std::string::npos) << r.err;
+}
+
+TEST(Cli, SameSeedSameOutputDifferentSeedDifferent) {
+    const auto dir = scratch("seed");
+    const auto scene = write_scene(dir, kTiny);
+    ASSERT_EQ(run("run " + scene.string() + " --out " + (dir / "a").string(), dir).code, 0);
+    ASSERT_EQ(run("run " + scene.string() + " --out " + (dir / "b").string(), dir).code, 0);
+    ASSERT_EQ(run("run " + scene.string() + " --out " + (dir / "c").string() + " --set system.seed=4", dir).code, 0);
+    const auto a = summary(dir / "a"), b = summary(dir / "b"), c = summary(dir / "c");
+    EXPECT_EQ(a["t"], b["t"]);
+    EXPECT_EQ(a["energy_ratio"], b["energy_ratio"]);
+    EXPECT_NE(a["energy_ratio"], c["energy_ratio"]);
+    auto read = [](const fs::path& p) {
+        auto f = granflow::h5::File::open((p / "particles.h5").string());
+        return f.root().group("observables/energy_ratio").read_doubles("value");
+    };
+    EXPECT_EQ(read(dir / "a"), read(dir / "b"));
+}
+
+TEST(Cli, EveryDocumentedKeyArrivesWhereItIsUsed) {
+    const auto dir = scratch("keys");
+    const auto scene = write_scene(dir, kTiny);
+    const std::string sets =
+        " --set system.N=400 --set particles.tc=0.5 --set particles.rescale_factor=1.1"
+        " --set particles.cell_width=2.0 --set particles.sort_interval=1.0"
+        " --set observables.series_dtau=0.5 --set observables.histogram_tau=[1.0,2.0]"
+        " --set observables.histogram_bins=20 --set observables.histogram_range=4.0"
+        " --set observables.fields_tau=[3.0] --set observables.fields_grid=8"
+        " --set observables.fields_kernel=cic --set observables.snapshot_tau=[0.0,4.0]"
+        " --set particles.equilibration=1.0";
+    const auto r = run("run " + scene.string() + " --out " + (dir / "out").string() + sets, dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto s = summary(dir / "out");
+    EXPECT_EQ(s["N"].get<long>(), 400);
+    EXPECT_GT(s["tc_collisions"].get<long>(), 0); // t_c = 0.5 is long: TC fires often
+    EXPECT_GT(s["rescalings"].get<long>(), 0);    // cooled by more than 1.1
+    auto f = granflow::h5::File::open((dir / "out" / "particles.h5").string());
+    auto root = f.root();
+    granflow::h5::Dims dims;
+    root.group("observables/tau").read_doubles("value", &dims);
+    EXPECT_EQ(dims[0], 9u); // tau = 0, 0.5, ..., 4
+    root.group("observables/velocity_distribution/component").read_doubles("value", &dims);
+    EXPECT_EQ(dims, (granflow::h5::Dims{2, 20}));
+    EXPECT_EQ(root.group("observables/velocity_distribution").attribute_double("range"), 4.0);
+    root.group("fields/n").read_doubles("value", &dims);
+    EXPECT_EQ(dims, (granflow::h5::Dims{1, 8, 8}));
+    EXPECT_EQ(root.group("fields").attribute_string("kernel"), "cic");
+    root.group("particles/all/position").read_doubles("value", &dims);
+    EXPECT_EQ(dims, (granflow::h5::Dims{2, 400, 2}));
+    EXPECT_EQ(root.group("parameters").attribute_double("equilibration"), 1.0);
+}
