@@ -20,6 +20,8 @@ add_library(granflow_optimise INTERFACE)
 if(GRANFLOW_NATIVE)
   target_compile_options(granflow_optimise INTERFACE -march=native)
 endif()
+# sqrt and friends never set errno here, which lets the compiler vectorise and inline them.
+target_compile_options(granflow_optimise INTERFACE -fno-math-errno)
 
 set(HDF5_PREFER_PARALLEL FALSE)
 find_package(HDF5 REQUIRED COMPONENTS C)

@@ -3,10 +3,18 @@
 #include "collision_rule.hpp"
 
 #include <algorithm>
+#include <cstddef>
 #include <cmath>
 #include <limits>
 #include <numeric>
 #include <stdexcept>
+
+#if defined(__AVX512F__)
+#include <immintrin.h>
+// GCC 12's AVX-512 headers start masked operations from _mm512_undefined_pd(), which
+// -Wmaybe-uninitialized reports at every inlined call; the values are never read.
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 
 namespace granflow::particle {
 
@@ -131,13 +139,64 @@ int Engine<D>::gather(const std::array<int, D>& home, const std::array<int, D>& 
 //    rescans its whole neighbourhood by then.
 template <int D>
 void Engine<D>::earliest_collision(std::int32_t i, int candidates, double& best_time,
-                                   std::int32_t& best_partner) const {
+                                   std::int32_t& best_partner) {
     const Particle& a = particles_[static_cast<std::size_t>(i)];
     const double L = box_.L, inv_L = 1.0 / box_.L;
+    const double now = now_;
+    const Particle* base = particles_.data();
+    const std::int32_t* cand = candidates_.data();
+    double* times = candidate_times_.data();
+#if defined(__AVX512F__)
+    // Eight candidates at a time: their fields are gathered straight from the particle records.
+    static_assert(sizeof(Particle) % sizeof(double) == 0);
+    constexpr int stride = static_cast<int>(sizeof(Particle) / sizeof(double));
+    constexpr int off_r = static_cast<int>(offsetof(Particle, r) / sizeof(double));
+    constexpr int off_v = static_cast<int>(offsetof(Particle, v) / sizeof(double));
+    constexpr int off_t = static_cast<int>(offsetof(Particle, t) / sizeof(double));
+    constexpr int off_c = static_cast<int>(offsetof(Particle, coll_time) / sizeof(double));
+    const double* data = reinterpret_cast<const double*>(base);
+    const __m512d vnow = _mm512_set1_pd(now), vL = _mm512_set1_pd(L), vinvL = _mm512_set1_pd(inv_L);
+    const __m512d half = _mm512_set1_pd(0.5), one = _mm512_set1_pd(1.0), zero = _mm512_setzero_pd();
+    const __m512d inf = _mm512_set1_pd(kInf);
+    for (int c0 = 0; c0 < candidates; c0 += 8) {
+        const int lanes = std::min(8, candidates - c0);
+        const __mmask8 live = static_cast<__mmask8>((1u << lanes) - 1u);
+        const __m256i idx = _mm256_mullo_epi32(
+            _mm256_maskz_loadu_epi32(live, cand + c0), _mm256_set1_epi32(stride));
+        auto gather = [&](int offset) {
+            return _mm512_mask_i32gather_pd(zero, live, idx, data + offset, 8);
+        };
+        const __m512d tb = gather(off_t);
+        const __m512d dtj = _mm512_sub_pd(vnow, tb);
+        __m512d bdot = zero, r2 = zero, v2 = zero;
+        for (int k = 0; k < D; ++k) {
+            const __m512d rb = gather(off_r + k), vb = gather(off_v + k);
+            __m512d dr = _mm512_sub_pd(_mm512_set1_pd(a.r[k]), _mm512_fmadd_pd(vb, dtj, rb));
+            const __m512d wraps = _mm512_roundscale_pd(_mm512_fmadd_pd(dr, vinvL, half),
+                                                       _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+            dr = _mm512_fnmadd_pd(vL, wraps, dr);
+            const __m512d dv = _mm512_sub_pd(_mm512_set1_pd(a.v[k]), vb);
+            bdot = _mm512_fmadd_pd(dr, dv, bdot);
+            r2 = _mm512_fmadd_pd(dr, dr, r2);
+            v2 = _mm512_fmadd_pd(dv, dv, v2);
+        }
+        const __m512d cgap = _mm512_sub_pd(r2, one);
+        const __m512d disc = _mm512_fmsub_pd(bdot, bdot, _mm512_mul_pd(v2, cgap));
+        const __m512d root = _mm512_div_pd(
+            cgap, _mm512_sub_pd(_mm512_sqrt_pd(_mm512_max_pd(disc, zero)), bdot));
+        const __mmask8 touching = _mm512_cmp_pd_mask(cgap, zero, _CMP_LE_OQ);
+        const __m512d t = _mm512_add_pd(vnow, _mm512_mask_blend_pd(touching, root, zero));
+        __mmask8 hit = live & _mm512_cmp_pd_mask(bdot, zero, _CMP_LT_OQ) &
+                       (touching | _mm512_cmp_pd_mask(disc, zero, _CMP_GT_OQ)) &
+                       _mm512_cmp_pd_mask(t, gather(off_c), _CMP_LE_OQ);
+        _mm512_mask_storeu_pd(times + c0, live, _mm512_mask_blend_pd(hit, inf, t));
+    }
+#else
+    // Pass 1, free of control flow so that it vectorises (gathers) where the target allows:
+    // the collision time with every candidate, or +infinity.
     for (int c = 0; c < candidates; ++c) {
-        const std::int32_t j = candidates_[static_cast<std::size_t>(c)];
-        const Particle& b = particles_[static_cast<std::size_t>(j)];
-        const double dtj = now_ - b.t;
+        const Particle& b = base[cand[c]];
+        const double dtj = now - b.t;
         double bdot = 0.0, r2 = 0.0, v2 = 0.0;
         for (int k = 0; k < D; ++k) {
             double dr = a.r[k] - (b.r[k] + b.v[k] * dtj);
@@ -151,11 +210,16 @@ void Engine<D>::earliest_collision(std::int32_t i, int candidates, double& best_
         const double disc = bdot * bdot - v2 * cgap;
         const double root = cgap / (-bdot + std::sqrt(std::max(disc, 0.0)));
         const bool touching = cgap <= 0.0;
-        const double t = now_ + (touching ? 0.0 : root);
+        const double t = now + (touching ? 0.0 : root);
         const bool hit = (bdot < 0.0) & (touching | (disc > 0.0)) & (t <= b.coll_time);
-        const bool better = hit & (t < best_time);
-        best_time = better ? t : best_time;
-        best_partner = better ? j : best_partner;
+        times[c] = hit ? t : kInf;
+    }
+#endif
+    // Pass 2: the earliest, branch-free.
+    for (int c = 0; c < candidates; ++c) {
+        const bool better = times[c] < best_time;
+        best_time = better ? times[c] : best_time;
+        best_partner = better ? cand[c] : best_partner;
     }
 }
 
@@ -365,6 +429,7 @@ void Engine<D>::rebuild() {
 
     cells_.reset(static_cast<std::size_t>(ncell), CellList::capacity_for(box_.cell_width, D));
     candidates_.assign(static_cast<std::size_t>(cells_.stride()) * (D == 2 ? 10 : 28), -1);
+    candidate_times_.assign(candidates_.size(), kInf);
     for (std::size_t i = 0; i < n; ++i) {
         particles_[i].cell = box_.cell_of_position(particles_[i].r);
         cells_.insert(particles_[i].cell, static_cast<std::int32_t>(i));

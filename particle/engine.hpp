@@ -121,7 +121,7 @@ private:
     int gather(const std::array<int, D>& home, const std::array<int, D>& lo,
                const std::array<int, D>& hi);
     void earliest_collision(std::int32_t i, int candidates, double& best_time,
-                            std::int32_t& best_partner) const;
+                            std::int32_t& best_partner);
     void predict_all_neighbours(std::int32_t i);
     void predict_after_crossing(std::int32_t i, int dim, int dir);
     void predict_crossing(std::int32_t i);
@@ -143,6 +143,7 @@ private:
     std::vector<std::int32_t> id_;       // storage index -> particle id
     CellList cells_;
     std::vector<std::int32_t> candidates_; // scratch for gather()
+    std::vector<double> candidate_times_;  // scratch for earliest_collision()
     EventCalendar calendar_;
 
     double now_ = 0.0;                 // scaled clock

@@ -8,6 +8,7 @@
 //  - ties are broken by the lower particle index, so the order of events is deterministic.
 // update() costs log2(P) comparisons whatever the event; top() is O(1).
 
+#include <bit>
 #include <cstdint>
 #include <limits>
 #include <vector>
@@ -38,17 +39,24 @@ public:
 
     // Sets particle i's next event time and restores the invariant on the path to the root.
     // Replays the tournament along the leaf's path: at each level the running winner meets the
-    // sibling subtree's winner. The sibling addresses are known up front, so their loads overlap
-    // and only a compare-and-select per level is serial.
+    // sibling subtree's winner. The sibling addresses are known up front, so their loads overlap;
+    // the select is done on bit patterns so that the compiler cannot turn it into a branch
+    // (the outcome is a coin flip, a branch would mispredict half the time).
     void update(std::int32_t i, double time) {
         std::size_t k = leaves_ + static_cast<std::size_t>(i);
-        Entry up{time, i};
-        nodes_[k] = up;
+        std::uint64_t up_time = std::bit_cast<std::uint64_t>(time);
+        std::uint64_t up_index = static_cast<std::uint32_t>(i);
+        nodes_[k] = Entry{time, i};
         while (k > 1) {
             const Entry& sibling = nodes_[k ^ 1];
-            up = beats(sibling, up) ? sibling : up;
+            // Left wins ties, so equal times go to the lower index.
+            const bool take = (sibling.time < time) | ((k & 1) & (sibling.time == time));
+            const std::uint64_t mask = -static_cast<std::uint64_t>(take);
+            up_time = (std::bit_cast<std::uint64_t>(sibling.time) & mask) | (up_time & ~mask);
+            up_index = (static_cast<std::uint32_t>(sibling.index) & mask) | (up_index & ~mask);
+            time = std::bit_cast<double>(up_time);
             k >>= 1;
-            nodes_[k] = up;
+            nodes_[k] = Entry{time, static_cast<std::int32_t>(up_index)};
         }
     }
 
