@@ -21,13 +21,15 @@ namespace granflow::particle {
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// Cell width when the scene leaves it open: about 0.7 particles a cell on average, and never
-// narrower than sigma. Narrower cells mean fewer pair tests, wider cells fewer crossings; this
-// balance was measured with tests/bench/particle_bench at phi = 0.245 and phi = 0.05.
+// Cell width when the scene leaves it open. Wider cells mean fewer crossings but more
+// candidates per prediction; with the vectorised prediction eight candidates cost about what
+// one does, so the best width is the widest that still has 4 slots a cell in 2D (just under
+// sqrt(2) sigma) and sigma in 3D (8 slots), and wider only in dilute gases (about 0.6 and 0.5
+// particles a cell). Measured with tests/bench/particle_bench (phi = 0.245 2D, 0.25 3D).
 template <int D>
 double automatic_cell_width(double n) {
-    constexpr double occupancy = 0.7;
-    return std::max(1.0, std::pow(occupancy / n, 1.0 / D));
+    if constexpr (D == 2) return std::max(1.41, std::sqrt(0.6 / n));
+    return std::max(1.0, std::cbrt(0.5 / n));
 }
 } // namespace
 
