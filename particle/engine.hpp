@@ -128,6 +128,7 @@ private:
     void schedule(std::int32_t i);
     void collide(std::int32_t i, std::int32_t j);
     void cross(std::int32_t i);
+    void prefetch_for(std::int32_t i) const;
     void rescale_velocities();
     void rebase_clock(double s);
 

@@ -37,6 +37,22 @@ public:
 
     const Entry& top() const { return nodes_[1]; }
 
+    // The particle with the second-earliest event: the best of the siblings along the winner's
+    // path. Their addresses follow from the winner's index alone, so the loads are independent
+    // (used to prefetch the next event's data while the current one is processed).
+    std::int32_t runner_up() const {
+        std::size_t k = leaves_ + static_cast<std::size_t>(nodes_[1].index);
+        double best_time = infinity();
+        std::int32_t best = nodes_[1].index;
+        for (; k > 1; k >>= 1) {
+            const Entry& s = nodes_[k ^ 1];
+            const bool take = s.time < best_time;
+            best_time = take ? s.time : best_time;
+            best = take ? s.index : best;
+        }
+        return best;
+    }
+
     // Sets particle i's next event time and restores the invariant on the path to the root.
     // Replays the tournament along the leaf's path: at each level the running winner meets the
     // sibling subtree's winner. The sibling addresses are known up front, so their loads overlap;
