@@ -23,12 +23,16 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // Cell width when the scene leaves it open. Wider cells mean fewer crossings but more
 // candidates per prediction; with the vectorised prediction eight candidates cost about what
-// one does, so the best width is the widest that still has 4 slots a cell in 2D (just under
-// sqrt(2) sigma) and sigma in 3D (8 slots), and wider only in dilute gases (about 0.6 and 0.5
-// particles a cell). Measured with tests/bench/particle_bench (phi = 0.245 2D, 0.25 3D).
+// one does, so in 2D the best width is the widest with 4 slots a cell (just under sqrt(2)
+// sigma), and in dilute gases about one particle a cell (measured on dilute_large, phi = 0.05:
+// w = 4 beats w = 3 by 10% and w = 2 by 30%). In 3D, sigma (8 slots) at phi = 0.25.
+// Measured with tests/bench/particle_bench and the paper scenes.
 template <int D>
 double automatic_cell_width(double n) {
-    if constexpr (D == 2) return std::max(1.41, std::sqrt(0.6 / n));
+    if constexpr (D == 2) {
+        const double one_per_cell = std::sqrt(1.0 / n);
+        return one_per_cell > 2.0 ? one_per_cell : 1.41;
+    }
     return std::max(1.0, std::cbrt(0.5 / n));
 }
 } // namespace
