@@ -23,6 +23,9 @@ public:
     }
 
     void reset(std::size_t cells, int capacity) {
+        if (capacity > 65535)
+            throw std::invalid_argument("cells of this width would hold up to " +
+                                        std::to_string(capacity) + " particles; use narrower cells");
         stride_ = (capacity + 3) / 4 * 4; // whole 16-byte blocks
         capacity_ = capacity;
         slots_.assign(cells * static_cast<std::size_t>(stride_), -1);
@@ -57,13 +60,13 @@ public:
     }
 
     std::size_t memory_bytes() const {
-        return slots_.capacity() * sizeof(std::int32_t) + count_.capacity();
+        return slots_.capacity() * sizeof(std::int32_t) + count_.capacity() * sizeof(std::uint16_t);
     }
 
 private:
     int stride_ = 4, capacity_ = 4;
     std::vector<std::int32_t> slots_;
-    std::vector<std::uint8_t> count_;
+    std::vector<std::uint16_t> count_;
 };
 
 } // namespace granflow::particle

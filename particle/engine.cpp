@@ -28,12 +28,21 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // w = 4 beats w = 3 by 10% and w = 2 by 30%). In 3D, sigma (8 slots) at phi = 0.25.
 // Measured with tests/bench/particle_bench and the paper scenes.
 template <int D>
-double automatic_cell_width(double n) {
+double automatic_cell_width(double n, double L) {
     if constexpr (D == 2) {
         const double one_per_cell = std::sqrt(1.0 / n);
-        return one_per_cell > 2.0 ? one_per_cell : 1.41;
+        if (one_per_cell > 2.0) return one_per_cell;
+        return L / std::ceil(L / 1.414); // the widest cells below sqrt(2) that tile the box
     }
     return std::max(1.0, std::cbrt(0.5 / n));
+}
+
+// The widest cells the automatic choice may grow to: about 24 candidates (three vector
+// batches) per full prediction at the mean density.
+template <int D>
+double widest_cell_width(double n) {
+    if constexpr (D == 2) return std::sqrt(24.0 / (9.0 * n));
+    return std::cbrt(24.0 / (27.0 * n));
 }
 } // namespace
 
@@ -51,7 +60,10 @@ Engine<D>::Engine(double L, const std::vector<Vec<D>>& positions,
         throw std::invalid_argument("rescale_factor must exceed 1");
     double density = static_cast<double>(n) / std::pow(L, D);
     double width = options.cell_width;
-    if (width <= 0.0) width = std::min(automatic_cell_width<D>(density), L / 3.0 / (1.0 + 1e-8));
+    adaptive_cells_ = width <= 0.0;
+    if (adaptive_cells_) width = std::min(automatic_cell_width<D>(density, L), L / 3.0 / (1.0 + 1e-8));
+    base_cell_width_ = width;
+    widest_cell_width_ = std::max(width, std::min(widest_cell_width<D>(density), L / 3.0 / (1.0 + 1e-8)));
     box_ = PeriodicBox<D>(L, width);
     if (sort_interval_ == 0.0) {
         // Storage order matters only once the particles no longer fit in cache.
@@ -92,6 +104,9 @@ void Engine<D>::reset_clock() {
     ln_initial_energy_ = std::log(kinetic_energy_scaled_) - 2.0 * ln_velocity_scale_;
     stats_ = EngineStatistics{};
     virial_ = 0.0;
+    window_collisions_ = 0;
+    window_crossings_ = 0;
+    next_adapt_ = particles_.size() / 2;
     next_sort_ = sort_interval_ > 0.0
                      ? static_cast<std::uint64_t>(sort_interval_ * 0.5 * particles_.size())
                      : std::numeric_limits<std::uint64_t>::max();
@@ -392,6 +407,7 @@ bool Engine<D>::run_until_collisions(std::uint64_t target) {
             collide(i, j);
             if (kinetic_energy_scaled_ * rescale_factor_ < energy_at_rescale_)
                 rescale_velocities();
+            if (adaptive_cells_ && stats_.collisions >= next_adapt_) adapt_cell_width();
             if (stats_.collisions >= next_sort_) {
                 rebuild();
                 next_sort_ += static_cast<std::uint64_t>(sort_interval_ * 0.5 * particles_.size());
@@ -401,6 +417,33 @@ bool Engine<D>::run_until_collisions(std::uint64_t target) {
         }
     }
     return true;
+}
+
+// Automatic cells follow the state of the gas. Once a flow carries the particles much faster
+// than their thermal motion (the late shearing state, or a cold gas in clusters), crossings
+// outnumber collisions and each collision costs several crossings; wider cells then pay. The
+// width grows by 1.5 while crossings exceed 3 per collision, up to about 24 candidates per
+// prediction, and shrinks back (never below the initial choice) below 0.5, measured over each
+// tau unit.
+template <int D>
+void Engine<D>::adapt_cell_width() {
+    const double collisions = static_cast<double>(stats_.collisions - window_collisions_);
+    const double crossings = static_cast<double>(stats_.cell_crossings - window_crossings_);
+    window_collisions_ = stats_.collisions;
+    window_crossings_ = stats_.cell_crossings;
+    next_adapt_ = stats_.collisions + particles_.size() / 2;
+    if (collisions <= 0) return;
+    const double per_collision = crossings / collisions;
+    double width = box_.cell_width;
+    if (per_collision > 3.0 && width < widest_cell_width_ * (1.0 - 1e-9))
+        width = std::min(1.5 * width, widest_cell_width_);
+    else if (per_collision < 0.5 && width > base_cell_width_ * (1.0 + 1e-9))
+        width = std::max(base_cell_width_, width / 1.5);
+    else
+        return;
+    box_ = PeriodicBox<D>(box_.L, width);
+    rebuild();
+    ++stats_.cell_resizes;
 }
 
 // New scaled clock t' = (t - now)/s with velocities v' = s v: every trajectory is unchanged in
@@ -426,11 +469,26 @@ void Engine<D>::rebase_clock(double s) {
     });
 }
 
+// Before each rescaling the centre-of-mass velocity is set back to zero. It is zero in exact
+// arithmetic, but round-off leaves a drift of about 1e-16 of the thermal speed at the time it
+// was made, and inelastic collisions never damp it: after E/E0 ~ e^-75 that frozen drift
+// outweighs the thermal motion and the gas would stream instead of cool. A uniform boost
+// leaves every relative motion, hence every predicted collision, unchanged; only the cell
+// crossings are predicted anew.
 template <int D>
 void Engine<D>::rescale_velocities() {
+    Vec<D> mean{};
+    for (Particle& p : particles_) {
+        advance(p);
+        for (int k = 0; k < D; ++k) mean[k] += p.v[k];
+    }
+    for (int k = 0; k < D; ++k) mean[k] /= static_cast<double>(particles_.size());
+    for (Particle& p : particles_)
+        for (int k = 0; k < D; ++k) p.v[k] -= mean[k];
+    for (std::size_t i = 0; i < particles_.size(); ++i) predict_crossing(static_cast<std::int32_t>(i));
     refresh_energy();
     const double s = std::sqrt(energy_at_rescale_ / kinetic_energy_scaled_);
-    rebase_clock(s);
+    rebase_clock(s); // rebuilds the calendar from the new crossing times
     ++stats_.rescalings;
 }
 

@@ -44,6 +44,7 @@ struct EngineStatistics {
     std::uint64_t stale_events = 0;
     std::uint64_t rescalings = 0;
     std::uint64_t resorts = 0;
+    std::uint64_t cell_resizes = 0;   // automatic cell-width changes
 };
 
 template <int D>
@@ -64,6 +65,7 @@ public:
 
     std::size_t size() const { return particles_.size(); }
     double box_side() const { return box_.L; }
+    double cell_width() const { return box_.cell_width; }
     const EngineStatistics& statistics() const { return stats_; }
     std::uint64_t collisions() const { return stats_.collisions; }
 
@@ -130,6 +132,7 @@ private:
     void cross(std::int32_t i);
     void prefetch_for(std::int32_t i) const;
     void rescale_velocities();
+    void adapt_cell_width();
     void rebase_clock(double s);
 
     PeriodicBox<D> box_;
@@ -156,6 +159,9 @@ private:
     double ln_initial_energy_ = 0.0;     // ln E(0), real units
     double virial_ = 0.0;
     std::uint64_t next_sort_ = 0;
+    bool adaptive_cells_ = false;
+    double base_cell_width_ = 1.0, widest_cell_width_ = 1.0;
+    std::uint64_t next_adapt_ = 0, window_collisions_ = 0, window_crossings_ = 0;
     EngineStatistics stats_;
 };
 

@@ -423,6 +423,8 @@ std::string ParticleRun<D>::run() {
         {"cell_crossings", st.cell_crossings},
         {"stale_events", st.stale_events},
         {"rescalings", st.rescalings},
+        {"cell_resizes", st.cell_resizes},
+        {"cell_width", engine_->cell_width()},
         {"stop_reason", stop_reason},
         {"run_seconds", run_seconds},
         {"wall_seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_begin).count()},

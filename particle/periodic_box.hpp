@@ -23,8 +23,12 @@ struct PeriodicBox {
     // min_cell_width >= sigma (= 1); the grid must have at least 3 cells a side so that the
     // 3^d neighbour cells of any cell are distinct.
     PeriodicBox(double side, double min_cell_width) : L(side) {
-        const double w = std::max(min_cell_width, 1.0) * (1.0 + 1e-9);
-        cells_per_side = static_cast<int>(std::floor(L / w));
+        // As many cells as fit at the requested width (a relative 1e-12 forgives the rounding
+        // of L/w when w was computed as L/m), but never narrower than sigma: the cell a hair
+        // wider than sigma is what lets membership be tracked by events alone.
+        const double w = std::max(min_cell_width, 1.0);
+        cells_per_side = static_cast<int>(std::floor(L / w * (1.0 + 1e-12)));
+        while (cells_per_side > 0 && L / cells_per_side < 1.0 + 1e-9) --cells_per_side;
         if (cells_per_side < 3)
             throw std::invalid_argument(
                 "box side L = " + std::to_string(L) + " with cells of width " +

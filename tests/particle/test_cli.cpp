@@ -195,3 +195,26 @@ TEST(Cli, EveryDocumentedKeyArrivesWhereItIsUsed) {
     EXPECT_EQ(dims, (granflow::h5::Dims{2, 400, 2}));
     EXPECT_EQ(root.group("parameters").attribute_double("equilibration"), 1.0);
 }
+
+TEST(Cli, InelasticCollapseStopsWithAClearErrorAndNoOutput) {
+    const auto dir = scratch("collapse");
+    const auto scene = write_scene(dir, R"([run]
+tau_end = 200.0
+[system]
+dimension = 2
+N = 1000
+phi = 0.4
+alpha = 0.1
+)");
+    const auto r = run("run " + scene.string() + " --out " + (dir / "out").string(), dir);
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.err.find("inelastic collapse at tau ="), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("particles.tc"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir / "out" / "particles.h5"));
+    // The TC model rescues the same scene.
+    const auto ok = run("run " + scene.string() + " --out " + (dir / "out").string() +
+                            " --set particles.tc=1e-4 --set run.tau_end=40",
+                        dir);
+    EXPECT_EQ(ok.code, 0) << ok.err;
+    EXPECT_GT(summary(dir / "out")["tc_collisions"].get<long>(), 0);
+}

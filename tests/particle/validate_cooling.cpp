@@ -123,3 +123,44 @@ TEST(CoolingValidation, TcModelKeepsStronglyInelasticDenseGasAdvancing) {
                 100.0 * e.statistics().tc_collisions / e.collisions(), e.ln_energy_ratio(),
                 static_cast<unsigned long long>(e.statistics().rescalings));
 }
+
+TEST(CoolingValidation, TenThousandCollisionsPerParticleAtEpsilon01) {
+    // tau = 10^4 at epsilon = 0.1 in a box where the HCS is stable (phi = 0.005, L = 400, a
+    // third of the shear threshold length 2 pi sqrt(2 eta/(n zeta)) = 1280): E/E0 = e^{-940}, far below the smallest double.
+    // The run must reach tau_end, keep ln E exact (on Haff's line), keep t finite, and the
+    // work per collision (crossings and stale events) must not grow as the gas cools.
+    // (In a box where clusters form the late state is a cold streaming flow whose crossings
+    // per collision do grow: that is the physics of that state, not the cooling.)
+    const double L = 400.0;
+    const auto N = static_cast<std::size_t>(std::lround(physics::number_density(2, 0.005) * L * L));
+    Random rng(21);
+    Engine<2> e(L, random_positions<2>(N, L, rng), maxwellian_velocities<2>(N, 1.0, rng),
+                EngineOptions{});
+    e.run_until_collisions(5 * N);
+    e.set_alpha(0.9);
+    e.reset_clock();
+    auto work = [&] {
+        const auto& s = e.statistics();
+        return static_cast<double>(s.cell_crossings + s.stale_events);
+    };
+    ASSERT_TRUE(e.run_until_collisions(1000 * N / 2));
+    const double early = work() / e.collisions();
+    ASSERT_TRUE(e.run_until_collisions(9000 * N / 2));
+    const double w0 = work();
+    const auto c0 = e.collisions();
+    ASSERT_TRUE(e.run_until_collisions(10000 * N / 2));
+    const double late = (work() - w0) / (e.collisions() - c0);
+    const double tau = 2.0 * e.collisions() / N;
+    const double haff = -physics::hcs_decay_per_collision(2, 0.9) * tau;
+    std::printf("N = %zu, tau = %.0f: ln E/E0 = %.2f (Haff %.2f), t = %.4Lg, rescalings %llu, "
+                "events per collision early %.3f late %.3f\n",
+                N, tau, e.ln_energy_ratio(), haff, e.time(),
+                static_cast<unsigned long long>(e.statistics().rescalings), early, late);
+    EXPECT_TRUE(std::isfinite(e.ln_energy_ratio()));
+    EXPECT_EQ(e.energy_ratio(), 0.0); // underflows, as it must
+    EXPECT_NEAR(e.ln_energy_ratio() / haff, 1.0, 0.01);
+    EXPECT_TRUE(std::isfinite(static_cast<double>(e.time())));
+    EXPECT_GT(e.statistics().rescalings, 100u);
+    EXPECT_LT(late, 1.2 * early);
+    EXPECT_EQ(e.count_overlaps(1e-9), 0u);
+}
