@@ -14,9 +14,10 @@
 namespace granflow::particle {
 
 class CellList {
-public:
+  public:
     static int capacity_for(double cell_width, int dimension) {
-        const int k = static_cast<int>(std::floor(cell_width * std::sqrt(dimension) / (1.0 - 1e-6))) + 1;
+        const int k =
+            static_cast<int>(std::floor(cell_width * std::sqrt(dimension) / (1.0 - 1e-6))) + 1;
         int cap = 1;
         for (int d = 0; d < dimension; ++d) cap *= k;
         return cap;
@@ -25,7 +26,8 @@ public:
     void reset(std::size_t cells, int capacity) {
         if (capacity > 65535)
             throw std::invalid_argument("cells of this width would hold up to " +
-                                        std::to_string(capacity) + " particles; use narrower cells");
+                                        std::to_string(capacity) +
+                                        " particles; use narrower cells");
         stride_ = (capacity + 3) / 4 * 4; // whole 16-byte blocks
         capacity_ = capacity;
         slots_.assign(cells * static_cast<std::size_t>(stride_), -1);
@@ -41,13 +43,15 @@ public:
     void insert(std::int32_t cell, std::int32_t i) {
         auto& c = count_[static_cast<std::size_t>(cell)];
         if (c >= capacity_)
-            throw std::logic_error("cell " + std::to_string(cell) + " over capacity: particles overlap");
+            throw std::logic_error("cell " + std::to_string(cell) +
+                                   " over capacity: particles overlap");
         slots_[static_cast<std::size_t>(cell) * static_cast<std::size_t>(stride_) + c] = i;
         ++c;
     }
 
     void remove(std::int32_t cell, std::int32_t i) {
-        std::int32_t* s = slots_.data() + static_cast<std::size_t>(cell) * static_cast<std::size_t>(stride_);
+        std::int32_t* s =
+            slots_.data() + static_cast<std::size_t>(cell) * static_cast<std::size_t>(stride_);
         auto& c = count_[static_cast<std::size_t>(cell)];
         for (int k = 0; k < c; ++k)
             if (s[k] == i) {
@@ -63,7 +67,7 @@ public:
         return slots_.capacity() * sizeof(std::int32_t) + count_.capacity() * sizeof(std::uint16_t);
     }
 
-private:
+  private:
     int stride_ = 4, capacity_ = 4;
     std::vector<std::int32_t> slots_;
     std::vector<std::uint16_t> count_;

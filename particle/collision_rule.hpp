@@ -9,9 +9,9 @@
 namespace granflow::particle {
 
 struct CollisionResult {
-    double normal_velocity;   // g . sigma_hat before the collision (negative when approaching)
-    double energy_loss;       // (1/4) m (1 - alpha^2) (g . sigma_hat)^2
-    double virial;            // r_ij . Delta p_i, for the collisional pressure
+    double normal_velocity; // g . sigma_hat before the collision (negative when approaching)
+    double energy_loss;     // (1/4) m (1 - alpha^2) (g . sigma_hat)^2
+    double virial;          // r_ij . Delta p_i, for the collisional pressure
 };
 
 // sep = r_i - r_j at contact (|sep| ~ sigma = 1); updates v_i, v_j in place:

@@ -3,8 +3,8 @@
 #include "collision_rule.hpp"
 
 #include <algorithm>
-#include <cstddef>
 #include <cmath>
+#include <cstddef>
 #include <limits>
 #include <numeric>
 #include <stdexcept>
@@ -56,14 +56,15 @@ Engine<D>::Engine(double L, const std::vector<Vec<D>>& positions,
         throw std::invalid_argument("engine needs at least 2 particles with one velocity each");
     if (!(alpha_ > 0.0 && alpha_ <= 1.0))
         throw std::invalid_argument("alpha = " + std::to_string(alpha_) + " outside (0, 1]");
-    if (!(rescale_factor_ > 1.0))
-        throw std::invalid_argument("rescale_factor must exceed 1");
+    if (!(rescale_factor_ > 1.0)) throw std::invalid_argument("rescale_factor must exceed 1");
     double density = static_cast<double>(n) / std::pow(L, D);
     double width = options.cell_width;
     adaptive_cells_ = width <= 0.0;
-    if (adaptive_cells_) width = std::min(automatic_cell_width<D>(density, L), L / 3.0 / (1.0 + 1e-8));
+    if (adaptive_cells_)
+        width = std::min(automatic_cell_width<D>(density, L), L / 3.0 / (1.0 + 1e-8));
     base_cell_width_ = width;
-    widest_cell_width_ = std::max(width, std::min(widest_cell_width<D>(density), L / 3.0 / (1.0 + 1e-8)));
+    widest_cell_width_ =
+        std::max(width, std::min(widest_cell_width<D>(density), L / 3.0 / (1.0 + 1e-8)));
     box_ = PeriodicBox<D>(L, width);
     if (sort_interval_ == 0.0) {
         // Storage order matters only once the particles no longer fit in cache.
@@ -182,8 +183,8 @@ void Engine<D>::earliest_collision(std::int32_t i, int candidates, double& best_
     for (int c0 = 0; c0 < candidates; c0 += 8) {
         const int lanes = std::min(8, candidates - c0);
         const __mmask8 live = static_cast<__mmask8>((1u << lanes) - 1u);
-        const __m256i idx = _mm256_mullo_epi32(
-            _mm256_maskz_loadu_epi32(live, cand + c0), _mm256_set1_epi32(stride));
+        const __m256i idx = _mm256_mullo_epi32(_mm256_maskz_loadu_epi32(live, cand + c0),
+                                               _mm256_set1_epi32(stride));
         auto gather = [&](int offset) {
             return _mm512_mask_i32gather_pd(zero, live, idx, data + offset, 8);
         };
@@ -203,8 +204,8 @@ void Engine<D>::earliest_collision(std::int32_t i, int candidates, double& best_
         }
         const __m512d cgap = _mm512_sub_pd(r2, one);
         const __m512d disc = _mm512_fmsub_pd(bdot, bdot, _mm512_mul_pd(v2, cgap));
-        const __m512d root = _mm512_div_pd(
-            cgap, _mm512_sub_pd(_mm512_sqrt_pd(_mm512_max_pd(disc, zero)), bdot));
+        const __m512d root =
+            _mm512_div_pd(cgap, _mm512_sub_pd(_mm512_sqrt_pd(_mm512_max_pd(disc, zero)), bdot));
         const __mmask8 touching = _mm512_cmp_pd_mask(cgap, zero, _CMP_LE_OQ);
         const __m512d t = _mm512_add_pd(vnow, _mm512_mask_blend_pd(touching, root, zero));
         __mmask8 hit = live & _mm512_cmp_pd_mask(bdot, zero, _CMP_LT_OQ) &
@@ -380,7 +381,8 @@ void Engine<D>::prefetch_for(std::int32_t i) const {
         for (int o = -1; o <= 1; ++o) row(wrap(home[1] + o) * nc);
     } else {
         for (int oz = -1; oz <= 1; ++oz)
-            for (int oy = -1; oy <= 1; ++oy) row((wrap(home[2] + oz) * nc + wrap(home[1] + oy)) * nc);
+            for (int oy = -1; oy <= 1; ++oy)
+                row((wrap(home[2] + oz) * nc + wrap(home[1] + oy)) * nc);
     }
     const auto next = static_cast<std::size_t>(calendar_.runner_up());
     __builtin_prefetch(&particles_[next]);
@@ -405,8 +407,7 @@ bool Engine<D>::run_until_collisions(std::uint64_t target) {
                 continue;
             }
             collide(i, j);
-            if (kinetic_energy_scaled_ * rescale_factor_ < energy_at_rescale_)
-                rescale_velocities();
+            if (kinetic_energy_scaled_ * rescale_factor_ < energy_at_rescale_) rescale_velocities();
             if (adaptive_cells_ && stats_.collisions >= next_adapt_) adapt_cell_width();
             if (stats_.collisions >= next_sort_) {
                 rebuild();
@@ -485,7 +486,8 @@ void Engine<D>::rescale_velocities() {
     for (int k = 0; k < D; ++k) mean[k] /= static_cast<double>(particles_.size());
     for (Particle& p : particles_)
         for (int k = 0; k < D; ++k) p.v[k] -= mean[k];
-    for (std::size_t i = 0; i < particles_.size(); ++i) predict_crossing(static_cast<std::int32_t>(i));
+    for (std::size_t i = 0; i < particles_.size(); ++i)
+        predict_crossing(static_cast<std::int32_t>(i));
     refresh_energy();
     const double s = std::sqrt(energy_at_rescale_ / kinetic_energy_scaled_);
     rebase_clock(s); // rebuilds the calendar from the new crossing times
@@ -645,8 +647,7 @@ std::size_t Engine<D>::memory_bytes() const {
     return particles_.capacity() * sizeof(Particle) + crossings_.capacity() * sizeof(Crossing) +
            last_collision_.capacity() * sizeof(double) +
            (id_.capacity() + candidates_.capacity()) * sizeof(std::int32_t) +
-           cells_.memory_bytes() +
-           calendar_.memory_bytes();
+           cells_.memory_bytes() + calendar_.memory_bytes();
 }
 
 template class Engine<2>;

@@ -37,19 +37,19 @@ struct EngineOptions {
 };
 
 struct EngineStatistics {
-    std::uint64_t collisions = 0;      // since the last reset_clock()
-    std::uint64_t tc_collisions = 0;   // collisions the TC model made elastic
+    std::uint64_t collisions = 0;         // since the last reset_clock()
+    std::uint64_t tc_collisions = 0;      // collisions the TC model made elastic
     std::uint64_t contact_collisions = 0; // pairs found overlapping by round-off and resolved
     std::uint64_t cell_crossings = 0;
     std::uint64_t stale_events = 0;
     std::uint64_t rescalings = 0;
     std::uint64_t resorts = 0;
-    std::uint64_t cell_resizes = 0;   // automatic cell-width changes
+    std::uint64_t cell_resizes = 0; // automatic cell-width changes
 };
 
 template <int D>
 class Engine {
-public:
+  public:
     // Positions must be non-overlapping; velocities in units of sqrt(T(0)/m).
     Engine(double L, const std::vector<Vec<D>>& positions, const std::vector<Vec<D>>& velocities,
            const EngineOptions& options);
@@ -102,14 +102,14 @@ public:
     // every event (done automatically every sort_interval collisions per particle).
     void rebuild();
 
-private:
+  private:
     struct alignas(D == 2 ? 64 : 16) Particle {
         Vec<D> r;                 // position at time t
         Vec<D> v;                 // velocity (scaled units)
         double t;                 // the particle's own clock (scaled units)
         std::uint32_t collisions; // counter that invalidates predictions involving it
         std::int32_t cell;
-        double coll_time;         // best predicted collision
+        double coll_time; // best predicted collision
         std::int32_t coll_partner;
         std::uint32_t coll_partner_collisions;
     };
@@ -150,13 +150,13 @@ private:
     std::vector<double> candidate_times_;  // scratch for earliest_collision()
     EventCalendar calendar_;
 
-    double now_ = 0.0;                 // scaled clock
-    long double time_offset_ = 0.0L;   // real time at scaled clock 0
-    long double velocity_scale_ = 1.0L;// S: v_scaled = S v_real, dt_real = S dt_scaled
+    double now_ = 0.0;                  // scaled clock
+    long double time_offset_ = 0.0L;    // real time at scaled clock 0
+    long double velocity_scale_ = 1.0L; // S: v_scaled = S v_real, dt_real = S dt_scaled
     double ln_velocity_scale_ = 0.0;
     double kinetic_energy_scaled_ = 0.0; // sum of v^2/2 in scaled units
     double energy_at_rescale_ = 0.0;
-    double ln_initial_energy_ = 0.0;     // ln E(0), real units
+    double ln_initial_energy_ = 0.0; // ln E(0), real units
     double virial_ = 0.0;
     std::uint64_t next_sort_ = 0;
     bool adaptive_cells_ = false;

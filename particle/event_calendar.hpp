@@ -16,7 +16,7 @@
 namespace granflow::particle {
 
 class EventCalendar {
-public:
+  public:
     struct Entry {
         double time;
         std::int32_t index;
@@ -90,7 +90,7 @@ public:
 
     std::size_t memory_bytes() const { return nodes_.capacity() * sizeof(Entry); }
 
-private:
+  private:
     // Non-short-circuit logic: the comparisons are data-dependent coin flips, so no branches.
     static bool beats(const Entry& a, const Entry& b) {
         return (a.time < b.time) | ((a.time == b.time) & (a.index < b.index));
@@ -99,8 +99,7 @@ private:
         return nodes_[2 * k + static_cast<std::size_t>(beats(nodes_[2 * k + 1], nodes_[2 * k]))];
     }
     void rebuild() {
-        for (std::size_t k = leaves_ - 1; k >= 1; --k)
-            nodes_[k] = better_child(k);
+        for (std::size_t k = leaves_ - 1; k >= 1; --k) nodes_[k] = better_child(k);
     }
 
     std::size_t leaves_ = 1;

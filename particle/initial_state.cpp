@@ -72,7 +72,8 @@ std::vector<Vec<D>> lattice_sites(std::size_t n, double L, double& spacing) {
     if constexpr (D == 2) {
         int best_nx = 0, best_ny = 0;
         spacing = 0.0;
-        const int max_rows = static_cast<int>(std::ceil(2.0 * std::sqrt(static_cast<double>(n)))) + 4;
+        const int max_rows =
+            static_cast<int>(std::ceil(2.0 * std::sqrt(static_cast<double>(n)))) + 4;
         for (int ny = 2; ny <= max_rows; ny += 2) {
             const int nx = static_cast<int>((n + ny - 1) / ny);
             const double ax = L / nx, ay = L / ny;
@@ -111,7 +112,8 @@ std::vector<Vec<D>> diluted_lattice(std::size_t n, double L, Random& rng) {
         const double phi = physics::volume_fraction(D, static_cast<double>(n) / std::pow(L, D));
         throw std::invalid_argument("volume fraction phi = " + std::to_string(phi) +
                                     " cannot be reached by the initial-state generator "
-                                    "(lattice spacing " + std::to_string(spacing) + " < sigma)");
+                                    "(lattice spacing " +
+                                    std::to_string(spacing) + " < sigma)");
     }
     // Random vacancies: a partial Fisher-Yates shuffle picks n of the sites.
     for (std::size_t i = 0; i < n; ++i) {

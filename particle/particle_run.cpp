@@ -110,13 +110,13 @@ struct TimeSeries {
 
 template <int D>
 class ParticleRun {
-public:
+  public:
     ParticleRun(const Scene& scene, const ParticleConfig& config, const RunOptions& options)
         : scene_(scene), config_(config), options_(options), rng_(config.system.seed) {}
 
     std::string run();
 
-private:
+  private:
     void prepare();
     void record_series();
     void write_histogram(h5::Group& obs);
@@ -125,7 +125,8 @@ private:
     void write_metadata(h5::Group& root);
     void write_series(h5::Group& root);
     double tau() const {
-        return 2.0 * static_cast<double>(engine_->collisions()) / static_cast<double>(config_.system.N);
+        return 2.0 * static_cast<double>(engine_->collisions()) /
+               static_cast<double>(config_.system.N);
     }
 
     const Scene& scene_;
@@ -187,7 +188,8 @@ void ParticleRun<D>::record_series() {
 template <int D>
 void ParticleRun<D>::write_histogram(h5::Group& root) {
     const auto& o = config_.observables;
-    const auto h = velocity_histogram<D>(engine_->velocities(), o.histogram_bins, o.histogram_range);
+    const auto h =
+        velocity_histogram<D>(engine_->velocities(), o.histogram_bins, o.histogram_range);
     if (!hist_comp_) {
         auto g = root.group("observables/velocity_distribution");
         g.attribute("range", o.histogram_range);
@@ -197,9 +199,11 @@ void ParticleRun<D>::write_histogram(h5::Group& root) {
         hist_time_ = c.series("time", {});
         hist_tau_ = c.series("tau", {});
         hist_comp_ = c.series("value", {static_cast<std::uint64_t>(o.histogram_bins)});
-        c.attribute("description", std::string("pdf of c_x on [-range, range], all components pooled"));
+        c.attribute("description",
+                    std::string("pdf of c_x on [-range, range], all components pooled"));
         auto sp = g.group("speed");
-        sp.attribute("description", std::string("pdf of |c| on [0, range]; step/time/tau as in component"));
+        sp.attribute("description",
+                     std::string("pdf of |c| on [0, range]; step/time/tau as in component"));
         hist_speed_ = sp.series("value", {static_cast<std::uint64_t>(o.histogram_bins)});
     }
     const auto step = static_cast<std::int64_t>(engine_->collisions());
@@ -235,8 +239,10 @@ void ParticleRun<D>::write_fields(h5::Group& root) {
         field_T_ = g.group("T").series("value", grid);
         g.group("n").attribute("description", std::string("number density (cell average)"));
         g.group("g").attribute("description", std::string("momentum density n u"));
-        g.group("e").attribute("description", std::string("kinetic energy per particle, lab frame"));
-        g.group("T").attribute("description", std::string("temperature (2/d)(e - u^2/2); 0 in empty cells"));
+        g.group("e").attribute("description",
+                               std::string("kinetic energy per particle, lab frame"));
+        g.group("T").attribute("description",
+                               std::string("temperature (2/d)(e - u^2/2); 0 in empty cells"));
     }
     const auto step = static_cast<std::int64_t>(engine_->collisions());
     const double t = static_cast<double>(engine_->time()), ta = tau();
@@ -323,7 +329,8 @@ void ParticleRun<D>::write_series(h5::Group& root) {
     };
     put("tau", ts.tau, {frames}, "collisions per particle 2C/N");
     put("energy_ratio", ts.energy_ratio, {frames}, "E/E(0), kinetic energy");
-    put("ln_energy_ratio", ts.ln_energy_ratio, {frames}, "ln(E/E(0)), exact where E/E(0) underflows");
+    put("ln_energy_ratio", ts.ln_energy_ratio, {frames},
+        "ln(E/E(0)), exact where E/E(0) underflows");
     put("momentum", ts.momentum, {frames, D}, "total momentum (m = 1)");
     put("a2", ts.a2, {frames}, "Sonine coefficient d<c^4>/((d+2)<c^2>^2) - 1");
     std::vector<double> tc(ts.tc_collisions.begin(), ts.tc_collisions.end());
@@ -350,7 +357,9 @@ std::string ParticleRun<D>::run() {
     Schedule fields = make_schedule(o.fields_tau, N);
     Schedule snaps = make_schedule(o.snapshot_tau, N);
     std::uint64_t series_index = 0;
-    auto next_series = [&] { return collisions_at(static_cast<double>(series_index) * o.series_dtau, N); };
+    auto next_series = [&] {
+        return collisions_at(static_cast<double>(series_index) * o.series_dtau, N);
+    };
 
     // Inelastic-collapse guard: over each tau unit real time must advance by a fair fraction of
     // a mean free time; otherwise the run is stuck in a collapse and says so.
@@ -371,9 +380,10 @@ std::string ParticleRun<D>::run() {
         if (fields.due(c)) write_fields(root);
         if (snaps.due(c)) write_snapshot(root);
         if (c >= end) break;
-        const std::uint64_t chunk = std::max<std::uint64_t>(static_cast<std::uint64_t>(N) / 2, 20000);
-        const std::uint64_t target = std::min({end, next_series(), hist.pending(), fields.pending(),
-                                               snaps.pending(), c + chunk});
+        const std::uint64_t chunk =
+            std::max<std::uint64_t>(static_cast<std::uint64_t>(N) / 2, 20000);
+        const std::uint64_t target = std::min(
+            {end, next_series(), hist.pending(), fields.pending(), snaps.pending(), c + chunk});
         if (!engine_->run_until_collisions(target)) {
             stop_reason = "no more collisions: the particles no longer meet";
             record_series();
@@ -391,7 +401,8 @@ std::string ParticleRun<D>::run() {
             guard_time = now;
             guard_at = engine_->collisions() + static_cast<std::uint64_t>(N);
         }
-        const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - run_begin).count();
+        const double seconds =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - run_begin).count();
         char rate[64];
         std::snprintf(rate, sizeof rate, "%.2f M coll/s",
                       seconds > 0 ? engine_->collisions() / seconds * 1e-6 : 0.0);
@@ -427,7 +438,8 @@ std::string ParticleRun<D>::run() {
         {"cell_width", engine_->cell_width()},
         {"stop_reason", stop_reason},
         {"run_seconds", run_seconds},
-        {"wall_seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_begin).count()},
+        {"wall_seconds",
+         std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_begin).count()},
         {"collisions_per_second", run_seconds > 0 ? st.collisions / run_seconds : 0.0},
     };
     root.group("parameters").write("summary", summary.dump(2));

@@ -30,10 +30,10 @@ struct PeriodicBox {
         cells_per_side = static_cast<int>(std::floor(L / w * (1.0 + 1e-12)));
         while (cells_per_side > 0 && L / cells_per_side < 1.0 + 1e-9) --cells_per_side;
         if (cells_per_side < 3)
-            throw std::invalid_argument(
-                "box side L = " + std::to_string(L) + " with cells of width " +
-                std::to_string(w) + " gives fewer than 3 cells a side (need L > 3 sigma and "
-                "cell_width <= L/3)");
+            throw std::invalid_argument("box side L = " + std::to_string(L) +
+                                        " with cells of width " + std::to_string(w) +
+                                        " gives fewer than 3 cells a side (need L > 3 sigma and "
+                                        "cell_width <= L/3)");
         cell_width = L / cells_per_side;
     }
 

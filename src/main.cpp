@@ -25,10 +25,11 @@ int run_scene(const std::string& scene_path, const std::string& out_dir,
         const auto config = granflow::particle::read_particle_config(scene);
         scene.finish();
         if (!quiet)
-            std::fprintf(stderr, "granflow: particles d=%d N=%lld L=%.6g phi=%.4g alpha=%.6g to tau=%.6g -> %s\n",
-                     config.system.dimension, static_cast<long long>(config.system.N),
-                     config.system.L, config.system.phi, config.system.alpha, config.tau_end,
-                     out.string().c_str());
+            std::fprintf(
+                stderr,
+                "granflow: particles d=%d N=%lld L=%.6g phi=%.4g alpha=%.6g to tau=%.6g -> %s\n",
+                config.system.dimension, static_cast<long long>(config.system.N), config.system.L,
+                config.system.phi, config.system.alpha, config.tau_end, out.string().c_str());
         granflow::particle::RunOptions options{out, !quiet};
         const std::string summary = granflow::particle::run_particles(scene, config, options);
         if (!quiet) std::cout << summary;

@@ -16,14 +16,17 @@ std::string clock_text(double seconds) {
 }
 } // namespace
 
-bool Progress::terminal() { return ::isatty(STDERR_FILENO) == 1; }
+bool Progress::terminal() {
+    return ::isatty(STDERR_FILENO) == 1;
+}
 
-Progress::Progress(std::string what, std::string variable, double start, double total,
-                   bool enabled)
+Progress::Progress(std::string what, std::string variable, double start, double total, bool enabled)
     : what_(std::move(what)), variable_(std::move(variable)), start_(start), total_(total),
       enabled_(enabled && terminal()), begin_(std::chrono::steady_clock::now()), last_(begin_) {}
 
-Progress::~Progress() { finish(); }
+Progress::~Progress() {
+    finish();
+}
 
 void Progress::update(double value, const std::string& rate) {
     if (!enabled_) return;

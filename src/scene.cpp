@@ -93,7 +93,8 @@ void apply_override(toml::value& root, const std::string& assignment) {
     auto parts = split_key(key);
     toml::value* v = &root;
     for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
-        if (!v->is_table()) throw InputError("--set " + assignment + ": " + parts[i] + " is not a table");
+        if (!v->is_table())
+            throw InputError("--set " + assignment + ": " + parts[i] + " is not a table");
         auto& t = v->as_table();
         if (t.find(parts[i]) == t.end()) t[parts[i]] = toml::table{};
         v = &t[parts[i]];
@@ -142,7 +143,9 @@ Scene Scene::from_file(const std::string& path, const std::vector<std::string>& 
     return from_string(buffer.str(), path, overrides);
 }
 
-bool Scene::has(const std::string& key) const { return lookup(impl_->root, key) != nullptr; }
+bool Scene::has(const std::string& key) const {
+    return lookup(impl_->root, key) != nullptr;
+}
 
 namespace {
 template <class F>
@@ -210,7 +213,8 @@ std::vector<double> Scene::get_doubles(const std::string& key,
 std::string Scene::require_one_of(const std::string& a, const std::string& b) const {
     const bool ha = has(a), hb = has(b);
     if (ha && hb) fail(b, "give either " + a + " or " + b + ", not both");
-    if (!ha && !hb) throw InputError(impl_->name + ": missing required key " + a + " (or " + b + ")");
+    if (!ha && !hb)
+        throw InputError(impl_->name + ": missing required key " + a + " (or " + b + ")");
     return ha ? a : b;
 }
 
@@ -231,9 +235,15 @@ void Scene::finish() const {
     fail(unused.front().second, "unknown key (misspelt, or not used by this kind of run)");
 }
 
-const std::string& Scene::name() const { return impl_->name; }
-const std::string& Scene::text() const { return impl_->text; }
-const std::vector<std::string>& Scene::overrides() const { return impl_->overrides; }
+const std::string& Scene::name() const {
+    return impl_->name;
+}
+const std::string& Scene::text() const {
+    return impl_->text;
+}
+const std::vector<std::string>& Scene::overrides() const {
+    return impl_->overrides;
+}
 
 std::string Scene::effective_text() const {
     std::ostringstream os;

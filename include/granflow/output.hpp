@@ -8,7 +8,7 @@
 namespace granflow {
 
 class PendingFile {
-public:
+  public:
     explicit PendingFile(std::filesystem::path final_path);
     ~PendingFile(); // removes the temporary unless committed
     PendingFile(const PendingFile&) = delete;
@@ -18,7 +18,7 @@ public:
     const std::filesystem::path& final_path() const { return final_; }
     void commit(); // atomic rename onto the final name
 
-private:
+  private:
     std::filesystem::path final_, temporary_;
     bool committed_ = false;
 };

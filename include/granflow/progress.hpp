@@ -8,7 +8,7 @@
 namespace granflow {
 
 class Progress {
-public:
+  public:
     // `what`: e.g. "particles"; `total`: the end value of the progress variable (e.g. tau_end).
     Progress(std::string what, std::string variable, double start, double total,
              bool enabled = true);
@@ -18,7 +18,7 @@ public:
     void finish();
     static bool terminal();
 
-private:
+  private:
     std::string what_, variable_;
     double start_, total_;
     bool enabled_, open_ = false;

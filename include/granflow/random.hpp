@@ -10,7 +10,7 @@
 namespace granflow {
 
 class Random {
-public:
+  public:
     explicit Random(std::uint64_t seed) {
         std::uint64_t x = seed;
         for (auto& s : state_) s = splitmix64(x);
@@ -49,7 +49,7 @@ public:
         return radius * std::cos(2.0 * std::numbers::pi * u2);
     }
 
-private:
+  private:
     static std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
     static std::uint64_t splitmix64(std::uint64_t& x) {
         std::uint64_t z = (x += 0x9e3779b97f4a7c15ULL);

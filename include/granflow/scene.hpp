@@ -19,7 +19,7 @@ struct InputError : std::runtime_error {
 };
 
 class Scene {
-public:
+  public:
     // overrides: "section.key=value" strings (the CLI's --set), value in TOML syntax; a bare
     // word that is not valid TOML is taken as a string.
     static Scene from_file(const std::string& path, const std::vector<std::string>& overrides = {});
@@ -47,13 +47,13 @@ public:
     void finish() const;
 
     const std::string& name() const;
-    const std::string& text() const;      // the file as written
-    std::string effective_text() const;   // after --set overrides, as TOML
+    const std::string& text() const;    // the file as written
+    std::string effective_text() const; // after --set overrides, as TOML
     const std::vector<std::string>& overrides() const;
 
     struct Impl;
 
-private:
+  private:
     std::shared_ptr<Impl> impl_;
 };
 

@@ -9,11 +9,11 @@ namespace granflow {
 
 struct SystemConfig {
     int dimension = 2;
-    std::int64_t N = 0;    // number of particles (0 when a continuum scene gives phi alone)
-    double L = 0.0;        // box side, sigma = 1
-    double phi = 0.0;      // volume fraction
-    double n = 0.0;        // number density
-    double alpha = 1.0;    // restitution coefficient
+    std::int64_t N = 0; // number of particles (0 when a continuum scene gives phi alone)
+    double L = 0.0;     // box side, sigma = 1
+    double phi = 0.0;   // volume fraction
+    double n = 0.0;     // number density
+    double alpha = 1.0; // restitution coefficient
     std::uint64_t seed = 1;
 };
 

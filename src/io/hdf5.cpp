@@ -13,7 +13,9 @@ struct Silence {
 };
 const Silence silence_hdf5_error_stack;
 
-hid_t id_of(const std::shared_ptr<void>& p) { return *static_cast<hid_t*>(p.get()); }
+hid_t id_of(const std::shared_ptr<void>& p) {
+    return *static_cast<hid_t*>(p.get());
+}
 
 std::shared_ptr<void> own(hid_t id, herr_t (*closer)(hid_t)) {
     return std::shared_ptr<void>(new hid_t(id), [closer](void* p) {
@@ -36,7 +38,9 @@ void check_status(herr_t status, const std::string& file, const std::string& wha
     if (status < 0) fail(file, what);
 }
 
-std::vector<hsize_t> to_hsize(const Dims& d) { return {d.begin(), d.end()}; }
+std::vector<hsize_t> to_hsize(const Dims& d) {
+    return {d.begin(), d.end()};
+}
 
 std::uint64_t product(const Dims& d) {
     std::uint64_t n = 1;
@@ -53,8 +57,8 @@ std::string join(const std::string& a, const std::string& b) {
 File File::create(const std::string& filename) {
     File f;
     f.name_ = filename;
-    hid_t id = check(H5Fcreate(filename.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT),
-                     filename, "cannot create HDF5 file");
+    hid_t id = check(H5Fcreate(filename.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), filename,
+                     "cannot create HDF5 file");
     f.id_ = own(id, H5Fclose);
     return f;
 }
@@ -81,7 +85,9 @@ void File::flush() const {
     check_status(H5Fflush(id_of(id_), H5F_SCOPE_GLOBAL), name_, "flush failed");
 }
 
-void File::close() { id_.reset(); }
+void File::close() {
+    id_.reset();
+}
 
 Group Group::group(const std::string& path) const {
     Group g;
@@ -89,9 +95,9 @@ Group Group::group(const std::string& path) const {
     g.path_ = join(path_, path);
     hid_t here = id_of(id_);
     if (H5Lexists(here, path.c_str(), H5P_DEFAULT) > 0) {
-        g.id_ = own(check(H5Gopen2(here, path.c_str(), H5P_DEFAULT), file_,
-                          "cannot open group " + g.path_),
-                    H5Gclose);
+        g.id_ = own(
+            check(H5Gopen2(here, path.c_str(), H5P_DEFAULT), file_, "cannot open group " + g.path_),
+            H5Gclose);
         return g;
     }
     hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
@@ -169,7 +175,8 @@ Series Group::series(const std::string& name, const Dims& frame_dims, bool integ
         chunk.push_back(d);
     }
     // Chunks of one frame, or of many frames for small (scalar) frames.
-    if (product(frame_dims) < 1024) chunk[0] = 1024 / std::max<std::uint64_t>(1, product(frame_dims));
+    if (product(frame_dims) < 1024)
+        chunk[0] = 1024 / std::max<std::uint64_t>(1, product(frame_dims));
     hid_t space = H5Screate_simple(static_cast<int>(dims.size()), dims.data(), maxdims.data());
     hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
     H5Pset_chunk(dcpl, static_cast<int>(chunk.size()), chunk.data());
@@ -255,7 +262,8 @@ void Group::attribute(const std::string& name, const std::vector<std::string>& v
     std::size_t width = 1;
     for (const auto& s : value) width = std::max(width, s.size());
     std::string buffer(width * value.size(), '\0');
-    for (std::size_t i = 0; i < value.size(); ++i) buffer.replace(i * width, value[i].size(), value[i]);
+    for (std::size_t i = 0; i < value.size(); ++i)
+        buffer.replace(i * width, value[i].size(), value[i]);
     hid_t type = H5Tcopy(H5T_C_S1);
     H5Tset_size(type, width);
     H5Tset_strpad(type, H5T_STR_NULLPAD);

@@ -77,8 +77,10 @@ int main(int argc, char** argv) {
     int repeat = 3;
     bool quick = false;
     for (int i = 1; i < argc; ++i) {
-        if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc) repeat = std::atoi(argv[++i]);
-        else if (!std::strcmp(argv[i], "--quick")) quick = true;
+        if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc)
+            repeat = std::atoi(argv[++i]);
+        else if (!std::strcmp(argv[i], "--quick"))
+            quick = true;
         else {
             std::fprintf(stderr, "usage: particle_bench [--repeat R] [--quick]\n");
             return 2;
@@ -115,8 +117,8 @@ int main(int argc, char** argv) {
                     median(rates) * 1e-6);
     }
     std::printf("\n%10s %12s %14s %12s\n", "N", "M coll/s", "ns/collision", "bytes/part");
-    for (std::size_t N : {std::size_t{1000}, std::size_t{10000}, std::size_t{100000},
-                          std::size_t{1000000}}) {
+    for (std::size_t N :
+         {std::size_t{1000}, std::size_t{10000}, std::size_t{100000}, std::size_t{1000000}}) {
         if (quick && N > 100000) break;
         const double L = std::sqrt(N / physics::number_density(2, 0.245));
         std::vector<double> rates;

@@ -42,7 +42,8 @@ TEST(Scene, UnknownKeyIsAnErrorWithFileLineAndKey) {
     (void)granflow::read_system(s, true);
     s.get_double("run.tau_end");
     const auto msg = message_of([&] { s.finish(); });
-    EXPECT_EQ(msg, "a.toml:9: run.tua_end = 3: unknown key (misspelt, or not used by this kind of run)");
+    EXPECT_EQ(msg,
+              "a.toml:9: run.tua_end = 3: unknown key (misspelt, or not used by this kind of run)");
 }
 
 TEST(Scene, WrongTypeAndMissingKeysNameTheKey) {
@@ -60,8 +61,8 @@ TEST(Scene, SyntaxErrorIsOneLine) {
 }
 
 TEST(Scene, SetOverridesAndCreatesKeys) {
-    const auto s = Scene::from_string(kScene, "a.toml",
-                                      {"system.N=400", "run.kind=particles", "observables.fields_grid=8"});
+    const auto s = Scene::from_string(
+        kScene, "a.toml", {"system.N=400", "run.kind=particles", "observables.fields_grid=8"});
     EXPECT_EQ(s.get_int("system.N"), 400);
     EXPECT_EQ(s.get_string("run.kind"), "particles"); // bare word taken as a string
     EXPECT_EQ(s.get_int("observables.fields_grid"), 8);
@@ -76,10 +77,12 @@ TEST(Scene, SystemValidationNamesTheKeyAndValue) {
         const auto s = Scene::from_string(text, "d.toml");
         return message_of([&] { granflow::read_system(s, true); });
     };
-    EXPECT_EQ(bad("alpha = 0.9", "alpha = 1.5"), "d.toml:5: system.alpha = 1.5: restitution must lie in (0, 1]");
+    EXPECT_EQ(bad("alpha = 0.9", "alpha = 1.5"),
+              "d.toml:5: system.alpha = 1.5: restitution must lie in (0, 1]");
     EXPECT_EQ(bad("N = 100", "N = 1"), "d.toml:3: system.N = 1: need at least 2 particles");
     EXPECT_EQ(bad("L = 20", "L = -3"), "d.toml:4: system.L = -3: box side must be positive");
-    EXPECT_EQ(bad("dimension = 2", "dimension = 4"), "d.toml:2: system.dimension = 4: must be 2 or 3");
+    EXPECT_EQ(bad("dimension = 2", "dimension = 4"),
+              "d.toml:2: system.dimension = 4: must be 2 or 3");
     EXPECT_NE(bad("L = 20", "phi = 0.3\nL = 20"), ""); // both L and phi
     const auto ok = granflow::read_system(Scene::from_string(kScene), true);
     EXPECT_NEAR(ok.phi, 100 * 0.785398163397448 / 400, 1e-12);

@@ -30,7 +30,8 @@ fs::path scratch(const std::string& name) {
 
 Result run(const std::string& args, const fs::path& dir) {
     const auto err = dir / "stderr.txt";
-    const std::string cmd = std::string(GRANFLOW_EXE) + " " + args + " --quiet 2> " + err.string() + " > /dev/null";
+    const std::string cmd =
+        std::string(GRANFLOW_EXE) + " " + args + " --quiet 2> " + err.string() + " > /dev/null";
     const int status = std::system(cmd.c_str());
     std::ifstream in(err);
     std::stringstream ss;
@@ -88,7 +89,8 @@ TEST(Cli, TinySceneWritesSummaryAndH5md) {
     auto f = granflow::h5::File::open((dir / "out" / "particles.h5").string());
     auto root = f.root();
     EXPECT_TRUE(root.exists("h5md"));
-    EXPECT_NE(root.group("parameters").read_string("scene").find("epsilon = 0.2"), std::string::npos);
+    EXPECT_NE(root.group("parameters").read_string("scene").find("epsilon = 0.2"),
+              std::string::npos);
     for (const auto& e : fs::directory_iterator(dir / "out"))
         EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
 }
@@ -101,7 +103,8 @@ TEST(Cli, MisspeltKeyFailsWithOneLineNamingFileLineAndKey) {
     const auto r = run("run " + scene.string() + " --out " + (dir / "out").string(), dir);
     EXPECT_EQ(r.code, 2);
     EXPECT_EQ(lines(r.err), 1u) << r.err;
-    EXPECT_NE(r.err.find(scene.string() + ":13: particles.equilibraton = 2.0"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(scene.string() + ":13: particles.equilibraton = 2.0"), std::string::npos)
+        << r.err;
     EXPECT_FALSE(fs::exists(dir / "out" / "particles.h5"));
 }
 
@@ -114,14 +117,14 @@ TEST(Cli, BadValuesExitTwoAndLeaveEarlierOutputsIntact) {
     struct Case {
         std::string set, needle;
     };
-    for (const Case& c : {Case{"system.epsilon=1.5", "system.epsilon = 1.5"},
-                          Case{"system.N=1", "system.N = 1"},
-                          Case{"run.tau_end=-1", "run.tau_end = -1"},
-                          Case{"system.phi=0.95", "system.phi = 0.95"},
-                          Case{"particles.tc=-0.1", "particles.tc = -0.1"},
-                          Case{"system.dimension=4", "system.dimension = 4"},
-                          Case{"run.kind=fluid", "run.kind = \"fluid\""}}) {
-        const auto r = run("run " + scene.string() + " --out " + out.string() + " --set " + c.set, dir);
+    for (const Case& c :
+         {Case{"system.epsilon=1.5", "system.epsilon = 1.5"}, Case{"system.N=1", "system.N = 1"},
+          Case{"run.tau_end=-1", "run.tau_end = -1"}, Case{"system.phi=0.95", "system.phi = 0.95"},
+          Case{"particles.tc=-0.1", "particles.tc = -0.1"},
+          Case{"system.dimension=4", "system.dimension = 4"},
+          Case{"run.kind=fluid", "run.kind = \"fluid\""}}) {
+        const auto r =
+            run("run " + scene.string() + " --out " + out.string() + " --set " + c.set, dir);
         EXPECT_EQ(r.code, 2) << c.set << ": " << r.err;
         EXPECT_EQ(lines(r.err), 1u) << r.err;
         EXPECT_NE(r.err.find(c.needle), std::string::npos) << r.err;
@@ -151,7 +154,11 @@ TEST(Cli, SameSeedSameOutputDifferentSeedDifferent) {
     const auto scene = write_scene(dir, kTiny);
     ASSERT_EQ(run("run " + scene.string() + " --out " + (dir / "a").string(), dir).code, 0);
     ASSERT_EQ(run("run " + scene.string() + " --out " + (dir / "b").string(), dir).code, 0);
-    ASSERT_EQ(run("run " + scene.string() + " --out " + (dir / "c").string() + " --set system.seed=4", dir).code, 0);
+    ASSERT_EQ(
+        run("run " + scene.string() + " --out " + (dir / "c").string() + " --set system.seed=4",
+            dir)
+            .code,
+        0);
     const auto a = summary(dir / "a"), b = summary(dir / "b"), c = summary(dir / "c");
     EXPECT_EQ(a["t"], b["t"]);
     EXPECT_EQ(a["energy_ratio"], b["energy_ratio"]);

@@ -126,10 +126,10 @@ TEST(CoolingValidation, TcModelKeepsStronglyInelasticDenseGasAdvancing) {
 
 TEST(CoolingValidation, TenThousandCollisionsPerParticleAtEpsilon01) {
     // tau = 10^4 at epsilon = 0.1 in a box where the HCS is stable (phi = 0.005, L = 400, a
-    // third of the shear threshold length 2 pi sqrt(2 eta/(n zeta)) = 1280): E/E0 = e^{-940}, far below the smallest double.
-    // The run must reach tau_end, keep ln E exact (on Haff's line), keep t finite, and the
-    // work per collision (crossings and stale events) must not grow as the gas cools.
-    // (In a box where clusters form the late state is a cold streaming flow whose crossings
+    // third of the shear threshold length 2 pi sqrt(2 eta/(n zeta)) = 1280): E/E0 = e^{-940}, far
+    // below the smallest double. The run must reach tau_end, keep ln E exact (on Haff's line), keep
+    // t finite, and the work per collision (crossings and stale events) must not grow as the gas
+    // cools. (In a box where clusters form the late state is a cold streaming flow whose crossings
     // per collision do grow: that is the physics of that state, not the cooling.)
     const double L = 400.0;
     const auto N = static_cast<std::size_t>(std::lround(physics::number_density(2, 0.005) * L * L));

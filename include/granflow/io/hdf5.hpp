@@ -20,13 +20,13 @@ class Group;
 
 // A dataset whose first dimension grows by one frame per append (chunked, unlimited).
 class Series {
-public:
+  public:
     Series() = default;
     void append(const double* frame);
     void append(const std::int64_t* frame);
     std::uint64_t frames() const { return frames_; }
 
-private:
+  private:
     friend class Group;
     std::shared_ptr<void> dataset_;
     Dims frame_dims_;
@@ -36,7 +36,7 @@ private:
 };
 
 class Group {
-public:
+  public:
     // Opens the subgroup, creating it (and its parents) when missing and the file is writable.
     Group group(const std::string& path) const;
     bool exists(const std::string& path) const;
@@ -65,7 +65,7 @@ public:
 
     const std::string& path() const { return path_; }
 
-private:
+  private:
     friend class File;
     std::shared_ptr<void> id_;
     std::string file_;
@@ -73,7 +73,7 @@ private:
 };
 
 class File {
-public:
+  public:
     static File create(const std::string& filename); // truncates
     static File open(const std::string& filename);   // read-only
     Group root() const;
@@ -81,7 +81,7 @@ public:
     void close();
     const std::string& name() const { return name_; }
 
-private:
+  private:
     std::shared_ptr<void> id_;
     std::string name_;
 };

@@ -19,7 +19,9 @@ inline double volume_fraction(int d, double number_density) {
     return number_density * particle_volume(d);
 }
 
-inline double number_density(int d, double phi) { return phi / particle_volume(d); }
+inline double number_density(int d, double phi) {
+    return phi / particle_volume(d);
+}
 
 // chi(phi): pair correlation at contact. 2D Henderson, 3D Carnahan-Starling (section 2).
 inline double contact_value(int d, double phi) {
@@ -40,25 +42,29 @@ inline double reduced_pressure(int d, double phi, double alpha) {
 }
 
 // v_0 = sqrt(2T/m).
-inline double thermal_speed(double T) { return std::sqrt(2.0 * T); }
+inline double thermal_speed(double T) {
+    return std::sqrt(2.0 * T);
+}
 
 // Enskog collision frequency per particle omega (section 2):
 // 2D sqrt(2 pi) n sigma chi v_0, 3D 2 sqrt(2 pi) n sigma^2 chi v_0.
 inline double collision_frequency(int d, double n, double T) {
     const double phi = volume_fraction(d, n);
-    const double geometric = d == 2 ? std::sqrt(2.0 * std::numbers::pi)
-                                    : 2.0 * std::sqrt(2.0 * std::numbers::pi);
+    const double geometric =
+        d == 2 ? std::sqrt(2.0 * std::numbers::pi) : 2.0 * std::sqrt(2.0 * std::numbers::pi);
     return geometric * n * contact_value(d, phi) * thermal_speed(T);
 }
 
 // gamma_0 = (1 - alpha^2)/(2d): fractional energy loss per collision per particle (section 2).
-inline double gamma0(int d, double alpha) { return (1.0 - alpha * alpha) / (2.0 * d); }
+inline double gamma0(int d, double alpha) {
+    return (1.0 - alpha * alpha) / (2.0 * d);
+}
 
 // a_2(alpha): first Sonine coefficient of the HCS (van Noije & Ernst 1998), section 2.
 inline double sonine_a2(int d, double alpha) {
     const double num = 16.0 * (1.0 - alpha) * (1.0 - 2.0 * alpha * alpha);
-    const double den = 9.0 + 24.0 * d - alpha * (41.0 - 8.0 * d) +
-                       30.0 * (1.0 - alpha) * alpha * alpha;
+    const double den =
+        9.0 + 24.0 * d - alpha * (41.0 - 8.0 * d) + 30.0 * (1.0 - alpha) * alpha * alpha;
     return num / den;
 }
 
