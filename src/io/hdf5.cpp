@@ -323,24 +323,26 @@ bool Group::has_attribute(const std::string& name) const {
     return H5Aexists(id_of(id_), name.c_str()) > 0;
 }
 
-double Group::attribute_double(const std::string& name) const {
-    hid_t a = check(H5Aopen(id_of(id_), name.c_str(), H5P_DEFAULT), file_,
-                    "missing attribute " + join(path_, name));
-    double v = 0;
-    herr_t st = H5Aread(a, H5T_NATIVE_DOUBLE, &v);
+namespace {
+template <class T>
+T read_scalar_attribute(hid_t loc, const std::string& file, const std::string& path,
+                        const std::string& name, hid_t type) {
+    hid_t a = check(H5Aopen(loc, name.c_str(), H5P_DEFAULT), file,
+                    "missing attribute " + join(path, name));
+    T v{};
+    herr_t st = H5Aread(a, type, &v);
     H5Aclose(a);
-    check_status(st, file_, "cannot read attribute " + name);
+    check_status(st, file, "cannot read attribute " + name);
     return v;
+}
+} // namespace
+
+double Group::attribute_double(const std::string& name) const {
+    return read_scalar_attribute<double>(id_of(id_), file_, path_, name, H5T_NATIVE_DOUBLE);
 }
 
 std::int64_t Group::attribute_integer(const std::string& name) const {
-    hid_t a = check(H5Aopen(id_of(id_), name.c_str(), H5P_DEFAULT), file_,
-                    "missing attribute " + join(path_, name));
-    std::int64_t v = 0;
-    herr_t st = H5Aread(a, H5T_NATIVE_INT64, &v);
-    H5Aclose(a);
-    check_status(st, file_, "cannot read attribute " + name);
-    return v;
+    return read_scalar_attribute<std::int64_t>(id_of(id_), file_, path_, name, H5T_NATIVE_INT64);
 }
 
 std::string Group::attribute_string(const std::string& name) const {
