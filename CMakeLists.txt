@@ -28,6 +28,7 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(toml11 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(GTest REQUIRED)
 find_package(benchmark QUIET)
 
@@ -37,11 +38,15 @@ add_library(granflow_core STATIC
   src/system_config.cpp
   src/output.cpp
   src/progress.cpp
+  src/linear_theory.cpp
+  src/dispersion_command.cpp
   src/io/hdf5.cpp)
 target_include_directories(granflow_core PUBLIC include)
 target_include_directories(granflow_core SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(granflow_core PUBLIC granflow_warnings granflow_optimise
-                      PRIVATE toml11::toml11 ${HDF5_C_LIBRARIES})
+                      PRIVATE toml11::toml11 ${HDF5_C_LIBRARIES} Eigen3::Eigen
+                              nlohmann_json::nlohmann_json)
+target_compile_definitions(granflow_core PRIVATE GRANFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # Event-driven particle engine.
 add_library(granflow_particle STATIC

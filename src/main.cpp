@@ -1,6 +1,7 @@
 // granflow: the command-line driver. It reads a scene, hands it to the module its run.kind
 // names, and reports errors on one line (exit 2 for bad input, 1 for a failed run).
 
+#include "granflow/dispersion_command.hpp"
 #include "granflow/scene.hpp"
 #include "granflow/version.hpp"
 
@@ -56,6 +57,21 @@ int main(int argc, char** argv) {
         ->allow_extra_args(false);
     run->add_flag("--quiet", quiet, "no progress line, no summary on stdout");
 
+    auto* dispersion = app.add_subcommand(
+        "dispersion", "linear theory around the HCS: z_mu(q), thresholds, box onset times");
+    granflow::DispersionOptions disp;
+    double box_side = 0.0;
+    bool no_plot = false;
+    dispersion->add_option("--dim", disp.dimension, "dimension (2 or 3)")->required();
+    dispersion->add_option("--phi", disp.phi, "volume fraction")->required();
+    dispersion->add_option("--alpha", disp.alpha, "restitution coefficient")->required();
+    dispersion->add_option("--L", box_side, "box side: also q_m, onset and transition times");
+    dispersion->add_option("--transport", disp.transport, "elastic_enskog (default) or dilute");
+    dispersion->add_option("--out", disp.out_dir, "directory for dispersion.csv/.png");
+    dispersion->add_flag("--json", disp.json, "print one JSON object instead of the table");
+    dispersion->add_flag("--no-plot", no_plot, "skip the PNG");
+    dispersion->add_flag("--quiet", disp.quiet, "print nothing but errors");
+
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -63,6 +79,11 @@ int main(int argc, char** argv) {
     }
     try {
         if (*run) return run_scene(scene_path, out_dir, overrides, quiet);
+        if (*dispersion) {
+            if (dispersion->count("--L")) disp.L = box_side;
+            disp.plot = !no_plot;
+            return granflow::run_dispersion(disp);
+        }
     } catch (const granflow::InputError& e) {
         std::fprintf(stderr, "granflow: error: %s\n", e.what());
         return 2;

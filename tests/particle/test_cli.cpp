@@ -225,3 +225,25 @@ alpha = 0.1
     EXPECT_EQ(ok.code, 0) << ok.err;
     EXPECT_GT(summary(dir / "out")["tc_collisions"].get<long>(), 0);
 }
+
+TEST(Cli, DispersionPrintsJsonWithThresholdsAndBoxTimes) {
+    const auto dir = scratch("dispersion");
+    const std::string cmd =
+        std::string(GRANFLOW_EXE) +
+        " dispersion --dim 2 --phi 0.25 --alpha 0.9 --L 500 --json --no-plot --out " +
+        (dir / "d").string() + " > " + (dir / "out.json").string();
+    ASSERT_EQ(std::system(cmd.c_str()), 0);
+    std::ifstream in(dir / "out.json");
+    const auto j = nlohmann::json::parse(in);
+    for (const char* key : {"gamma0", "nu_hat", "l0", "q_perp_star", "q_H_star", "q_m", "tau_perp",
+                            "tau_H", "tau_tr"})
+        EXPECT_TRUE(j.contains(key)) << key;
+    EXPECT_NEAR(j["gamma0"].get<double>(), 0.0475, 1e-12);
+    EXPECT_TRUE(fs::exists(dir / "d" / "dispersion.csv"));
+    const auto bad = run("dispersion --dim 2 --phi 0.25 --alpha 1.0", dir);
+    EXPECT_EQ(bad.code, 2);
+    EXPECT_NE(bad.err.find("--alpha"), std::string::npos) << bad.err;
+    const auto bad_model = run("dispersion --dim 2 --phi 0.25 --alpha 0.9 --transport nope", dir);
+    EXPECT_EQ(bad_model.code, 2);
+    EXPECT_NE(bad_model.err.find("nope"), std::string::npos) << bad_model.err;
+}

@@ -1,0 +1,70 @@
+#pragma once
+// Linear theory around the homogeneous cooling state (physics.md section 5), built from the same
+// GasModel the nonlinear solver uses. Fields are scaled by the HCS, delta rho = dn/n,
+// w = u/v0(t), theta = dT/T(t), and time is the collision clock tau, so a Fourier mode of
+// wavenumber k evolves as exp(M(k) tau) with constant M:
+//
+//   d(delta rho)/dtau = -i k l0 w_par
+//   d(w_perp)/dtau    = (zeta*/2 - nu_hat k^2) w_perp
+//   d(w_par)/dtau     = -(i k l0/2)(C_n delta rho + p* theta) + (zeta*/2 - nu_l k^2) w_par
+//   d(theta)/dtau     = -(2/d) p* i k l0 w_par - (zeta* g_n + b k^2) delta rho
+//                       - (zeta*/2 + c k^2) theta
+//
+// with zeta* = zeta/omega, l0 = v0/omega, nu_hat = eta/(n omega), nu_l = [eta(2 - 2/d) + eta_b]/(n
+// omega), c = 2 kappa/(d n omega), b = 2 mu/(d T omega), all at the HCS (T = 1 without loss: every
+// ratio is independent of T). Wavenumbers are reported as q = k sigma/sqrt(gamma0).
+
+#include "granflow/physics/gas_model.hpp"
+
+#include <complex>
+#include <optional>
+#include <vector>
+
+namespace granflow {
+
+struct ModeRates {
+    double q;     // k / sqrt(gamma0)
+    double shear; // z_perp
+    double heat;  // z_H (real)
+    std::complex<double> sound_plus, sound_minus;
+};
+
+class LinearTheory {
+  public:
+    LinearTheory(const physics::GasModel& model, double phi);
+
+    double gamma0() const { return gamma0_; }
+    double zeta_star() const { return zeta_star_; }
+    double nu_hat() const { return nu_hat_; }     // nu t0 / sigma^2
+    double mean_free_path() const { return l0_; } // l0 = v0 t0
+    double mean_free_time() const { return t0_; } // t0 = 1/omega at T = 1
+
+    // The 3x3 longitudinal block for (delta rho, w_par, theta) and the shear rate, per tau.
+    std::vector<std::complex<double>> longitudinal_eigenvalues(double k) const;
+    double shear_rate(double k) const;
+    ModeRates rates_at_q(double q) const;
+
+    // Thresholds (as q): roots of z_perp and z_H found numerically, and the closed forms
+    // k_perp^2 = n zeta/(2 eta), k_H^2 = (d n zeta/4)(2 g_n p* - C_n)/(C_n kappa - (n p*/T) mu).
+    double q_perp_star() const;
+    std::optional<double> q_heat_star() const;
+    double q_perp_star_closed_form() const;
+    std::optional<double> q_heat_star_closed_form() const;
+
+    // For a periodic box of side L: q_m = (2 pi/L)/sqrt(gamma0), onset tau = 1/z(k_m) where
+    // the mode is unstable, and tau_tr = L^2/(64 nu t0).
+    struct Box {
+        double q_m;
+        std::optional<double> tau_perp, tau_heat;
+        double tau_transition;
+    };
+    Box box(double L) const;
+
+  private:
+    physics::GasModel model_;
+    double phi_, n_;
+    double gamma0_, zeta_star_, nu_hat_, nu_long_, conduction_, mu_term_, l0_, t0_;
+    double p_star_, c_n_, g_n_;
+};
+
+} // namespace granflow

@@ -1,0 +1,142 @@
+#include "granflow/linear_theory.hpp"
+
+// GCC 12 reports its own AVX-512 headers' _mm512_undefined_pd() as maybe-uninitialized at
+// every inlined use inside Eigen; the values are never read.
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+namespace granflow {
+
+LinearTheory::LinearTheory(const physics::GasModel& model, double phi)
+    : model_(model), phi_(phi), n_(physics::number_density(model.d, phi)) {
+    if (!(model.alpha > 0 && model.alpha < 1))
+        throw std::invalid_argument("the HCS linear theory needs 0 < alpha < 1 (alpha = " +
+                                    std::to_string(model.alpha) + ")");
+    const double T = 1.0;
+    const double omega = model.collision_frequency(n_, T);
+    const auto tc = model.transport(n_, T);
+    gamma0_ = physics::gamma0(model.d, model.alpha);
+    zeta_star_ = model.cooling_rate(n_, T) / omega;
+    t0_ = 1.0 / omega;
+    l0_ = physics::thermal_speed(T) / omega;
+    nu_hat_ = tc.eta / (n_ * omega);
+    nu_long_ = (tc.eta * (2.0 - 2.0 / model.d) + tc.eta_bulk) / (n_ * omega);
+    conduction_ = 2.0 * tc.kappa / (model.d * n_ * omega);
+    mu_term_ = 2.0 * tc.mu / (model.d * T * omega);
+    p_star_ = model.reduced_pressure(phi);
+    c_n_ = model.compressibility(phi);
+    g_n_ = model.g_n(phi);
+}
+
+double LinearTheory::shear_rate(double k) const {
+    return 0.5 * zeta_star_ - nu_hat_ * k * k;
+}
+
+std::vector<std::complex<double>> LinearTheory::longitudinal_eigenvalues(double k) const {
+    using C = std::complex<double>;
+    const C I(0.0, 1.0);
+    const double k2 = k * k, kl = k * l0_;
+    Eigen::Matrix3cd M;
+    M << 0.0, -I * kl, 0.0,                                                              //
+        -0.5 * I * kl * c_n_, 0.5 * zeta_star_ - nu_long_ * k2, -0.5 * I * kl * p_star_, //
+        -(zeta_star_ * g_n_ + mu_term_ * k2), -(2.0 / model_.d) * p_star_ * I * kl,
+        -(0.5 * zeta_star_ + conduction_ * k2);
+    Eigen::ComplexEigenSolver<Eigen::Matrix3cd> solver(M, false);
+    std::vector<C> z(3);
+    for (int i = 0; i < 3; ++i) z[static_cast<std::size_t>(i)] = solver.eigenvalues()[i];
+    return z;
+}
+
+ModeRates LinearTheory::rates_at_q(double q) const {
+    const double k = q * std::sqrt(gamma0_);
+    auto z = longitudinal_eigenvalues(k);
+    // The heat mode is real: the largest real eigenvalue when all three are real, otherwise
+    // the one real eigenvalue beside the complex (sound) pair.
+    const double scale = std::max({std::abs(z[0]), std::abs(z[1]), std::abs(z[2]), 1e-300});
+    auto is_real = [scale](const std::complex<double>& x) {
+        return std::abs(x.imag()) < 1e-9 * scale;
+    };
+    const int real_count = static_cast<int>(std::count_if(z.begin(), z.end(), is_real));
+    std::sort(z.begin(), z.end(), [](auto a, auto b) { return a.real() > b.real(); });
+    ModeRates r{q, shear_rate(k), 0.0, {}, {}};
+    if (real_count == 3) {
+        r.heat = z[0].real();
+        r.sound_plus = z[1];
+        r.sound_minus = z[2];
+    } else {
+        const auto heat = std::find_if(z.begin(), z.end(), is_real);
+        r.heat = heat->real();
+        std::vector<std::complex<double>> pair;
+        for (auto it = z.begin(); it != z.end(); ++it)
+            if (it != heat) pair.push_back(*it);
+        r.sound_plus = pair[0].imag() >= 0 ? pair[0] : pair[1];
+        r.sound_minus = pair[0].imag() >= 0 ? pair[1] : pair[0];
+    }
+    return r;
+}
+
+namespace {
+// Bisection for a sign change of f on [a, b], to relative 1e-13.
+template <class F>
+double bisect(F f, double a, double b) {
+    double fa = f(a);
+    for (int i = 0; i < 200 && (b - a) > 1e-13 * b; ++i) {
+        const double m = 0.5 * (a + b);
+        const double fm = f(m);
+        if ((fm > 0) == (fa > 0)) {
+            a = m;
+            fa = fm;
+        } else {
+            b = m;
+        }
+    }
+    return 0.5 * (a + b);
+}
+} // namespace
+
+double LinearTheory::q_perp_star() const {
+    auto f = [this](double q) { return rates_at_q(q).shear; };
+    double hi = 1.0;
+    while (f(hi) > 0) hi *= 2.0;
+    return bisect(f, 0.0, hi);
+}
+
+std::optional<double> LinearTheory::q_heat_star() const {
+    auto f = [this](double q) { return rates_at_q(q).heat; };
+    double hi = 1e-3;
+    if (f(hi) <= 0) return std::nullopt;
+    while (f(hi) > 0 && hi < 1e6) hi *= 2.0;
+    if (f(hi) > 0) return std::nullopt;
+    return bisect(f, hi / 2.0, hi);
+}
+
+double LinearTheory::q_perp_star_closed_form() const {
+    const auto tc = model_.transport(n_, 1.0);
+    const double k2 = n_ * model_.cooling_rate(n_, 1.0) / (2.0 * tc.eta);
+    return std::sqrt(k2 / gamma0_);
+}
+
+std::optional<double> LinearTheory::q_heat_star_closed_form() const {
+    const auto tc = model_.transport(n_, 1.0);
+    const double zeta = model_.cooling_rate(n_, 1.0);
+    const double num = model_.d * n_ * zeta / 4.0 * (2.0 * g_n_ * p_star_ - c_n_);
+    const double den = c_n_ * tc.kappa - n_ * p_star_ * tc.mu;
+    if (!(num > 0 && den > 0)) return std::nullopt;
+    return std::sqrt(num / den / gamma0_);
+}
+
+LinearTheory::Box LinearTheory::box(double L) const {
+    const double km = 2.0 * std::numbers::pi / L;
+    const ModeRates r = rates_at_q(km / std::sqrt(gamma0_));
+    Box b{r.q, std::nullopt, std::nullopt, L * L / (64.0 * nu_hat_)};
+    if (r.shear > 0) b.tau_perp = 1.0 / r.shear;
+    if (r.heat > 0) b.tau_heat = 1.0 / r.heat;
+    return b;
+}
+
+} // namespace granflow

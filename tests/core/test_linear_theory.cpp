@@ -1,0 +1,71 @@
+// The HCS linear theory: limits, the shear mode in closed form, and the closed-form thresholds
+// of physics.md section 5 against the numerical roots of the eigenvalues.
+
+#include "granflow/linear_theory.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+using namespace granflow;
+using namespace granflow::physics;
+
+TEST(LinearTheory, LongWavelengthLimitIsPlusGammaZeroAndMinusGammaZero) {
+    for (int d : {2, 3}) {
+        const LinearTheory lt(GasModel{d, 0.8, TransportModel::elastic_enskog}, 0.2);
+        auto z = lt.longitudinal_eigenvalues(0.0);
+        std::vector<double> re;
+        for (auto x : z) re.push_back(x.real());
+        std::sort(re.begin(), re.end());
+        const double g = lt.gamma0();
+        EXPECT_NEAR(re[0], -g, 1e-12);
+        EXPECT_NEAR(re[1], 0.0, 1e-12);
+        EXPECT_NEAR(re[2], g, 1e-12);
+        EXPECT_NEAR(lt.rates_at_q(0.0).shear, g, 1e-15);
+        EXPECT_NEAR(lt.rates_at_q(0.0).heat, g, 1e-12);
+    }
+}
+
+TEST(LinearTheory, ShearModeIsGammaZeroTimesOneMinusNuHatQSquared) {
+    const LinearTheory lt(GasModel{2, 0.9, TransportModel::elastic_enskog}, 0.25);
+    for (double q : {0.1, 0.7, 1.3})
+        EXPECT_NEAR(lt.rates_at_q(q).shear, lt.gamma0() * (1 - lt.nu_hat() * q * q), 1e-14);
+    EXPECT_NEAR(lt.q_perp_star(), 1 / std::sqrt(lt.nu_hat()), 1e-10);
+}
+
+TEST(LinearTheory, ClosedFormThresholdsAgreeWithEigenvalueRoots) {
+    for (int d : {2, 3})
+        for (double phi : {0.05, 0.25, 0.4})
+            for (double alpha : {0.5, 0.9, 0.99})
+                for (auto model : {TransportModel::elastic_enskog, TransportModel::dilute}) {
+                    const LinearTheory lt(GasModel{d, alpha, model}, phi);
+                    EXPECT_NEAR(lt.q_perp_star() / lt.q_perp_star_closed_form(), 1.0, 1e-10);
+                    const auto qh = lt.q_heat_star(), qh_closed = lt.q_heat_star_closed_form();
+                    ASSERT_TRUE(qh && qh_closed) << d << " " << phi << " " << alpha;
+                    EXPECT_NEAR(*qh / *qh_closed, 1.0, 1e-9) << d << " " << phi << " " << alpha;
+                    EXPECT_LT(*qh, lt.q_perp_star()); // q_H* < q_perp* (physics.md section 5)
+                }
+}
+
+TEST(LinearTheory, SoundModesAreStable) {
+    const LinearTheory lt(GasModel{2, 0.9, TransportModel::elastic_enskog}, 0.25);
+    for (double q = 0.05; q < 3.0; q += 0.05) {
+        const auto r = lt.rates_at_q(q);
+        EXPECT_LT(r.sound_plus.real(), 0.0) << q;
+        EXPECT_LT(r.sound_minus.real(), 0.0) << q;
+    }
+}
+
+TEST(LinearTheory, BoxOnsetAndTransitionTimes) {
+    const LinearTheory lt(GasModel{2, 0.9, TransportModel::elastic_enskog}, 0.25);
+    const auto b = lt.box(500.0);
+    EXPECT_NEAR(b.q_m, 2 * 3.141592653589793 / 500 / std::sqrt(lt.gamma0()), 1e-14);
+    ASSERT_TRUE(b.tau_perp && b.tau_heat);
+    EXPECT_NEAR(*b.tau_perp, 1.0 / lt.rates_at_q(b.q_m).shear, 1e-12);
+    EXPECT_NEAR(b.tau_transition, 500.0 * 500.0 / (64 * lt.nu_hat()), 1e-9);
+    // A box below the shear threshold length has no unstable mode.
+    const auto small = lt.box(2 * 3.141592653589793 /
+                              (0.9 * lt.q_heat_star().value() * std::sqrt(lt.gamma0())) / 3);
+    EXPECT_FALSE(small.tau_perp.has_value() && small.tau_heat.has_value());
+}
