@@ -1,0 +1,62 @@
+#pragma once
+// A periodic box of side L on an n^d grid with its wavenumbers, spectral derivatives and
+// products free of quadratic aliasing (3/2 padding, physics.md section 8).
+//
+// Spectral coefficients follow FFTW's unnormalised convention: f_hat = sum_x f(x) e^{-ikx}.
+
+#include "granflow/spectral/fft.hpp"
+
+#include <memory>
+#include <vector>
+
+namespace granflow::spectral {
+
+class PeriodicGrid {
+  public:
+    // n divisible by 4 (so that the 3/2-padded grid is even).
+    PeriodicGrid(int dimension, int n, double L, int threads = 1, bool measure = false);
+
+    int dimension() const { return d_; }
+    int points_per_side() const { return n_; }
+    double side() const { return L_; }
+    double spacing() const { return L_ / n_; }
+    std::size_t real_size() const { return fft_.real_size(); }
+    std::size_t spectral_size() const { return fft_.spectral_size(); }
+    const RealFft& fft() const { return fft_; }
+
+    // Wavenumber component along axis (0 = x) of spectral index s, and |k|^2.
+    double k(int axis, std::size_t s) const { return k_[static_cast<std::size_t>(axis)][s]; }
+    double k_squared(std::size_t s) const { return k2_[s]; }
+    double k_max() const; // largest resolved |k_axis| = pi n / L
+    // Nyquist modes (k_axis = -pi n/L on any axis) carry no odd derivative.
+    bool nyquist(std::size_t s) const { return nyquist_[s] != 0; }
+
+    RealField real_field(double value = 0.0) const { return RealField(real_size(), value); }
+    SpectralField spectral_field() const { return SpectralField(spectral_size()); }
+
+    // out = i k_axis f (Nyquist zeroed, so that the derivative of a real field stays real).
+    void derivative(const SpectralField& f, int axis, SpectralField& out) const;
+    // The product a b, truncated to this grid without aliasing: a and b are interpolated onto
+    // a (3n/2)^d grid, multiplied there, transformed and truncated.
+    void dealiased_product(const SpectralField& a, const SpectralField& b,
+                           SpectralField& out) const;
+    // Spectral (n grid) -> physical values on the padded grid, and back (truncating).
+    void to_padded(const SpectralField& f, RealField& out) const;
+    void from_padded(const RealField& f, SpectralField& out) const;
+    const RealFft& padded_fft() const { return *padded_; }
+
+  private:
+    int d_, n_;
+    double L_;
+    RealFft fft_;
+    std::unique_ptr<RealFft> padded_;
+    int m_; // padded points per side
+    std::vector<std::vector<double>> k_;
+    std::vector<double> k2_;
+    std::vector<char> nyquist_;
+    std::vector<std::size_t> padded_index_; // n-grid spectral index -> padded spectral index
+    mutable SpectralField pad_a_, pad_b_;
+    mutable RealField real_a_, real_b_;
+};
+
+} // namespace granflow::spectral

@@ -1,0 +1,97 @@
+#include "granflow/spectral/grid.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+namespace granflow::spectral {
+
+namespace {
+std::vector<int> cube(int d, int n) {
+    return std::vector<int>(static_cast<std::size_t>(d), n);
+}
+// Signed wavenumber index of position j along a full (not halved) axis of length n.
+int signed_index(int j, int n) {
+    return j <= n / 2 ? j : j - n;
+}
+} // namespace
+
+PeriodicGrid::PeriodicGrid(int dimension, int n, double L, int threads, bool measure)
+    : d_(dimension), n_(n), L_(L), fft_(cube(dimension, n), threads, measure), m_(3 * n / 2) {
+    if (n % 4)
+        throw std::invalid_argument("grid points per side must be divisible by 4, got " +
+                                    std::to_string(n));
+    if (!(L > 0)) throw std::invalid_argument("box side must be positive");
+    padded_ = std::make_unique<RealFft>(cube(dimension, m_), threads, measure);
+    const std::size_t ns = fft_.spectral_size();
+    k_.assign(static_cast<std::size_t>(d_), std::vector<double>(ns));
+    k2_.assign(ns, 0.0);
+    nyquist_.assign(ns, 0);
+    padded_index_.assign(ns, 0);
+    const int hx = n_ / 2 + 1, hm = m_ / 2 + 1;
+    const double dk = 2.0 * std::numbers::pi / L_;
+    const int ny = d_ >= 2 ? n_ : 1, nz = d_ == 3 ? n_ : 1;
+    for (int z = 0; z < nz; ++z)
+        for (int y = 0; y < ny; ++y)
+            for (int x = 0; x < hx; ++x) {
+                const std::size_t s = (static_cast<std::size_t>(z) * ny + y) * hx + x;
+                const int iy = signed_index(y, n_), iz = d_ == 3 ? signed_index(z, n_) : 0;
+                const int idx[3] = {x, iy, iz};
+                double k2 = 0.0;
+                bool nyq = false;
+                for (int a = 0; a < d_; ++a) {
+                    // The Nyquist index n/2 is kept at +n/2 for |k|^2 but has no odd derivative.
+                    const double ka = dk * idx[a];
+                    k_[static_cast<std::size_t>(a)][s] = ka;
+                    k2 += ka * ka;
+                    nyq = nyq || std::abs(idx[a]) == n_ / 2;
+                }
+                k2_[s] = k2;
+                nyquist_[s] = nyq;
+                // Position of the same mode on the padded grid.
+                const int py = iy < 0 ? iy + m_ : iy, pz = iz < 0 ? iz + m_ : iz;
+                padded_index_[s] =
+                    (static_cast<std::size_t>(pz) * (d_ >= 2 ? m_ : 1) + py) * hm + x;
+            }
+    pad_a_.resize(padded_->spectral_size());
+    pad_b_.resize(padded_->spectral_size());
+}
+
+double PeriodicGrid::k_max() const {
+    return std::numbers::pi * n_ / L_;
+}
+
+void PeriodicGrid::derivative(const SpectralField& f, int axis, SpectralField& out) const {
+    out.resize(f.size());
+    const auto& ka = k_[static_cast<std::size_t>(axis)];
+    for (std::size_t s = 0; s < f.size(); ++s)
+        out[s] = nyquist_[s] ? std::complex<double>(0.0) : std::complex<double>(0.0, ka[s]) * f[s];
+}
+
+void PeriodicGrid::to_padded(const SpectralField& f, RealField& out) const {
+    // Same function on the finer grid: coefficients scale with the number of points.
+    const double scale = std::pow(static_cast<double>(m_) / n_, d_);
+    std::fill(pad_a_.begin(), pad_a_.end(), std::complex<double>(0.0));
+    for (std::size_t s = 0; s < f.size(); ++s)
+        if (!nyquist_[s]) pad_a_[padded_index_[s]] = scale * f[s];
+    padded_->backward(pad_a_, out);
+}
+
+void PeriodicGrid::from_padded(const RealField& f, SpectralField& out) const {
+    padded_->forward(f, pad_b_);
+    const double scale = std::pow(static_cast<double>(n_) / m_, d_);
+    out.resize(fft_.spectral_size());
+    for (std::size_t s = 0; s < out.size(); ++s)
+        out[s] = nyquist_[s] ? std::complex<double>(0.0) : scale * pad_b_[padded_index_[s]];
+}
+
+void PeriodicGrid::dealiased_product(const SpectralField& a, const SpectralField& b,
+                                     SpectralField& out) const {
+    to_padded(a, real_a_);
+    to_padded(b, real_b_);
+    for (std::size_t i = 0; i < real_a_.size(); ++i) real_a_[i] *= real_b_[i];
+    from_padded(real_a_, out);
+}
+
+} // namespace granflow::spectral
