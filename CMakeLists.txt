@@ -32,6 +32,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 find_library(FFTW3_THREADS_LIBRARY NAMES fftw3_threads REQUIRED)
+find_package(SUNDIALS REQUIRED CONFIG)
 find_package(GTest REQUIRED)
 find_package(benchmark QUIET)
 
@@ -44,6 +45,7 @@ add_library(granflow_core STATIC
   src/linear_theory.cpp
   src/spectral/fft.cpp
   src/spectral/grid.cpp
+  src/continuum/time_integrator.cpp
   src/dispersion_command.cpp
   src/io/hdf5.cpp)
 target_include_directories(granflow_core PUBLIC include)
@@ -51,6 +53,7 @@ target_include_directories(granflow_core SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(granflow_core PUBLIC granflow_warnings granflow_optimise
                       PRIVATE toml11::toml11 ${HDF5_C_LIBRARIES} Eigen3::Eigen
                               ${FFTW3_THREADS_LIBRARY} PkgConfig::FFTW3
+                              SUNDIALS::arkode SUNDIALS::nvecserial
                               nlohmann_json::nlohmann_json)
 target_compile_definitions(granflow_core PRIVATE GRANFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

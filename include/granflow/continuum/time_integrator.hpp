@@ -1,0 +1,64 @@
+#pragma once
+// Time integration of y' = f_E(t, y) + L y through SUNDIALS ARKODE (ARKStep): adaptive explicit
+// Runge-Kutta (L absent) or additive ImEx Runge-Kutta with the linear part L implicit. L is
+// diagonal in Fourier space, so the stage systems (I - gamma L) x = b are solved directly by a
+// callback (a matrix-embedded linear solver: no Krylov iterations, no Jacobian).
+// src/continuum/time_integrator.cpp is the only file that includes SUNDIALS headers.
+
+#include <cstddef>
+#include <functional>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+namespace granflow::continuum {
+
+struct IntegratorConfig {
+    // erk2 (Heun-Euler), erk3 (Bogacki-Shampine), erk4 (Zonneveld), erk5 (Dormand-Prince);
+    // imex3, imex4, imex5 (Kennedy-Carpenter ARK3(2)4L[2]SA, ARK4(3)6L[2]SA, ARK5(4)8L[2]SA).
+    std::string method = "erk5";
+    double rtol = 1e-6;
+    double atol = 1e-9;
+    double fixed_step = 0.0;    // > 0: fixed steps of this size (no error control)
+    long max_steps = 1'000'000; // per advance_to call
+    double min_step = 0.0;      // steps below this are a failure ("collapsing step size")
+};
+
+// Names and nominal orders of the methods, for scenes and tests.
+int nominal_order(const std::string& method);
+bool is_imex(const std::string& method);
+
+struct IntegrationError : std::runtime_error {
+    IntegrationError(const std::string& what, double at) : std::runtime_error(what), time(at) {}
+    double time;
+};
+
+class TimeIntegrator {
+  public:
+    using Rhs = std::function<void(double t, const double* y, double* ydot)>;
+    using LinearSolve = std::function<void(double gamma, const double* b, double* x)>;
+
+    // n unknowns. For ImEx methods `implicit_part` computes L y and `solve` (I - gamma L) x = b.
+    // A right-hand side may throw; the integrator then stops with that error.
+    TimeIntegrator(std::size_t n, const IntegratorConfig& config, Rhs explicit_part,
+                   Rhs implicit_part = {}, LinearSolve solve = {});
+    ~TimeIntegrator();
+    TimeIntegrator(const TimeIntegrator&) = delete;
+    TimeIntegrator& operator=(const TimeIntegrator&) = delete;
+
+    void reset(double t0, const double* y0);
+    // Integrates to exactly t_out and writes y(t_out). Throws IntegrationError on failure.
+    void advance_to(double t_out, double* y);
+
+    long steps() const;
+    long rhs_evaluations() const; // explicit plus implicit evaluations
+    double last_step() const;
+    double current_time() const;
+
+    struct Impl;
+
+  private:
+    std::unique_ptr<Impl> impl_;
+};
+
+} // namespace granflow::continuum

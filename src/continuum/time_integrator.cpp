@@ -1,0 +1,206 @@
+#include "granflow/continuum/time_integrator.hpp"
+
+#include <arkode/arkode_arkstep.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sundials/sundials_linearsolver.h>
+
+#include <cmath>
+#include <exception>
+#include <map>
+
+namespace granflow::continuum {
+
+namespace {
+
+struct Method {
+    int order;
+    bool imex;
+    ARKODE_ERKTableID erk;
+    ARKODE_DIRKTableID dirk;
+};
+
+const std::map<std::string, Method>& methods() {
+    static const std::map<std::string, Method> m = {
+        {"erk2", {2, false, ARKODE_HEUN_EULER_2_1_2, ARKODE_DIRK_NONE}},
+        {"erk3", {3, false, ARKODE_BOGACKI_SHAMPINE_4_2_3, ARKODE_DIRK_NONE}},
+        {"erk4", {4, false, ARKODE_ZONNEVELD_5_3_4, ARKODE_DIRK_NONE}},
+        {"erk5", {5, false, ARKODE_DORMAND_PRINCE_7_4_5, ARKODE_DIRK_NONE}},
+        {"imex3", {3, true, ARKODE_ARK324L2SA_ERK_4_2_3, ARKODE_ARK324L2SA_DIRK_4_2_3}},
+        {"imex4", {4, true, ARKODE_ARK436L2SA_ERK_6_3_4, ARKODE_ARK436L2SA_DIRK_6_3_4}},
+        {"imex5", {5, true, ARKODE_ARK548L2SA_ERK_8_4_5, ARKODE_ARK548L2SA_DIRK_8_4_5}},
+    };
+    return m;
+}
+
+const Method& method(const std::string& name) {
+    const auto it = methods().find(name);
+    if (it == methods().end())
+        throw std::invalid_argument("unknown integrator '" + name +
+                                    "' (known: erk2, erk3, erk4, erk5, imex3, imex4, imex5)");
+    return it->second;
+}
+
+} // namespace
+
+int nominal_order(const std::string& name) {
+    return method(name).order;
+}
+bool is_imex(const std::string& name) {
+    return method(name).imex;
+}
+
+struct TimeIntegrator::Impl {
+    std::size_t n;
+    IntegratorConfig config;
+    Rhs fe, fi;
+    LinearSolve solve;
+    SUNContext ctx = nullptr;
+    N_Vector y = nullptr;
+    void* ark = nullptr;
+    SUNLinearSolver ls = nullptr;
+    std::exception_ptr error; // thrown inside a callback, rethrown after ARKStep returns
+
+    static int explicit_rhs(realtype t, N_Vector y, N_Vector ydot, void* data) {
+        auto* self = static_cast<Impl*>(data);
+        try {
+            self->fe(t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
+            return 0;
+        } catch (...) {
+            self->error = std::current_exception();
+            return -1; // unrecoverable
+        }
+    }
+    static int implicit_rhs(realtype t, N_Vector y, N_Vector ydot, void* data) {
+        auto* self = static_cast<Impl*>(data);
+        try {
+            self->fi(t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
+            return 0;
+        } catch (...) {
+            self->error = std::current_exception();
+            return -1;
+        }
+    }
+
+    // Matrix-embedded linear solver: (I - gamma L) x = b with gamma from ARKStep.
+    static SUNLinearSolver_Type ls_type(SUNLinearSolver) { return SUNLINEARSOLVER_MATRIX_EMBEDDED; }
+    static int ls_setup(SUNLinearSolver, SUNMatrix) { return 0; }
+    static int ls_solve(SUNLinearSolver S, SUNMatrix, N_Vector x, N_Vector b, realtype) {
+        auto* self = static_cast<Impl*>(S->content);
+        realtype gamma = 0;
+        if (ARKStepGetCurrentGamma(self->ark, &gamma) != ARK_SUCCESS) return -1;
+        self->solve(gamma, N_VGetArrayPointer(b), N_VGetArrayPointer(x));
+        return 0;
+    }
+    static int ls_free(SUNLinearSolver S) {
+        if (S) {
+            S->content = nullptr;
+            SUNLinSolFreeEmpty(S);
+        }
+        return 0;
+    }
+};
+
+TimeIntegrator::TimeIntegrator(std::size_t n, const IntegratorConfig& config, Rhs explicit_part,
+                               Rhs implicit_part, LinearSolve solve)
+    : impl_(std::make_unique<Impl>()) {
+    auto& s = *impl_;
+    const Method& m = method(config.method);
+    if (m.imex && (!implicit_part || !solve))
+        throw std::invalid_argument("integrator " + config.method + " needs an implicit part");
+    if (!(config.rtol > 0 && config.atol > 0) && config.fixed_step <= 0)
+        throw std::invalid_argument("tolerances must be positive");
+    s.n = n;
+    s.config = config;
+    s.fe = std::move(explicit_part);
+    s.fi = std::move(implicit_part);
+    s.solve = std::move(solve);
+    if (SUNContext_Create(nullptr, &s.ctx) != 0)
+        throw std::runtime_error("SUNContext_Create failed");
+    s.y = N_VNew_Serial(static_cast<sunindextype>(n), s.ctx);
+    N_VConst(0.0, s.y);
+    s.ark =
+        ARKStepCreate(Impl::explicit_rhs, m.imex ? Impl::implicit_rhs : nullptr, 0.0, s.y, s.ctx);
+    if (!s.ark) throw std::runtime_error("ARKStepCreate failed");
+    ARKStepSetUserData(s.ark, &s);
+    if (m.imex) {
+        ARKStepSetTableNum(s.ark, m.dirk, m.erk);
+        s.ls = SUNLinSolNewEmpty(s.ctx);
+        s.ls->content = &s;
+        s.ls->ops->gettype = Impl::ls_type;
+        s.ls->ops->setup = Impl::ls_setup;
+        s.ls->ops->solve = Impl::ls_solve;
+        s.ls->ops->free = Impl::ls_free;
+        if (ARKStepSetLinearSolver(s.ark, s.ls, nullptr) != ARKLS_SUCCESS)
+            throw std::runtime_error("ARKStepSetLinearSolver failed");
+        ARKStepSetLinear(s.ark, 0); // L is linear and constant: one Newton iteration is exact
+    } else {
+        ARKStepSetTableNum(s.ark, ARKODE_DIRK_NONE, m.erk);
+    }
+    ARKStepSStolerances(s.ark, config.rtol, config.atol);
+    if (config.fixed_step > 0) ARKStepSetFixedStep(s.ark, config.fixed_step);
+    ARKStepSetMaxNumSteps(s.ark, config.max_steps);
+    if (config.min_step > 0) ARKStepSetMinStep(s.ark, config.min_step);
+}
+
+TimeIntegrator::~TimeIntegrator() {
+    auto& s = *impl_;
+    if (s.ark) ARKStepFree(&s.ark);
+    if (s.ls) SUNLinSolFree(s.ls);
+    if (s.y) N_VDestroy(s.y);
+    if (s.ctx) SUNContext_Free(&s.ctx);
+}
+
+void TimeIntegrator::reset(double t0, const double* y0) {
+    auto& s = *impl_;
+    double* y = N_VGetArrayPointer(s.y);
+    for (std::size_t i = 0; i < s.n; ++i) y[i] = y0[i];
+    const Method& m = method(s.config.method);
+    ARKStepReInit(s.ark, Impl::explicit_rhs, m.imex ? Impl::implicit_rhs : nullptr, t0, s.y);
+}
+
+void TimeIntegrator::advance_to(double t_out, double* y_out) {
+    auto& s = *impl_;
+    realtype t = 0;
+    ARKStepSetStopTime(s.ark, t_out);
+    const int flag = ARKStepEvolve(s.ark, t_out, s.y, &t, ARK_NORMAL);
+    if (s.error) {
+        auto e = s.error;
+        s.error = nullptr;
+        std::rethrow_exception(e);
+    }
+    if (flag < 0) {
+        std::string why = ARKStepGetReturnFlagName(flag);
+        if (flag == ARK_TOO_MUCH_WORK) why += " (more than max_steps steps)";
+        if (flag == ARK_ERR_FAILURE || flag == ARK_CONV_FAILURE) why += " (step size collapsed)";
+        throw IntegrationError("time integration failed: " + why, t);
+    }
+    const double* y = N_VGetArrayPointer(s.y);
+    for (std::size_t i = 0; i < s.n; ++i) y_out[i] = y[i];
+}
+
+long TimeIntegrator::steps() const {
+    long n = 0;
+    ARKStepGetNumSteps(impl_->ark, &n);
+    return n;
+}
+
+long TimeIntegrator::rhs_evaluations() const {
+    long fe = 0, fi = 0;
+    ARKStepGetNumRhsEvals(impl_->ark, &fe, &fi);
+    return fe + fi;
+}
+
+double TimeIntegrator::last_step() const {
+    realtype h = 0;
+    ARKStepGetLastStep(impl_->ark, &h);
+    return h;
+}
+
+double TimeIntegrator::current_time() const {
+    realtype t = 0;
+    ARKStepGetCurrentTime(impl_->ark, &t);
+    return t;
+}
+
+} // namespace granflow::continuum
