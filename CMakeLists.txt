@@ -46,6 +46,7 @@ add_library(granflow_core STATIC
   src/spectral/fft.cpp
   src/spectral/grid.cpp
   src/continuum/time_integrator.cpp
+  src/continuum/hydrodynamics.cpp
   src/dispersion_command.cpp
   src/io/hdf5.cpp)
 target_include_directories(granflow_core PUBLIC include)

@@ -37,19 +37,40 @@ double LinearTheory::shear_rate(double k) const {
     return 0.5 * zeta_star_ - nu_hat_ * k * k;
 }
 
-std::vector<std::complex<double>> LinearTheory::longitudinal_eigenvalues(double k) const {
+namespace {
+Eigen::Matrix3cd longitudinal_matrix(double k, double l0, double c_n, double p_star, double g_n,
+                                     double zeta_star, double nu_long, double conduction,
+                                     double mu_term, int d) {
     using C = std::complex<double>;
     const C I(0.0, 1.0);
-    const double k2 = k * k, kl = k * l0_;
+    const double k2 = k * k, kl = k * l0;
     Eigen::Matrix3cd M;
-    M << 0.0, -I * kl, 0.0,                                                              //
-        -0.5 * I * kl * c_n_, 0.5 * zeta_star_ - nu_long_ * k2, -0.5 * I * kl * p_star_, //
-        -(zeta_star_ * g_n_ + mu_term_ * k2), -(2.0 / model_.d) * p_star_ * I * kl,
-        -(0.5 * zeta_star_ + conduction_ * k2);
-    Eigen::ComplexEigenSolver<Eigen::Matrix3cd> solver(M, false);
-    std::vector<C> z(3);
-    for (int i = 0; i < 3; ++i) z[static_cast<std::size_t>(i)] = solver.eigenvalues()[i];
+    M << 0.0, -I * kl, 0.0,                                                          //
+        -0.5 * I * kl * c_n, 0.5 * zeta_star - nu_long * k2, -0.5 * I * kl * p_star, //
+        -(zeta_star * g_n + mu_term * k2), -(2.0 / d) * p_star * I * kl,
+        -(0.5 * zeta_star + conduction * k2);
+    return M;
+}
+} // namespace
+
+std::vector<std::complex<double>> LinearTheory::longitudinal_eigenvalues(double k) const {
+    std::vector<std::complex<double>> z;
+    for (const auto& m : longitudinal_modes(k)) z.push_back(m.rate);
     return z;
+}
+
+std::vector<LinearTheory::Mode> LinearTheory::longitudinal_modes(double k) const {
+    const auto M = longitudinal_matrix(k, l0_, c_n_, p_star_, g_n_, zeta_star_, nu_long_,
+                                       conduction_, mu_term_, model_.d);
+    Eigen::ComplexEigenSolver<Eigen::Matrix3cd> solver(M, true);
+    std::vector<Mode> modes(3);
+    for (int i = 0; i < 3; ++i) {
+        modes[static_cast<std::size_t>(i)].rate = solver.eigenvalues()[i];
+        for (int r = 0; r < 3; ++r)
+            modes[static_cast<std::size_t>(i)].vector[static_cast<std::size_t>(r)] =
+                solver.eigenvectors()(r, i);
+    }
+    return modes;
 }
 
 ModeRates LinearTheory::rates_at_q(double q) const {

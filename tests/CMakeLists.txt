@@ -26,7 +26,8 @@ gtest_discover_tests(granflow_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOU
 # Physics validation (minutes): the engine against independent numbers.
 add_executable(granflow_validation
   particle/validate_elastic.cpp
-  particle/validate_cooling.cpp)
+  particle/validate_cooling.cpp
+  continuum/validate_linear_modes.cpp)
 target_link_libraries(granflow_validation PRIVATE granflow_particle GTest::gtest_main)
 gtest_discover_tests(granflow_validation PROPERTIES LABELS validation TIMEOUT 1200
                      DISCOVERY_TIMEOUT 60)

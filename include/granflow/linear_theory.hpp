@@ -16,6 +16,7 @@
 
 #include "granflow/physics/gas_model.hpp"
 
+#include <array>
 #include <complex>
 #include <optional>
 #include <vector>
@@ -42,6 +43,12 @@ class LinearTheory {
     // The 3x3 longitudinal block for (delta rho, w_par, theta) and the shear rate, per tau.
     std::vector<std::complex<double>> longitudinal_eigenvalues(double k) const;
     double shear_rate(double k) const;
+    // Eigenvalues with their eigenvectors (delta rho, w_par, theta), for initial conditions.
+    struct Mode {
+        std::complex<double> rate;
+        std::array<std::complex<double>, 3> vector;
+    };
+    std::vector<Mode> longitudinal_modes(double k) const;
     ModeRates rates_at_q(double q) const;
 
     // Thresholds (as q): roots of z_perp and z_H found numerically, and the closed forms

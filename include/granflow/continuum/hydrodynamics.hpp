@@ -1,0 +1,95 @@
+#pragma once
+// Nonlinear granular hydrodynamics (physics.md section 4) in HCS-scaled variables (section 6),
+// pseudo-spectrally on a periodic grid.
+//
+// Unknowns: a = ln(n/n0), u~ = u/v_H, b = ln(T/T_H), kept as Fourier coefficients, as functions
+// of the HCS clock tau_H; lengths in units of l0 = v0/omega(n0, T0). Evolving ln n and ln T keeps
+// density and temperature positive by construction. With zeta* = zeta/omega (= 2 gamma0) and
+// rho = e^a, theta = e^b:
+//
+//   da/dtau  = -u.grad a - div u
+//   du/dtau  = -u.grad u + (zeta*/2) u - (1/2) [div F + F.grad a],        F = Pi/rho
+//   db/dtau  = -u.grad b + zeta* [1 - rho (chi/chi0) sqrt(theta)] - (2/d) p* div u
+//              + (2/d) (eta~ S:S/2 + eta~_b (div u)^2)/(rho theta) + (2/d) [div G + G.grad(a + b)]
+//   Pi = rho theta p* I - eta~ S - eta~_b I div u,  S = grad u + grad u^T - (2/d) I div u,
+//   G = (kappa~ theta grad b + mu~ rho grad a)/(rho theta),
+//   eta~ = eta(n,1) sqrt(theta) omega0/n0,  kappa~ = kappa(n,1) sqrt(theta)/(l0^2 n0 omega0),
+//   mu~ = mu(n,1) theta^{3/2}/(l0^2 omega0)   (omega0 = omega(n0, 1)).
+// Nonlinear terms are evaluated on the 3/2-padded grid (no quadratic aliasing) and the
+// tendency is multiplied by the filter exp(-36 (k/k_max)^p). The collision clock,
+// dtau/dtau_H = <rho (chi/chi0) sqrt(theta)>, is integrated alongside (the last unknown).
+// The ImEx split puts the constant-coefficient diffusion (eta~0/2) lap u and (2/d) kappa~0 lap b
+// in the implicit part; the rest (including its variable-coefficient remainder) is explicit.
+
+#include "granflow/physics/gas_model.hpp"
+#include "granflow/spectral/grid.hpp"
+
+#include <complex>
+#include <memory>
+#include <vector>
+
+namespace granflow::continuum {
+
+struct HydroOptions {
+    physics::GasModel model;
+    double phi0 = 0.25;         // mean volume fraction
+    double L = 100.0;           // box side in sigma
+    int grid = 64;              // points per side
+    double filter_order = 36.0; // p in exp(-36 (k/k_max)^p); 0 switches the filter off
+    bool mu_term = true;
+    bool viscous_heating = true;
+    bool cooling = true;
+    bool energy_equation = true;
+    bool linearised = false; // integrate M(k) of the linear theory instead
+    int threads = 1;
+};
+
+class Hydrodynamics {
+  public:
+    explicit Hydrodynamics(const HydroOptions& options);
+
+    int dimension() const { return d_; }
+    const spectral::PeriodicGrid& grid() const { return *grid_; }
+    double length_unit() const { return l0_; } // l0 in sigma
+    double zeta_star() const { return zeta_star_; }
+    std::size_t size() const { return n_unknowns_; } // real unknowns (for the integrator)
+    std::size_t field_count() const { return static_cast<std::size_t>(d_ + 2); }
+
+    // Views of the state: field f (0 = a, 1..d = u, d+1 = b) as complex coefficients.
+    std::complex<double>* field(double* state, std::size_t f) const;
+    const std::complex<double>* field(const double* state, std::size_t f) const;
+    double& collision_clock(double* state) const { return state[n_unknowns_ - 1]; }
+
+    // Physical fields a, u, b on the n-grid from / to the state.
+    void to_real(const double* state, std::size_t f, spectral::RealField& out) const;
+    void from_real(const spectral::RealField& in, std::size_t f, double* state) const;
+
+    // Right-hand sides: the whole tendency, its explicit and implicit (linear) parts, and the
+    // direct solve of (I - gamma L) x = b.
+    void rhs(const double* y, double* ydot) const;
+    void explicit_rhs(const double* y, double* ydot) const;
+    void implicit_rhs(const double* y, double* ydot) const;
+    void solve_implicit(double gamma, const double* b, double* x) const;
+
+    long rhs_evaluations() const { return evaluations_; }
+
+  private:
+    void nonlinear_rhs(const double* y, double* ydot) const;
+    void linear_rhs(const double* y, double* ydot) const;
+    double implicit_rate(std::size_t f, std::size_t s) const;
+
+    HydroOptions o_;
+    int d_;
+    std::unique_ptr<spectral::PeriodicGrid> grid_;
+    std::size_t spec_, n_unknowns_;
+    double l0_, omega0_, n0_, chi0_, zeta_star_, eta_scale_, kappa_scale_, mu_scale_;
+    double eta0_tilde_, kappa0_tilde_;
+    std::vector<double> filter_;
+    mutable long evaluations_ = 0;
+    // Scratch: spectral work arrays and padded real fields.
+    mutable std::vector<spectral::SpectralField> spec_work_;
+    mutable std::vector<spectral::RealField> pad_;
+    mutable std::vector<spectral::RealField> out_;
+};
+
+} // namespace granflow::continuum

@@ -1,0 +1,138 @@
+// The NONLINEAR continuum solver, started from small single-mode perturbations of the HCS,
+// grows or decays at the eigenvalues of the linear theory M(k) (computed independently in
+// linear_theory.cpp from the same gas model) within 1%: shear, heat and sound modes at two
+// wavenumbers each. Also: the homogeneous state is a fixed point (Haff's law exactly).
+
+#include "granflow/continuum/hydrodynamics.hpp"
+#include "granflow/continuum/time_integrator.hpp"
+#include "granflow/linear_theory.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <complex>
+#include <numbers>
+
+using namespace granflow;
+using namespace granflow::continuum;
+using Complex = std::complex<double>;
+
+namespace {
+
+HydroOptions options(bool linearised = false) {
+    HydroOptions o;
+    o.model = physics::GasModel{2, 0.9, physics::TransportModel::elastic_enskog};
+    o.phi0 = 0.25;
+    o.L = 100.0;
+    o.grid = 32;
+    o.linearised = linearised;
+    return o;
+}
+
+// Real field f(x) = Re[A e^{i k x}] on the grid (x in units of l0).
+spectral::RealField wave(const Hydrodynamics& h, int m, Complex A) {
+    const auto& g = h.grid();
+    const int n = g.points_per_side();
+    spectral::RealField r = g.real_field();
+    const double k = 2 * std::numbers::pi * m / g.side();
+    for (int y = 0; y < n; ++y)
+        for (int x = 0; x < n; ++x)
+            r[static_cast<std::size_t>(y) * n + x] =
+                std::real(A * std::exp(Complex(0, k * x * g.spacing())));
+    return r;
+}
+
+struct Evolution {
+    std::vector<Complex> start, end;
+};
+
+// Integrates from `state` for tau_H = T; returns the mode-m coefficients of every field.
+Evolution evolve(const Hydrodynamics& h, std::vector<double> state, int m, double T,
+                 const std::string& method = "erk5") {
+    IntegratorConfig c;
+    c.method = method;
+    c.rtol = 1e-11;
+    c.atol = 1e-16;
+    const bool imex = is_imex(method);
+    TimeIntegrator integ(
+        h.size(), c,
+        [&](double, const double* y, double* f) { imex ? h.explicit_rhs(y, f) : h.rhs(y, f); },
+        imex
+            ? TimeIntegrator::Rhs([&](double, const double* y, double* f) { h.implicit_rhs(y, f); })
+            : TimeIntegrator::Rhs{},
+        imex ? TimeIntegrator::LinearSolve(
+                   [&](double g, const double* b, double* x) { h.solve_implicit(g, b, x); })
+             : TimeIntegrator::LinearSolve{});
+    Evolution e;
+    for (std::size_t f = 0; f < h.field_count(); ++f)
+        e.start.push_back(h.field(state.data(), f)[m]);
+    integ.reset(0.0, state.data());
+    integ.advance_to(T, state.data());
+    for (std::size_t f = 0; f < h.field_count(); ++f) e.end.push_back(h.field(state.data(), f)[m]);
+    return e;
+}
+
+} // namespace
+
+TEST(ContinuumValidation, HomogeneousCoolingStateIsAFixedPoint) {
+    const Hydrodynamics h(options());
+    std::vector<double> y(h.size(), 0.0), f(h.size());
+    h.rhs(y.data(), f.data());
+    double worst = 0;
+    for (std::size_t i = 0; i + 1 < f.size(); ++i) worst = std::max(worst, std::abs(f[i]));
+    EXPECT_LT(worst, 1e-12);
+    EXPECT_NEAR(f.back(), 1.0, 1e-14); // the collision clock runs at the HCS rate
+}
+
+TEST(ContinuumValidation, ShearModesGrowAtTheLinearRates) {
+    const Hydrodynamics h(options());
+    const LinearTheory lt(options().model, 0.25);
+    for (int m : {1, 3}) {
+        std::vector<double> y(h.size(), 0.0);
+        h.from_real(wave(h, m, Complex(1e-6, 0)), 2, y.data()); // u_y(x): transverse to k
+        const double T = 10.0;
+        const auto e = evolve(h, y, m, T);
+        const double measured = std::log(std::abs(e.end[2] / e.start[2])) / T;
+        const double k = 2 * std::numbers::pi * m / 100.0;
+        const double theory = lt.shear_rate(k);
+        std::printf("shear m=%d q=%.3f: measured %.6f theory %.6f\n", m, k / std::sqrt(lt.gamma0()),
+                    measured, theory);
+        EXPECT_NEAR(measured / theory, 1.0, 0.01);
+    }
+}
+
+TEST(ContinuumValidation, HeatAndSoundModesFollowTheEigenvaluesOfM) {
+    const Hydrodynamics h(options());
+    const LinearTheory lt(options().model, 0.25);
+    for (int m : {1, 2}) {
+        const double k = 2 * std::numbers::pi * m / 100.0;
+        for (const auto& mode : lt.longitudinal_modes(k)) {
+            std::vector<double> y(h.size(), 0.0);
+            const Complex A = 1e-6;
+            h.from_real(wave(h, m, A * mode.vector[0]), 0, y.data()); // a ~ delta rho
+            h.from_real(wave(h, m, A * mode.vector[1]), 1, y.data()); // u_x = w_par
+            h.from_real(wave(h, m, A * mode.vector[2]), 3, y.data()); // b ~ theta
+            const double T = 8.0;
+            const auto e = evolve(h, y, m, T);
+            // Every component of the mode evolves as exp(z tau); use the largest one.
+            std::size_t f = 0;
+            for (std::size_t i : {0u, 1u, 3u})
+                if (std::abs(e.start[i]) > std::abs(e.start[f])) f = i;
+            const Complex ratio = e.end[f] / e.start[f];
+            const Complex measured(std::log(std::abs(ratio)) / T, std::arg(ratio) / T);
+            std::printf("m=%d q=%.3f mode z = %+.6f%+.6fi: measured %+.6f%+.6fi\n", m,
+                        k / std::sqrt(lt.gamma0()), mode.rate.real(), mode.rate.imag(),
+                        measured.real(), measured.imag());
+            EXPECT_LT(std::abs(measured - mode.rate), 0.01 * std::abs(mode.rate));
+        }
+    }
+}
+
+TEST(ContinuumValidation, ImexIntegrationAgreesWithExplicit) {
+    const Hydrodynamics h(options());
+    std::vector<double> y(h.size(), 0.0);
+    h.from_real(wave(h, 2, Complex(1e-3, 0)), 2, y.data());
+    h.from_real(wave(h, 1, Complex(0, 1e-3)), 0, y.data());
+    const auto a = evolve(h, y, 2, 5.0, "erk5"), b = evolve(h, y, 2, 5.0, "imex4");
+    EXPECT_LT(std::abs(a.end[2] - b.end[2]), 1e-6 * std::abs(a.end[2]));
+}
