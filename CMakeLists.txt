@@ -47,6 +47,7 @@ add_library(granflow_core STATIC
   src/spectral/grid.cpp
   src/continuum/time_integrator.cpp
   src/continuum/hydrodynamics.cpp
+  src/continuum/continuum_run.cpp
   src/dispersion_command.cpp
   src/io/hdf5.cpp)
 target_include_directories(granflow_core PUBLIC include)

@@ -5,6 +5,8 @@
 #include "granflow/scene.hpp"
 #include "granflow/version.hpp"
 
+#include "granflow/continuum/continuum_run.hpp"
+
 #include "particle_run.hpp"
 
 #include <CLI/CLI.hpp>
@@ -36,7 +38,21 @@ int run_scene(const std::string& scene_path, const std::string& out_dir,
         if (!quiet) std::cout << summary;
         return 0;
     }
-    scene.fail("run.kind", "unknown kind of run (known: particles)");
+    if (kind == "continuum") {
+        const auto config = granflow::continuum::read_continuum_config(scene);
+        scene.finish();
+        if (!quiet)
+            std::fprintf(stderr,
+                         "granflow: continuum d=%d L=%.6g phi=%.4g alpha=%.6g grid=%d %s to "
+                         "tau=%.6g -> %s\n",
+                         config.system.dimension, config.system.L, config.system.phi,
+                         config.system.alpha, config.hydro.grid, config.integrator.method.c_str(),
+                         config.tau_end, out.string().c_str());
+        const std::string summary = granflow::continuum::run_continuum(scene, config, out, !quiet);
+        if (!quiet) std::cout << summary;
+        return 0;
+    }
+    scene.fail("run.kind", "unknown kind of run (known: particles, continuum)");
 }
 
 } // namespace

@@ -60,6 +60,14 @@ struct TimeIntegrator::Impl {
     void* ark = nullptr;
     SUNLinearSolver ls = nullptr;
     std::exception_ptr error; // thrown inside a callback, rethrown after ARKStep returns
+    std::size_t root_index = 0;
+    double root_value = 0.0;
+
+    static int root(realtype, N_Vector y, realtype* g, void* data) {
+        auto* self = static_cast<Impl*>(data);
+        g[0] = N_VGetArrayPointer(y)[self->root_index] - self->root_value;
+        return 0;
+    }
 
     static int explicit_rhs(realtype t, N_Vector y, N_Vector ydot, void* data) {
         auto* self = static_cast<Impl*>(data);
@@ -177,6 +185,31 @@ void TimeIntegrator::advance_to(double t_out, double* y_out) {
     }
     const double* y = N_VGetArrayPointer(s.y);
     for (std::size_t i = 0; i < s.n; ++i) y_out[i] = y[i];
+}
+
+double TimeIntegrator::advance_until(std::size_t index, double value, double t_max, double* y_out) {
+    auto& s = *impl_;
+    s.root_index = index;
+    s.root_value = value;
+    ARKStepRootInit(s.ark, 1, Impl::root);
+    realtype t = 0;
+    ARKStepSetStopTime(s.ark, t_max);
+    const int flag = ARKStepEvolve(s.ark, t_max, s.y, &t, ARK_NORMAL);
+    ARKStepRootInit(s.ark, 0, nullptr);
+    if (s.error) {
+        auto e = s.error;
+        s.error = nullptr;
+        std::rethrow_exception(e);
+    }
+    if (flag < 0) {
+        std::string why = ARKStepGetReturnFlagName(flag);
+        if (flag == ARK_TOO_MUCH_WORK) why += " (more than max_steps steps)";
+        if (flag == ARK_ERR_FAILURE || flag == ARK_CONV_FAILURE) why += " (step size collapsed)";
+        throw IntegrationError("time integration failed: " + why, t);
+    }
+    const double* y = N_VGetArrayPointer(s.y);
+    for (std::size_t i = 0; i < s.n; ++i) y_out[i] = y[i];
+    return t;
 }
 
 long TimeIntegrator::steps() const {

@@ -247,3 +247,54 @@ TEST(Cli, DispersionPrintsJsonWithThresholdsAndBoxTimes) {
     EXPECT_EQ(bad_model.code, 2);
     EXPECT_NE(bad_model.err.find("nope"), std::string::npos) << bad_model.err;
 }
+
+TEST(Cli, ContinuumSceneWritesFieldsXdmfAndSummary) {
+    const auto dir = scratch("continuum");
+    const std::string text = R"([run]
+kind = "continuum"
+tau_end = 4.0
+[system]
+dimension = 2
+L = 60.0
+phi = 0.2
+epsilon = 0.1
+[continuum]
+grid = 16
+integrator = "imex3"
+[continuum.initial]
+kind = "mode"
+field = "uy"
+wavevector = [1, 0]
+amplitude = 0.01
+[observables]
+series_dtau = 1.0
+fields_tau = [0.0, 4.0]
+)";
+    const auto scene = write_scene(dir, text);
+    const auto r = run("run " + scene.string() + " --out " + (dir / "out").string(), dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto s = summary(dir / "out");
+    for (const char* key :
+         {"tau", "steps", "rhs_evaluations", "wall_seconds", "mass_drift", "momentum_drift"})
+        EXPECT_TRUE(s.contains(key)) << key;
+    EXPECT_NEAR(s["tau"].get<double>(), 4.0, 1e-9);
+    EXPECT_TRUE(fs::exists(dir / "out" / "continuum.xdmf"));
+    auto f = granflow::h5::File::open((dir / "out" / "continuum.h5").string());
+    granflow::h5::Dims dims;
+    f.root().group("fields/n").read_doubles("value", &dims);
+    EXPECT_EQ(dims, (granflow::h5::Dims{2, 16, 16}));
+    // A misspelt continuum key is refused; a run whose fields go non-finite stops with exit 1
+    // and keeps what it wrote.
+    std::string bad = text;
+    bad.replace(bad.find("integrator"), 10, "integrater");
+    EXPECT_EQ(
+        run("run " + write_scene(dir, bad).string() + " --out " + (dir / "bad").string(), dir).code,
+        2);
+    std::string blowup = text;
+    blowup.replace(blowup.find("field = \"uy\""), 12, "field = \"n\"");
+    blowup.replace(blowup.find("amplitude = 0.01"), 16, "amplitude = 50.0");
+    const auto fail =
+        run("run " + write_scene(dir, blowup).string() + " --out " + (dir / "fail").string(), dir);
+    EXPECT_EQ(fail.code, 1);
+    EXPECT_NE(fail.err.find("continuum: stopped at tau ="), std::string::npos) << fail.err;
+}

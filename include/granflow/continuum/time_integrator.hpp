@@ -49,6 +49,10 @@ class TimeIntegrator {
     void reset(double t0, const double* y0);
     // Integrates to exactly t_out and writes y(t_out). Throws IntegrationError on failure.
     void advance_to(double t_out, double* y);
+    // Integrates until unknown `index` reaches `value` (a root of y[index] - value, located by
+    // ARKODE's root finder and interpolated to the root) or t_max, whichever is first; writes y
+    // there and returns the time reached.
+    double advance_until(std::size_t index, double value, double t_max, double* y);
 
     long steps() const;
     long rhs_evaluations() const; // explicit plus implicit evaluations

@@ -1,0 +1,465 @@
+#include "granflow/continuum/continuum_run.hpp"
+
+#include "granflow/io/hdf5.hpp"
+#include "granflow/output.hpp"
+#include "granflow/progress.hpp"
+#include "granflow/random.hpp"
+#include "granflow/version.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <numbers>
+#include <optional>
+#include <sstream>
+
+namespace granflow::continuum {
+
+ContinuumConfig read_continuum_config(const Scene& scene) {
+    ContinuumConfig c;
+    c.system = read_system(scene, false);
+    c.tau_end = scene.get_double("run.tau_end");
+    if (!(c.tau_end > 0)) scene.fail("run.tau_end", "must be positive");
+    auto& h = c.hydro;
+    h.model.d = c.system.dimension;
+    h.model.alpha = c.system.alpha;
+    if (!(c.system.alpha < 1))
+        scene.fail("system.alpha", "the continuum runs in HCS units: alpha must be below 1");
+    try {
+        h.model.model = physics::parse_transport_model(
+            scene.get_string("continuum.transport", "elastic_enskog"));
+    } catch (const std::invalid_argument& e) {
+        scene.fail("continuum.transport", e.what());
+    }
+    h.phi0 = c.system.phi;
+    h.L = c.system.L;
+    h.grid = static_cast<int>(scene.get_int("continuum.grid", 64));
+    if (h.grid < 8 || h.grid % 4 || h.grid > 8192)
+        scene.fail("continuum.grid", "must be a multiple of 4 in [8, 8192]");
+    h.filter_order = scene.get_double("continuum.filter_order", 36.0);
+    if (!(h.filter_order >= 0)) scene.fail("continuum.filter_order", "must be >= 0 (0: no filter)");
+    h.mu_term = scene.get_bool("continuum.mu_term", true);
+    h.viscous_heating = scene.get_bool("continuum.viscous_heating", true);
+    h.cooling = scene.get_bool("continuum.cooling", true);
+    h.energy_equation = scene.get_bool("continuum.energy_equation", true);
+    const std::string eqs = scene.get_string("continuum.equations", "nonlinear");
+    if (eqs != "nonlinear" && eqs != "linearised")
+        scene.fail("continuum.equations", "must be \"nonlinear\" or \"linearised\"");
+    h.linearised = eqs == "linearised";
+    h.threads = static_cast<int>(scene.get_int("continuum.threads", 1));
+    if (h.threads < 1) scene.fail("continuum.threads", "must be >= 1");
+    auto& in = c.integrator;
+    in.method = scene.get_string("continuum.integrator", "imex4");
+    try {
+        (void)nominal_order(in.method);
+    } catch (const std::invalid_argument& e) {
+        scene.fail("continuum.integrator", e.what());
+    }
+    in.rtol = scene.get_double("continuum.rtol", 1e-6);
+    in.atol = scene.get_double("continuum.atol", 1e-9);
+    if (!(in.rtol > 0)) scene.fail("continuum.rtol", "must be positive");
+    if (!(in.atol > 0)) scene.fail("continuum.atol", "must be positive");
+    in.fixed_step = scene.get_double("continuum.fixed_step", 0.0);
+    if (!(in.fixed_step >= 0)) scene.fail("continuum.fixed_step", "must be >= 0 (0: adaptive)");
+    in.min_step = 1e-12;
+    auto& ic = c.initial;
+    ic.kind = scene.get_string("continuum.initial.kind", "noise");
+    if (ic.kind != "noise" && ic.kind != "mode" && ic.kind != "hcs")
+        scene.fail("continuum.initial.kind", "must be \"noise\", \"mode\" or \"hcs\"");
+    ic.amplitude = scene.get_double("continuum.initial.amplitude", ic.kind == "mode" ? 1e-3 : 1.0);
+    if (!(ic.amplitude >= 0)) scene.fail("continuum.initial.amplitude", "must be >= 0");
+    ic.field = scene.get_string("continuum.initial.field", "uy");
+    if (ic.field != "n" && ic.field != "T" && ic.field != "ux" && ic.field != "uy" &&
+        ic.field != "uz")
+        scene.fail("continuum.initial.field", "must be one of n, T, ux, uy, uz");
+    if (ic.field == "uz" && c.system.dimension == 2)
+        scene.fail("continuum.initial.field", "uz needs dimension = 3");
+    const auto wv = scene.get_doubles("continuum.initial.wavevector", {1.0, 0.0});
+    ic.wavevector.assign(wv.begin(), wv.end());
+    if (wv.size() != static_cast<std::size_t>(c.system.dimension))
+        scene.fail("continuum.initial.wavevector", "needs one integer per dimension");
+    auto taus = scene.get_doubles("observables.fields_tau", {});
+    for (double t : taus)
+        if (!(t >= 0 && t <= c.tau_end))
+            scene.fail("observables.fields_tau", "every tau must lie in [0, run.tau_end]");
+    std::sort(taus.begin(), taus.end());
+    c.fields_tau = taus;
+    c.series_dtau = scene.get_double("observables.series_dtau", std::max(c.tau_end / 200.0, 1e-3));
+    if (!(c.series_dtau > 0)) scene.fail("observables.series_dtau", "must be positive");
+    return c;
+}
+
+namespace {
+
+class ContinuumRun {
+  public:
+    ContinuumRun(const Scene& scene, const ContinuumConfig& c, std::filesystem::path out,
+                 bool progress)
+        : scene_(scene), c_(c), out_(std::move(out)), progress_(progress), hydro_(c.hydro),
+          state_(hydro_.size(), 0.0) {}
+
+    std::string run();
+
+  private:
+    void initial_state();
+    void record_series(double tau_h);
+    void write_frame(h5::Group& root, double tau_h);
+    void write_xdmf() const;
+    void mean_fields(double& mass, std::vector<double>& momentum, double& thermal,
+                     double& flow) const;
+
+    const Scene& scene_;
+    const ContinuumConfig& c_;
+    std::filesystem::path out_;
+    bool progress_;
+    Hydrodynamics hydro_;
+    std::vector<double> state_;
+    double energy0_ = 1.0, mass0_ = 1.0;
+    std::vector<double> momentum0_;
+    // Series.
+    std::vector<double> s_tau_, s_tau_h_, s_t_, s_lnE_, s_thermal_, s_flow_, s_mass_, s_momentum_;
+    std::optional<h5::Series> f_tau_, f_tau_h_, f_time_, f_lnTH_, f_n_, f_theta_, f_vort_;
+    std::vector<h5::Series> f_u_;
+    std::size_t frames_ = 0;
+    std::vector<double> frame_tau_;
+};
+
+void ContinuumRun::initial_state() {
+    const auto& g = hydro_.grid();
+    const int d = hydro_.dimension();
+    const std::size_t np = g.real_size();
+    std::vector<spectral::RealField> f(hydro_.field_count(), g.real_field());
+    const auto& ic = c_.initial;
+    if (ic.kind == "noise") {
+        // Equilibrium statistics of cell averages over V_c = (L/N)^d (physics.md section 3):
+        // var(dn)/n^2 = S(0)/(n V_c), S(0) = 1/C_n (elastic), var(u~) = 1/(2 n V_c),
+        // var(dT)/T^2 = 2/(d n V_c). Density and temperature are drawn log-normal with those
+        // means and variances, so they stay positive however coarse the grid.
+        const double vc = std::pow(c_.system.L / g.points_per_side(), d);
+        const double n_vc = c_.system.n * vc;
+        physics::GasModel elastic = c_.hydro.model;
+        elastic.alpha = 1.0;
+        const double var_rho =
+            ic.amplitude * ic.amplitude / (elastic.compressibility(c_.system.phi) * n_vc);
+        const double var_u = ic.amplitude * ic.amplitude / (2.0 * n_vc);
+        const double var_T = ic.amplitude * ic.amplitude * 2.0 / (d * n_vc);
+        Random rng(c_.system.seed);
+        const double s_rho = std::sqrt(std::log1p(var_rho)), s_T = std::sqrt(std::log1p(var_T));
+        for (std::size_t p = 0; p < np; ++p) {
+            f[0][p] = -0.5 * s_rho * s_rho + s_rho * rng.normal();
+            for (int i = 0; i < d; ++i)
+                f[static_cast<std::size_t>(1 + i)][p] = std::sqrt(var_u) * rng.normal();
+            f[static_cast<std::size_t>(d + 1)][p] = -0.5 * s_T * s_T + s_T * rng.normal();
+        }
+        // Exact mass N and zero momentum.
+        double mass = 0.0;
+        std::vector<double> mom(static_cast<std::size_t>(d), 0.0);
+        for (std::size_t p = 0; p < np; ++p) {
+            const double rho = std::exp(f[0][p]);
+            mass += rho;
+            for (int i = 0; i < d; ++i)
+                mom[static_cast<std::size_t>(i)] += rho * f[static_cast<std::size_t>(1 + i)][p];
+        }
+        for (std::size_t p = 0; p < np; ++p) {
+            for (int i = 0; i < d; ++i)
+                f[static_cast<std::size_t>(1 + i)][p] -= mom[static_cast<std::size_t>(i)] / mass;
+            f[0][p] -= std::log(mass / static_cast<double>(np));
+        }
+    } else if (ic.kind == "mode") {
+        const int n = g.points_per_side();
+        const int nz = d == 3 ? n : 1;
+        const std::size_t target = ic.field == "n" ? 0
+                                   : ic.field == "T"
+                                       ? static_cast<std::size_t>(d + 1)
+                                       : static_cast<std::size_t>(1 + (ic.field[1] - 'x'));
+        for (int z = 0; z < nz; ++z)
+            for (int y = 0; y < n; ++y)
+                for (int x = 0; x < n; ++x) {
+                    const int idx[3] = {x, y, z};
+                    double phase = 0.0;
+                    for (int a = 0; a < d; ++a)
+                        phase += 2.0 * std::numbers::pi *
+                                 ic.wavevector[static_cast<std::size_t>(a)] * idx[a] / n;
+                    const double v = ic.amplitude * std::cos(phase);
+                    const std::size_t p = (static_cast<std::size_t>(z) * n + y) * n + x;
+                    f[target][p] = (target == 0 || target == static_cast<std::size_t>(d + 1))
+                                       ? std::log1p(v)
+                                       : v;
+                }
+    }
+    for (std::size_t k = 0; k < f.size(); ++k) hydro_.from_real(f[k], k, state_.data());
+    hydro_.collision_clock(state_.data()) = 0.0;
+}
+
+void ContinuumRun::mean_fields(double& mass, std::vector<double>& momentum, double& thermal,
+                               double& flow) const {
+    const int d = hydro_.dimension();
+    std::vector<spectral::RealField> f(hydro_.field_count());
+    for (std::size_t k = 0; k < f.size(); ++k) hydro_.to_real(state_.data(), k, f[k]);
+    const std::size_t np = f[0].size();
+    mass = thermal = flow = 0.0;
+    momentum.assign(static_cast<std::size_t>(d), 0.0);
+    for (std::size_t p = 0; p < np; ++p) {
+        const double rho = std::exp(f[0][p]),
+                     theta = std::exp(f[static_cast<std::size_t>(d + 1)][p]);
+        mass += rho / np;
+        thermal += 0.5 * d * rho * theta / np;
+        for (int i = 0; i < d; ++i) {
+            const double u = f[static_cast<std::size_t>(1 + i)][p];
+            momentum[static_cast<std::size_t>(i)] += rho * u / np;
+            flow += rho * u * u / np; // (1/2) rho u^2 v_H^2 = rho u~^2 T_H
+        }
+    }
+}
+
+void ContinuumRun::record_series(double tau_h) {
+    double mass, thermal, flow;
+    std::vector<double> mom;
+    mean_fields(mass, mom, thermal, flow);
+    const double zs = hydro_.zeta_star(), g0 = 0.5 * zs;
+    const double lnTH = -zs * tau_h;
+    const double omega0 = c_.hydro.model.collision_frequency(c_.system.n, 1.0);
+    s_tau_.push_back(hydro_.collision_clock(state_.data()));
+    s_tau_h_.push_back(tau_h);
+    s_t_.push_back(g0 > 0 ? std::expm1(g0 * tau_h) / (g0 * omega0) : tau_h / omega0);
+    s_lnE_.push_back(std::log((thermal + flow) / energy0_) + lnTH);
+    s_thermal_.push_back(thermal / (thermal + flow));
+    s_flow_.push_back(flow / (thermal + flow));
+    s_mass_.push_back(mass);
+    // Physical momentum per particle: rho u~ v_H, v_H = sqrt(2 T_H).
+    for (double m : mom) s_momentum_.push_back(m * std::sqrt(2.0) * std::exp(0.5 * lnTH));
+}
+
+void ContinuumRun::write_frame(h5::Group& root, double tau_h) {
+    const auto& g = hydro_.grid();
+    const int d = hydro_.dimension();
+    const auto n = static_cast<std::uint64_t>(g.points_per_side());
+    h5::Dims dims(static_cast<std::size_t>(d), n);
+    if (!f_n_) {
+        auto fl = root.group("fields");
+        fl.attribute("dimension", static_cast<std::int64_t>(d));
+        fl.attribute("grid", std::vector<std::int64_t>(static_cast<std::size_t>(d),
+                                                       static_cast<std::int64_t>(n)));
+        fl.attribute("L", c_.system.L);
+        fl.attribute("layout",
+                     std::string(d == 2 ? "value[frame][y][x]" : "value[frame][z][y][x]"));
+        f_tau_ = fl.series("tau", {});
+        f_tau_h_ = fl.series("tau_H", {});
+        f_time_ = fl.series("time", {});
+        f_lnTH_ = fl.series("ln_T_H", {});
+        f_n_ = fl.group("n").series("value", dims);
+        f_theta_ = fl.group("theta").series("value", dims);
+        f_vort_ = fl.group("vorticity").series("value", dims);
+        for (int i = 0; i < d; ++i)
+            f_u_.push_back(fl.group(std::string("u") + char('x' + i)).series("value", dims));
+        fl.group("n").attribute("description", std::string("number density n (sigma^-d)"));
+        fl.group("theta").attribute("description",
+                                    std::string("T/T_H: real T = theta exp(ln_T_H)"));
+        fl.group("ux").attribute("description", std::string("u/v_H, v_H = sqrt(2 T_H)"));
+        fl.group("vorticity")
+            .attribute("description",
+                       std::string("curl of u/v_H in units of 1/l0 (z component in 3D)"));
+    }
+    std::vector<spectral::RealField> f(hydro_.field_count());
+    for (std::size_t k = 0; k < f.size(); ++k) hydro_.to_real(state_.data(), k, f[k]);
+    spectral::RealField out(f[0].size());
+    for (std::size_t p = 0; p < out.size(); ++p) out[p] = c_.system.n * std::exp(f[0][p]);
+    f_n_->append(out.data());
+    for (std::size_t p = 0; p < out.size(); ++p)
+        out[p] = std::exp(f[static_cast<std::size_t>(d + 1)][p]);
+    f_theta_->append(out.data());
+    for (int i = 0; i < d; ++i)
+        f_u_[static_cast<std::size_t>(i)].append(f[static_cast<std::size_t>(1 + i)].data());
+    // Vorticity d_x u_y - d_y u_x, spectrally.
+    spectral::SpectralField ux(hydro_.field(state_.data(), 1),
+                               hydro_.field(state_.data(), 1) + g.spectral_size());
+    spectral::SpectralField uy(hydro_.field(state_.data(), 2),
+                               hydro_.field(state_.data(), 2) + g.spectral_size());
+    spectral::SpectralField a, b;
+    g.derivative(uy, 0, a);
+    g.derivative(ux, 1, b);
+    for (std::size_t s = 0; s < a.size(); ++s) a[s] -= b[s];
+    g.fft().backward(a, out);
+    f_vort_->append(out.data());
+    const double tau = hydro_.collision_clock(state_.data()), lnTH = -hydro_.zeta_star() * tau_h;
+    const double g0 = 0.5 * hydro_.zeta_star();
+    const double omega0 = c_.hydro.model.collision_frequency(c_.system.n, 1.0);
+    const double t = g0 > 0 ? std::expm1(g0 * tau_h) / (g0 * omega0) : tau_h / omega0;
+    f_tau_->append(&tau);
+    frame_tau_.push_back(tau);
+    f_tau_h_->append(&tau_h);
+    f_time_->append(&t);
+    f_lnTH_->append(&lnTH);
+    // Every frame carries the full state and its clocks, from which a run can continue.
+    auto rs = root.group("restart");
+    rs.write("state_" + std::to_string(frames_), state_,
+             {static_cast<std::uint64_t>(state_.size())});
+    rs.attribute("latest_frame", static_cast<std::int64_t>(frames_));
+    rs.attribute("tau_H", tau_h);
+    ++frames_;
+}
+
+void ContinuumRun::write_xdmf() const {
+    const auto& g = hydro_.grid();
+    if (g.dimension() != 2 || frames_ == 0) return;
+    const int n = g.points_per_side();
+    const double h = c_.system.L / n;
+    std::ostringstream x;
+    x << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"2.0\">\n<Domain>\n"
+      << "<Grid Name=\"continuum\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+    auto slab = [&](const std::string& path, std::size_t frame) {
+        std::ostringstream s;
+        s << "<DataItem ItemType=\"HyperSlab\" Dimensions=\"1 " << n << " " << n
+          << "\" Type=\"HyperSlab\">\n"
+          << "<DataItem Dimensions=\"3 3\" Format=\"XML\">" << frame << " 0 0 1 1 1 1 " << n << " "
+          << n << "</DataItem>\n"
+          << "<DataItem Dimensions=\"" << frames_ << " " << n << " " << n
+          << "\" NumberType=\"Float\" Precision=\"8\" "
+          << "Format=\"HDF\">continuum.h5:" << path << "</DataItem>\n</DataItem>\n";
+        return s.str();
+    };
+    for (std::size_t f = 0; f < frames_; ++f) {
+        x << "<Grid Name=\"frame" << f << "\" GridType=\"Uniform\">\n<Time Value=\""
+          << frame_tau_[f] << "\"/>\n"
+          << "<Topology TopologyType=\"3DCoRectMesh\" Dimensions=\"1 " << n << " " << n << "\"/>\n"
+          << "<Geometry GeometryType=\"ORIGIN_DXDYDZ\">\n<DataItem Dimensions=\"3\" "
+             "Format=\"XML\">0 0 0</DataItem>\n"
+          << "<DataItem Dimensions=\"3\" Format=\"XML\">" << h << " " << h << " " << h
+          << "</DataItem>\n</Geometry>\n";
+        for (const char* name : {"n", "theta", "ux", "uy", "vorticity"})
+            x << "<Attribute Name=\"" << name << "\" AttributeType=\"Scalar\" Center=\"Node\">\n"
+              << slab(std::string("/fields/") + name + "/value", f) << "</Attribute>\n";
+        x << "</Grid>\n";
+    }
+    x << "</Grid>\n</Domain>\n</Xdmf>\n";
+    write_text_file(out_ / "continuum.xdmf", x.str());
+}
+
+std::string ContinuumRun::run() {
+    const auto wall_begin = std::chrono::steady_clock::now();
+    prepare_output_directory(out_);
+    PendingFile pending(out_ / "continuum.h5");
+    auto file = h5::File::create(pending.temporary().string());
+    auto root = file.root();
+    auto par = root.group("parameters");
+    par.write("scene", scene_.text());
+    par.write("scene_effective", scene_.effective_text());
+    par.attribute("kind", std::string("continuum"));
+    par.attribute("version", std::string(kVersion));
+    par.attribute("l0", hydro_.length_unit());
+
+    initial_state();
+    double mass0, thermal0, flow0;
+    mean_fields(mass0, momentum0_, thermal0, flow0);
+    energy0_ = thermal0 + flow0;
+    mass0_ = mass0;
+
+    const bool imex = is_imex(c_.integrator.method);
+    TimeIntegrator integ(
+        hydro_.size(), c_.integrator,
+        [&](double, const double* y, double* f) {
+            imex ? hydro_.explicit_rhs(y, f) : hydro_.rhs(y, f);
+        },
+        imex ? TimeIntegrator::Rhs(
+                   [&](double, const double* y, double* f) { hydro_.implicit_rhs(y, f); })
+             : TimeIntegrator::Rhs{},
+        imex ? TimeIntegrator::LinearSolve(
+                   [&](double gm, const double* b, double* x) { hydro_.solve_implicit(gm, b, x); })
+             : TimeIntegrator::LinearSolve{});
+    integ.reset(0.0, state_.data());
+
+    const std::size_t clock = hydro_.size() - 1;
+    double tau_h = 0.0;
+    std::size_t next_field = 0, series_index = 0;
+    std::string status = "tau_end reached", failure;
+    Progress bar("continuum", "tau", 0.0, c_.tau_end, progress_);
+    const auto run_begin = std::chrono::steady_clock::now();
+    while (true) {
+        const double tau = hydro_.collision_clock(state_.data());
+        if (tau >= series_index * c_.series_dtau - 1e-9) {
+            record_series(tau_h);
+            while (series_index * c_.series_dtau <= tau + 1e-9) ++series_index;
+        }
+        while (next_field < c_.fields_tau.size() && c_.fields_tau[next_field] <= tau + 1e-9) {
+            write_frame(root, tau_h);
+            ++next_field;
+        }
+        if (tau >= c_.tau_end - 1e-9) break;
+        double target = std::min(c_.tau_end, series_index * c_.series_dtau);
+        if (next_field < c_.fields_tau.size()) target = std::min(target, c_.fields_tau[next_field]);
+        try {
+            // Stop exactly where the collision clock reaches the target (root finding); the
+            // bound on tau_H only guards against a clock that has stopped.
+            tau_h = integ.advance_until(clock, target, tau_h + 10.0 * (target - tau) + 10.0,
+                                        state_.data());
+        } catch (const std::exception& e) {
+            status = "failed";
+            failure =
+                std::string("continuum: stopped at tau = ") + std::to_string(tau) + ": " + e.what();
+            break;
+        }
+        const double seconds =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - run_begin).count();
+        char rate[64];
+        std::snprintf(rate, sizeof rate, "%.1f steps/s",
+                      seconds > 0 ? integ.steps() / seconds : 0.0);
+        bar.update(hydro_.collision_clock(state_.data()), rate);
+    }
+    bar.finish();
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_begin).count();
+    const auto frames = static_cast<std::uint64_t>(s_tau_.size());
+    auto put = [&](const std::string& name, const std::vector<double>& v, h5::Dims dims) {
+        auto g = root.group("observables/" + name);
+        g.write("value", v, dims);
+        g.write("tau", s_tau_, {frames});
+    };
+    put("tau_H", s_tau_h_, {frames});
+    put("time", s_t_, {frames});
+    put("ln_energy_ratio", s_lnE_, {frames});
+    put("thermal_fraction", s_thermal_, {frames});
+    put("flow_fraction", s_flow_, {frames});
+    put("mass", s_mass_, {frames});
+    put("momentum", s_momentum_, {frames, static_cast<std::uint64_t>(hydro_.dimension())});
+    double mass_drift = 0.0, momentum_drift = 0.0;
+    for (double m : s_mass_) mass_drift = std::max(mass_drift, std::abs(m / mass0_ - 1.0));
+    for (double p : s_momentum_) momentum_drift = std::max(momentum_drift, std::abs(p));
+    nlohmann::json summary = {
+        {"kind", "continuum"},
+        {"status", status},
+        {"tau", hydro_.collision_clock(state_.data())},
+        {"tau_H", tau_h},
+        {"t", s_t_.empty() ? 0.0 : s_t_.back()},
+        {"ln_energy_ratio", s_lnE_.empty() ? 0.0 : s_lnE_.back()},
+        {"steps", integ.steps()},
+        {"rhs_evaluations", integ.rhs_evaluations()},
+        {"wall_seconds", wall},
+        {"mass_drift", mass_drift},
+        {"momentum_drift", momentum_drift},
+        {"frames", frames_},
+        {"grid", c_.hydro.grid},
+        {"integrator", c_.integrator.method},
+    };
+    if (!failure.empty()) summary["error"] = failure;
+    par.write("summary", summary.dump(2));
+    file.close();
+    pending.commit(); // on failure too: the frames written so far are complete and stay
+    write_xdmf();
+    const std::string text = summary.dump(2) + "\n";
+    write_text_file(out_ / "summary.json", text);
+    if (!failure.empty()) throw std::runtime_error(failure);
+    return text;
+}
+
+} // namespace
+
+std::string run_continuum(const Scene& scene, const ContinuumConfig& config,
+                          const std::filesystem::path& out_dir, bool progress) {
+    return ContinuumRun(scene, config, out_dir, progress).run();
+}
+
+} // namespace granflow::continuum
