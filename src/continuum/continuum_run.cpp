@@ -193,6 +193,9 @@ void ContinuumRun::initial_state() {
     }
     for (std::size_t k = 0; k < f.size(); ++k) hydro_.from_real(f[k], k, state_.data());
     hydro_.collision_clock(state_.data()) = 0.0;
+    // Dropping the Nyquist modes moved mass and momentum a little: restore <n> = n0 and zero
+    // total momentum exactly.
+    hydro_.project(state_.data(), 1.0, std::vector<double>(static_cast<std::size_t>(d), 0.0));
 }
 
 void ContinuumRun::mean_fields(double& mass, std::vector<double>& momentum, double& thermal,
@@ -371,6 +374,15 @@ std::string ContinuumRun::run() {
                    [&](double gm, const double* b, double* x) { hydro_.solve_implicit(gm, b, x); })
              : TimeIntegrator::LinearSolve{});
     integ.reset(0.0, state_.data());
+    // Exact mass and momentum after every step (see Hydrodynamics::project).
+    const double mass_target = hydro_.mass(state_.data());
+    const std::vector<double> momentum0 = hydro_.scaled_momentum(state_.data());
+    if (!c_.hydro.linearised)
+        integ.set_post_step([&, mass_target, momentum0](double t, double* y) {
+            std::vector<double> target = momentum0;
+            for (double& p : target) p *= std::exp(0.5 * hydro_.zeta_star() * t);
+            hydro_.project(y, mass_target, target);
+        });
 
     const std::size_t clock = hydro_.size() - 1;
     double tau_h = 0.0;
@@ -396,6 +408,13 @@ std::string ContinuumRun::run() {
             // bound on tau_H only guards against a clock that has stopped.
             tau_h = integ.advance_until(clock, target, tau_h + 10.0 * (target - tau) + 10.0,
                                         state_.data());
+            // The state at the root is ARKODE's interpolant between projected steps: project it
+            // too.
+            if (!c_.hydro.linearised) {
+                std::vector<double> p = momentum0;
+                for (double& x : p) x *= std::exp(0.5 * hydro_.zeta_star() * tau_h);
+                hydro_.project(state_.data(), mass_target, p);
+            }
         } catch (const std::exception& e) {
             status = "failed";
             failure =
@@ -427,7 +446,12 @@ std::string ContinuumRun::run() {
     put("momentum", s_momentum_, {frames, static_cast<std::uint64_t>(hydro_.dimension())});
     double mass_drift = 0.0, momentum_drift = 0.0;
     for (double m : s_mass_) mass_drift = std::max(mass_drift, std::abs(m / mass0_ - 1.0));
-    for (double p : s_momentum_) momentum_drift = std::max(momentum_drift, std::abs(p));
+    // Momentum per particle relative to the initial thermal speed sqrt(T0/m) = 1.
+    for (std::size_t k = 0; k < s_momentum_.size(); ++k)
+        momentum_drift =
+            std::max(momentum_drift,
+                     std::abs(s_momentum_[k] -
+                              s_momentum_[k % static_cast<std::size_t>(hydro_.dimension())]));
     nlohmann::json summary = {
         {"kind", "continuum"},
         {"status", status},

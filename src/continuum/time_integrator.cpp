@@ -60,8 +60,20 @@ struct TimeIntegrator::Impl {
     void* ark = nullptr;
     SUNLinearSolver ls = nullptr;
     std::exception_ptr error; // thrown inside a callback, rethrown after ARKStep returns
+    std::function<void(double, double*)> project;
     std::size_t root_index = 0;
     double root_value = 0.0;
+
+    static int post_step(realtype t, N_Vector y, void* data) {
+        auto* self = static_cast<Impl*>(data);
+        try {
+            self->project(t, N_VGetArrayPointer(y));
+            return 0;
+        } catch (...) {
+            self->error = std::current_exception();
+            return -1;
+        }
+    }
 
     static int root(realtype, N_Vector y, realtype* g, void* data) {
         auto* self = static_cast<Impl*>(data);
@@ -185,6 +197,11 @@ void TimeIntegrator::advance_to(double t_out, double* y_out) {
     }
     const double* y = N_VGetArrayPointer(s.y);
     for (std::size_t i = 0; i < s.n; ++i) y_out[i] = y[i];
+}
+
+void TimeIntegrator::set_post_step(std::function<void(double t, double* y)> project) {
+    impl_->project = std::move(project);
+    ARKStepSetPostprocessStepFn(impl_->ark, impl_->project ? Impl::post_step : nullptr);
 }
 
 double TimeIntegrator::advance_until(std::size_t index, double value, double t_max, double* y_out) {

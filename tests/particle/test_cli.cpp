@@ -278,6 +278,9 @@ fields_tau = [0.0, 4.0]
          {"tau", "steps", "rhs_evaluations", "wall_seconds", "mass_drift", "momentum_drift"})
         EXPECT_TRUE(s.contains(key)) << key;
     EXPECT_NEAR(s["tau"].get<double>(), 4.0, 1e-9);
+    // Mass and momentum exact to round-off (the projection after each step).
+    EXPECT_LT(s["mass_drift"].get<double>(), 1e-12);
+    EXPECT_LT(s["momentum_drift"].get<double>(), 1e-12);
     EXPECT_TRUE(fs::exists(dir / "out" / "continuum.xdmf"));
     auto f = granflow::h5::File::open((dir / "out" / "continuum.h5").string());
     granflow::h5::Dims dims;

@@ -73,6 +73,17 @@ class Hydrodynamics {
 
     long rhs_evaluations() const { return evaluations_; }
 
+    // Invariants on the n-grid: mass <e^a> and scaled momentum <e^a u~> (which grows as
+    // exp(zeta*/2 tau_H) because v_H decays while the physical momentum is constant).
+    double mass(const double* state) const;
+    std::vector<double> scaled_momentum(const double* state) const;
+    // Projection after each step: a uniform shift of a and of u~ (the k = 0 modes only) that
+    // restores mass and momentum exactly. Log variables keep n and T positive but make mass
+    // and momentum nonlinear in the unknowns, which Runge-Kutta methods do not conserve; the
+    // shift removes an error of the size of the local truncation error.
+    void project(double* state, double mass_target,
+                 const std::vector<double>& momentum_target) const;
+
   private:
     void nonlinear_rhs(const double* y, double* ydot) const;
     void linear_rhs(const double* y, double* ydot) const;

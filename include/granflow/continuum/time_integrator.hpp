@@ -47,6 +47,8 @@ class TimeIntegrator {
     TimeIntegrator& operator=(const TimeIntegrator&) = delete;
 
     void reset(double t0, const double* y0);
+    // Called on the solution after every accepted step (a projection onto the invariants).
+    void set_post_step(std::function<void(double t, double* y)> project);
     // Integrates to exactly t_out and writes y(t_out). Throws IntegrationError on failure.
     void advance_to(double t_out, double* y);
     // Integrates until unknown `index` reaches `value` (a root of y[index] - value, located by
