@@ -42,3 +42,5 @@ set_tests_properties(h5md_layout_python PROPERTIES LABELS unit)
 # Benchmarks are programs that print figures; they are built, never run as tests.
 add_executable(particle_bench bench/particle_bench.cpp)
 target_link_libraries(particle_bench PRIVATE granflow_particle)
+add_executable(continuum_bench bench/continuum_bench.cpp)
+target_link_libraries(continuum_bench PRIVATE granflow_core)

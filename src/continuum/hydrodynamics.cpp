@@ -203,9 +203,10 @@ void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
         const double rho = std::exp(a), theta = std::exp(b);
         if (!std::isfinite(rho) || !std::isfinite(theta))
             throw std::runtime_error("non-finite density or temperature in the right-hand side");
-        const double n = n0_ * rho, phi = o_.phi0 * rho;
-        const double chi = m.chi(phi), p_star = m.reduced_pressure(phi);
-        const auto tc = m.transport(n, 1.0);
+        const double phi = o_.phi0 * rho;
+        const auto local = m.local(phi);
+        const double chi = local.chi, p_star = local.p_star;
+        const auto& tc = local.transport;
         const double sq = std::sqrt(theta);
         const double eta = tc.eta * sq * eta_scale_, eta_b = tc.eta_bulk * sq * eta_scale_;
         const double kappa = tc.kappa * sq * kappa_scale_;

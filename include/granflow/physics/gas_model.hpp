@@ -76,6 +76,21 @@ struct GasModel {
         return 2.0 * gamma0(d, alpha) * collision_frequency(n, T);
     }
 
+    // Everything the hydrodynamic fluxes need at one point, at T = 1 (scale eta, eta_b, kappa by
+    // sqrt(T) and mu by T^{3/2}), with chi evaluated once: the solver's inner loop.
+    struct Local {
+        double chi, p_star;
+        TransportCoefficients transport;
+    };
+    Local local(double phi) const {
+        Local l;
+        l.chi = chi(phi);
+        const double c = (d == 2 ? 1.0 : 2.0) * (1.0 + alpha);
+        l.p_star = dense() ? 1.0 + c * phi * l.chi : 1.0;
+        l.transport = transport_from_chi(phi, l.chi, 1.0);
+        return l;
+    }
+
     // Dilute shear viscosity eta_0 and conductivity kappa_0 = d(d+2)/(2(d-1)) eta_0.
     double eta0(double T) const {
         return (d == 2 ? 0.5 : 5.0 / 16.0) * std::sqrt(T / std::numbers::pi);
@@ -89,13 +104,16 @@ struct GasModel {
     // The bulk-viscosity prefactor 16/pi in 2D is the one consistent with Gass's shear
     // viscosity, whose (1 + 8/pi) phi^2 chi term is 2/4 of it; 8/pi would break that.
     TransportCoefficients transport(double n, double T) const {
+        const double phi = volume_fraction(d, n);
+        return transport_from_chi(phi, chi(phi), T);
+    }
+
+    TransportCoefficients transport_from_chi(double phi, double x, double T) const {
         const double e0 = eta0(T);
         const double k0 = d * (d + 2.0) / (2.0 * (d - 1.0)) * e0;
         if (!dense()) return {e0, 0.0, k0, 0.0};
-        const double phi = volume_fraction(d, n);
-        const double x = chi(phi);
         const double dd = static_cast<double>(d);
-        const double two_d = std::pow(2.0, dd);
+        const double two_d = d == 2 ? 4.0 : 8.0;
         const double bulk = two_d * two_d * 4.0 * phi * phi * x / (std::numbers::pi * (dd + 2.0));
         const double s = 1.0 + two_d * phi * x / (dd + 2.0);
         const double h = 1.0 + 1.5 * two_d * phi * x / (dd + 2.0);
