@@ -46,15 +46,6 @@ std::string location_of(const Scene::Impl& s, const toml::value& v) {
     return s.name + ":" + std::to_string(loc.line());
 }
 
-std::string show(const toml::value& v) {
-    std::ostringstream os;
-    if (v.is_table()) return "(table)";
-    os << v;
-    std::string s = os.str();
-    while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
-    return s;
-}
-
 std::string one_line(std::string s) {
     // toml11 explains parse errors over several lines; keep the first meaningful ones joined.
     std::replace(s.begin(), s.end(), '\n', ' ');
@@ -70,6 +61,15 @@ std::string one_line(std::string s) {
         }
     }
     return out;
+}
+
+std::string show(const toml::value& v) {
+    std::ostringstream os;
+    if (v.is_table()) return "(table)";
+    os << v;
+    std::string s = one_line(os.str()); // arrays print over several lines
+    while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
+    return s;
 }
 
 void apply_override(toml::value& root, const std::string& assignment) {

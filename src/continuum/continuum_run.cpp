@@ -72,6 +72,9 @@ ContinuumConfig read_continuum_config(const Scene& scene) {
         scene.fail("continuum.initial.kind", "must be \"noise\", \"mode\" or \"hcs\"");
     ic.amplitude = scene.get_double("continuum.initial.amplitude", ic.kind == "mode" ? 1e-3 : 1.0);
     if (!(ic.amplitude >= 0)) scene.fail("continuum.initial.amplitude", "must be >= 0");
+    ic.smoothing = scene.get_double("continuum.initial.smoothing", 0.0);
+    if (!(ic.smoothing >= 0))
+        scene.fail("continuum.initial.smoothing", "must be >= 0 (a length in sigma)");
     ic.field = scene.get_string("continuum.initial.field", "uy");
     if (ic.field != "n" && ic.field != "T" && ic.field != "ux" && ic.field != "uy" &&
         ic.field != "uz")
@@ -109,6 +112,7 @@ class ContinuumRun {
     void record_series(double tau_h);
     void write_frame(h5::Group& root, double tau_h);
     void write_xdmf() const;
+    std::string extremes() const;
     void mean_fields(double& mass, std::vector<double>& momentum, double& thermal,
                      double& flow) const;
 
@@ -193,6 +197,16 @@ void ContinuumRun::initial_state() {
     }
     for (std::size_t k = 0; k < f.size(); ++k) hydro_.from_real(f[k], k, state_.data());
     hydro_.collision_clock(state_.data()) = 0.0;
+    if (ic.kind == "noise" && ic.smoothing > 0) {
+        // Gaussian smoothing exp(-k^2 s^2/2) (s in units of l0 on the grid): the statistics of
+        // averages over a larger volume, with no grid-scale noise left for the filter.
+        const double s = ic.smoothing / hydro_.length_unit();
+        for (std::size_t k = 0; k < f.size(); ++k) {
+            auto* c = hydro_.field(state_.data(), k);
+            for (std::size_t m = 0; m < g.spectral_size(); ++m)
+                c[m] *= std::exp(-0.5 * g.k_squared(m) * s * s);
+        }
+    }
     // Dropping the Nyquist modes moved mass and momentum a little: restore <n> = n0 and zero
     // total momentum exactly.
     hydro_.project(state_.data(), 1.0, std::vector<double>(static_cast<std::size_t>(d), 0.0));
@@ -306,6 +320,29 @@ void ContinuumRun::write_frame(h5::Group& root, double tau_h) {
     ++frames_;
 }
 
+// Where the last good state is most extreme: the densest and the coldest grid points.
+std::string ContinuumRun::extremes() const {
+    const auto& g = hydro_.grid();
+    const int n = g.points_per_side(), d = hydro_.dimension();
+    spectral::RealField a, b;
+    hydro_.to_real(state_.data(), 0, a);
+    hydro_.to_real(state_.data(), static_cast<std::size_t>(d + 1), b);
+    const auto amax = static_cast<std::size_t>(std::max_element(a.begin(), a.end()) - a.begin());
+    const auto bmin = static_cast<std::size_t>(std::min_element(b.begin(), b.end()) - b.begin());
+    const double h = c_.system.L / n;
+    auto where = [&](std::size_t p) {
+        char buf[96];
+        const std::size_t x = p % static_cast<std::size_t>(n),
+                          y = (p / static_cast<std::size_t>(n)) % static_cast<std::size_t>(n);
+        std::snprintf(buf, sizeof buf, "(x, y) = (%.4g, %.4g) [cell %zu, %zu]", x * h, y * h, x, y);
+        return std::string(buf);
+    };
+    char text[320];
+    std::snprintf(text, sizeof text, "max n/n0 = %.4g at %s, min T/T_H = %.4g at %s",
+                  std::exp(a[amax]), where(amax).c_str(), std::exp(b[bmin]), where(bmin).c_str());
+    return text;
+}
+
 void ContinuumRun::write_xdmf() const {
     const auto& g = hydro_.grid();
     if (g.dimension() != 2 || frames_ == 0) return;
@@ -417,8 +454,8 @@ std::string ContinuumRun::run() {
             }
         } catch (const std::exception& e) {
             status = "failed";
-            failure =
-                std::string("continuum: stopped at tau = ") + std::to_string(tau) + ": " + e.what();
+            failure = std::string("continuum: stopped at tau = ") + std::to_string(tau) + ": " +
+                      e.what() + "; last good state: " + extremes();
             break;
         }
         const double seconds =

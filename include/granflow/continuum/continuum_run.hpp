@@ -19,6 +19,7 @@ struct InitialCondition {
     double amplitude = 1.0;     // noise: multiple of the equilibrium standard deviations
     std::string field = "uy";   // mode: n, ux, uy, uz, T
     std::vector<int> wavevector{1, 0};
+    double smoothing = 0.0; // noise: Gaussian smoothing length in sigma (0: cell averages only)
 };
 
 struct ContinuumConfig {
