@@ -301,3 +301,26 @@ fields_tau = [0.0, 4.0]
     EXPECT_EQ(fail.code, 1);
     EXPECT_NE(fail.err.find("continuum: stopped at tau ="), std::string::npos) << fail.err;
 }
+
+TEST(Cli, EveryShippedSceneIsValid) {
+    // Each scene in cases/ parses, passes validation and starts (run very briefly).
+    const auto dir = scratch("cases");
+    int checked = 0;
+    for (const auto& entry : fs::recursive_directory_iterator(fs::path(GRANFLOW_SOURCE_DIR) / "cases")) {
+        if (entry.path().extension() != ".toml") continue;
+        std::ifstream in(entry.path());
+        std::stringstream ss;
+        ss << in.rdbuf();
+        const bool continuum = ss.str().find("\"continuum\"") != std::string::npos;
+        std::string sets = " --set run.tau_end=0.2 --set observables.fields_tau=[] --set observables.series_dtau=0.1";
+        if (continuum)
+            sets += " --set continuum.grid=16";
+        else
+            sets += " --set observables.histogram_tau=[] --set observables.snapshot_tau=[] "
+                    "--set particles.equilibration=0.2";
+        const auto r = run("run " + entry.path().string() + " --out " + (dir / "out").string() + sets, dir);
+        EXPECT_EQ(r.code, 0) << entry.path() << ": " << r.err;
+        ++checked;
+    }
+    EXPECT_GE(checked, 10);
+}
