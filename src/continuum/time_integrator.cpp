@@ -179,8 +179,10 @@ void TimeIntegrator::reset(double t0, const double* y0) {
     ARKStepReInit(s.ark, Impl::explicit_rhs, m.imex ? Impl::implicit_rhs : nullptr, t0, s.y);
 }
 
-void TimeIntegrator::advance_to(double t_out, double* y_out) {
-    auto& s = *impl_;
+namespace {
+// One ARKStepEvolve call to t_out with the adapter's error handling: an exception from a
+// callback is rethrown as it was; a failed step becomes IntegrationError with the reason.
+double evolve(TimeIntegrator::Impl& s, double t_out, double* y_out) {
     realtype t = 0;
     ARKStepSetStopTime(s.ark, t_out);
     const int flag = ARKStepEvolve(s.ark, t_out, s.y, &t, ARK_NORMAL);
@@ -197,6 +199,12 @@ void TimeIntegrator::advance_to(double t_out, double* y_out) {
     }
     const double* y = N_VGetArrayPointer(s.y);
     for (std::size_t i = 0; i < s.n; ++i) y_out[i] = y[i];
+    return t;
+}
+} // namespace
+
+void TimeIntegrator::advance_to(double t_out, double* y_out) {
+    evolve(*impl_, t_out, y_out);
 }
 
 void TimeIntegrator::set_post_step(std::function<void(double t, double* y)> project) {
@@ -209,24 +217,11 @@ double TimeIntegrator::advance_until(std::size_t index, double value, double t_m
     s.root_index = index;
     s.root_value = value;
     ARKStepRootInit(s.ark, 1, Impl::root);
-    realtype t = 0;
-    ARKStepSetStopTime(s.ark, t_max);
-    const int flag = ARKStepEvolve(s.ark, t_max, s.y, &t, ARK_NORMAL);
-    ARKStepRootInit(s.ark, 0, nullptr);
-    if (s.error) {
-        auto e = s.error;
-        s.error = nullptr;
-        std::rethrow_exception(e);
-    }
-    if (flag < 0) {
-        std::string why = ARKStepGetReturnFlagName(flag);
-        if (flag == ARK_TOO_MUCH_WORK) why += " (more than max_steps steps)";
-        if (flag == ARK_ERR_FAILURE || flag == ARK_CONV_FAILURE) why += " (step size collapsed)";
-        throw IntegrationError("time integration failed: " + why, t);
-    }
-    const double* y = N_VGetArrayPointer(s.y);
-    for (std::size_t i = 0; i < s.n; ++i) y_out[i] = y[i];
-    return t;
+    struct Off {
+        void* ark;
+        ~Off() { ARKStepRootInit(ark, 0, nullptr); }
+    } off{s.ark};
+    return evolve(s, t_max, y_out);
 }
 
 long TimeIntegrator::steps() const {
