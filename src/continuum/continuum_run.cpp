@@ -125,6 +125,7 @@ class ContinuumRun {
     double energy0_ = 1.0, mass0_ = 1.0;
     std::vector<double> momentum0_;
     // Series.
+    std::vector<double> s_balance_;
     std::vector<double> s_tau_, s_tau_h_, s_t_, s_lnE_, s_thermal_, s_flow_, s_mass_, s_momentum_;
     std::optional<h5::Series> f_tau_, f_tau_h_, f_time_, f_lnTH_, f_n_, f_theta_, f_vort_;
     std::vector<h5::Series> f_u_;
@@ -197,6 +198,7 @@ void ContinuumRun::initial_state() {
     }
     for (std::size_t k = 0; k < f.size(); ++k) hydro_.from_real(f[k], k, state_.data());
     hydro_.collision_clock(state_.data()) = 0.0;
+    hydro_.dissipated(state_.data()) = 0.0;
     if (ic.kind == "noise" && ic.smoothing > 0) {
         // Gaussian smoothing exp(-k^2 s^2/2) (s in units of l0 on the grid): the statistics of
         // averages over a larger volume, with no grid-scale noise left for the filter.
@@ -244,6 +246,10 @@ void ContinuumRun::record_series(double tau_h) {
     s_tau_h_.push_back(tau_h);
     s_t_.push_back(g0 > 0 ? std::expm1(g0 * tau_h) / (g0 * omega0) : tau_h / omega0);
     s_lnE_.push_back(std::log((thermal + flow) / energy0_) + lnTH);
+    // Energy balance: (E + W) T_H = E(0), relative residual.
+    s_balance_.push_back(
+        ((thermal + flow + hydro_.dissipated(state_.data())) * std::exp(lnTH) - energy0_) /
+        energy0_);
     s_thermal_.push_back(thermal / (thermal + flow));
     s_flow_.push_back(flow / (thermal + flow));
     s_mass_.push_back(mass);
@@ -421,7 +427,7 @@ std::string ContinuumRun::run() {
             hydro_.project(y, mass_target, target);
         });
 
-    const std::size_t clock = hydro_.size() - 1;
+    const std::size_t clock = hydro_.clock_index();
     double tau_h = 0.0;
     std::size_t next_field = 0, series_index = 0;
     std::string status = "tau_end reached", failure;
@@ -480,8 +486,10 @@ std::string ContinuumRun::run() {
     put("thermal_fraction", s_thermal_, {frames});
     put("flow_fraction", s_flow_, {frames});
     put("mass", s_mass_, {frames});
+    put("energy_balance", s_balance_, {frames});
     put("momentum", s_momentum_, {frames, static_cast<std::uint64_t>(hydro_.dimension())});
-    double mass_drift = 0.0, momentum_drift = 0.0;
+    double mass_drift = 0.0, momentum_drift = 0.0, energy_residual = 0.0;
+    for (double b : s_balance_) energy_residual = std::max(energy_residual, std::abs(b));
     for (double m : s_mass_) mass_drift = std::max(mass_drift, std::abs(m / mass0_ - 1.0));
     // Momentum per particle relative to the initial thermal speed sqrt(T0/m) = 1.
     for (std::size_t k = 0; k < s_momentum_.size(); ++k)
@@ -501,6 +509,7 @@ std::string ContinuumRun::run() {
         {"wall_seconds", wall},
         {"mass_drift", mass_drift},
         {"momentum_drift", momentum_drift},
+        {"energy_balance_residual", energy_residual},
         {"frames", frames_},
         {"grid", c_.hydro.grid},
         {"integrator", c_.integrator.method},

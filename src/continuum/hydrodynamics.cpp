@@ -24,7 +24,7 @@ Hydrodynamics::Hydrodynamics(const HydroOptions& options) : o_(options), d_(opti
     kappa0_tilde_ = tc.kappa * kappa_scale_;
     grid_ = std::make_unique<spectral::PeriodicGrid>(d_, o_.grid, o_.L / l0_, o_.threads);
     spec_ = grid_->spectral_size();
-    n_unknowns_ = field_count() * spec_ * 2 + 1;
+    n_unknowns_ = field_count() * spec_ * 2 + 2;
     filter_.assign(spec_, 1.0);
     if (o_.filter_order > 0) {
         const double kmax = grid_->k_max();
@@ -117,6 +117,7 @@ void Hydrodynamics::implicit_rhs(const double* y, double* ydot) const {
         Complex* out = field(ydot, f);
         for (std::size_t s = 0; s < spec_; ++s) out[s] = implicit_rate(f, s) * in[s];
     }
+    ydot[n_unknowns_ - 2] = 0.0;
     ydot[n_unknowns_ - 1] = 0.0;
 }
 
@@ -136,6 +137,7 @@ void Hydrodynamics::solve_implicit(double gamma, const double* b, double* x) con
         for (std::size_t s = 0; s < spec_; ++s)
             out[s] = in[s] / (1.0 - gamma * implicit_rate(f, s));
     }
+    x[n_unknowns_ - 2] = b[n_unknowns_ - 2];
     x[n_unknowns_ - 1] = b[n_unknowns_ - 1];
 }
 
@@ -171,7 +173,8 @@ void Hydrodynamics::linear_rhs(const double* y, double* ydot) const {
             if (grid_->nyquist(s)) field(ydot, f)[s] = 0.0;
         }
     }
-    ydot[n_unknowns_ - 1] = 1.0; // tau = tau_H at linear order
+    ydot[n_unknowns_ - 2] = 1.0; // tau = tau_H at linear order
+    ydot[n_unknowns_ - 1] = 0.0; // no energy bookkeeping for the linearised equations
 }
 
 void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
@@ -197,7 +200,7 @@ void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
     // 2. Pointwise terms on the padded grid. out_: [0..nf) tendencies, then F_ij (i <= j), G_j.
     const std::size_t np = pad_[0].size();
     const std::size_t F0 = nf, G0 = nf + d * (d + 1) / 2;
-    double clock = 0.0;
+    double clock = 0.0, loss = 0.0;
     for (std::size_t p = 0; p < np; ++p) {
         const double a = value(0, p), b = value(B, p);
         const double rho = std::exp(a), theta = std::exp(b);
@@ -268,6 +271,7 @@ void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
             for (std::size_t j = 0; j < d; ++j) out_[G0 + j][p] = 0.0;
         }
         clock += rho * (chi / chi0_) * sq;
+        loss += rho * rho * theta * sq * (chi / chi0_);
     }
 
     // 3. Back to the n-grid (truncation), then the flux divergences in spectral space.
@@ -304,7 +308,11 @@ void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
         Complex* dst = field(ydot, f);
         for (std::size_t s = 0; s < spec_; ++s) dst[s] *= filter_[s];
     }
-    ydot[n_unknowns_ - 1] = clock / static_cast<double>(np);
+    ydot[n_unknowns_ - 2] = clock / static_cast<double>(np);
+    ydot[n_unknowns_ - 1] = o_.cooling && o_.energy_equation
+                                ? 0.5 * d_ * zeta_star_ * loss / static_cast<double>(np) +
+                                      zeta_star_ * y[n_unknowns_ - 1]
+                                : 0.0;
 }
 
 } // namespace granflow::continuum

@@ -79,9 +79,12 @@ TEST(ContinuumValidation, HomogeneousCoolingStateIsAFixedPoint) {
     std::vector<double> y(h.size(), 0.0), f(h.size());
     h.rhs(y.data(), f.data());
     double worst = 0;
-    for (std::size_t i = 0; i + 1 < f.size(); ++i) worst = std::max(worst, std::abs(f[i]));
+    for (std::size_t i = 0; i + 2 < f.size(); ++i) worst = std::max(worst, std::abs(f[i]));
     EXPECT_LT(worst, 1e-12);
-    EXPECT_NEAR(f.back(), 1.0, 1e-14); // the collision clock runs at the HCS rate
+    EXPECT_NEAR(f[h.clock_index()], 1.0, 1e-14); // the collision clock runs at the HCS rate
+    // Haff's dissipation: W = (d/2)(e^{zeta* tau} - 1) in units of T_H, so W' = (d/2) zeta*.
+    EXPECT_NEAR(f.back(), h.zeta_star(), 1e-14);
+    EXPECT_NEAR(h.zeta_star(), 2 * physics::gamma0(2, 0.9), 1e-15);
 }
 
 TEST(ContinuumValidation, ShearModesGrowAtTheLinearRates) {

@@ -281,6 +281,8 @@ fields_tau = [0.0, 4.0]
     // Mass and momentum exact to round-off (the projection after each step).
     EXPECT_LT(s["mass_drift"].get<double>(), 1e-12);
     EXPECT_LT(s["momentum_drift"].get<double>(), 1e-12);
+    // Energy balance of physics.md section 8 within the integrator's tolerance (rtol 1e-6).
+    EXPECT_LT(s["energy_balance_residual"].get<double>(), 1e-6);
     EXPECT_TRUE(fs::exists(dir / "out" / "continuum.xdmf"));
     auto f = granflow::h5::File::open((dir / "out" / "continuum.h5").string());
     granflow::h5::Dims dims;
@@ -306,19 +308,22 @@ TEST(Cli, EveryShippedSceneIsValid) {
     // Each scene in cases/ parses, passes validation and starts (run very briefly).
     const auto dir = scratch("cases");
     int checked = 0;
-    for (const auto& entry : fs::recursive_directory_iterator(fs::path(GRANFLOW_SOURCE_DIR) / "cases")) {
+    for (const auto& entry :
+         fs::recursive_directory_iterator(fs::path(GRANFLOW_SOURCE_DIR) / "cases")) {
         if (entry.path().extension() != ".toml") continue;
         std::ifstream in(entry.path());
         std::stringstream ss;
         ss << in.rdbuf();
         const bool continuum = ss.str().find("\"continuum\"") != std::string::npos;
-        std::string sets = " --set run.tau_end=0.2 --set observables.fields_tau=[] --set observables.series_dtau=0.1";
+        std::string sets = " --set run.tau_end=0.2 --set observables.fields_tau=[] --set "
+                           "observables.series_dtau=0.1";
         if (continuum)
             sets += " --set continuum.grid=16";
         else
             sets += " --set observables.histogram_tau=[] --set observables.snapshot_tau=[] "
                     "--set particles.equilibration=0.2";
-        const auto r = run("run " + entry.path().string() + " --out " + (dir / "out").string() + sets, dir);
+        const auto r =
+            run("run " + entry.path().string() + " --out " + (dir / "out").string() + sets, dir);
         EXPECT_EQ(r.code, 0) << entry.path() << ": " << r.err;
         ++checked;
     }

@@ -17,7 +17,8 @@
 //   mu~ = mu(n,1) theta^{3/2}/(l0^2 omega0)   (omega0 = omega(n0, 1)).
 // Nonlinear terms are evaluated on the 3/2-padded grid (no quadratic aliasing) and the
 // tendency is multiplied by the filter exp(-36 (k/k_max)^p). The collision clock,
-// dtau/dtau_H = <rho (chi/chi0) sqrt(theta)>, is integrated alongside (the last unknown).
+// dtau/dtau_H = <rho (chi/chi0) sqrt(theta)>, and the dissipated energy are integrated
+// alongside (the last two unknowns).
 // The ImEx split puts the constant-coefficient diffusion (eta~0/2) lap u and (2/d) kappa~0 lap b
 // in the implicit part; the rest (including its variable-coefficient remainder) is explicit.
 
@@ -58,7 +59,12 @@ class Hydrodynamics {
     // Views of the state: field f (0 = a, 1..d = u, d+1 = b) as complex coefficients.
     std::complex<double>* field(double* state, std::size_t f) const;
     const std::complex<double>* field(const double* state, std::size_t f) const;
-    double& collision_clock(double* state) const { return state[n_unknowns_ - 1]; }
+    double& collision_clock(double* state) const { return state[clock_index()]; }
+    std::size_t clock_index() const { return n_unknowns_ - 2; }
+    // Energy dissipated per particle since tau_H = 0, in units of T_H (so that its equation is
+    // autonomous too): dW/dtau_H = (d/2) zeta* <rho^2 theta^{3/2} chi/chi0> + zeta* W. The
+    // balance E(tau_H) + W T_H = E(0) (physics.md section 8) is the run's energy check.
+    double& dissipated(double* state) const { return state[n_unknowns_ - 1]; }
 
     // Physical fields a, u, b on the n-grid from / to the state.
     void to_real(const double* state, std::size_t f, spectral::RealField& out) const;
