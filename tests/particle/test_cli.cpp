@@ -261,6 +261,8 @@ epsilon = 0.1
 [continuum]
 grid = 16
 integrator = "imex3"
+rtol = 1e-8
+atol = 1e-14
 [continuum.initial]
 kind = "mode"
 field = "uy"
@@ -281,8 +283,9 @@ fields_tau = [0.0, 4.0]
     // Mass and momentum exact to round-off (the projection after each step).
     EXPECT_LT(s["mass_drift"].get<double>(), 1e-12);
     EXPECT_LT(s["momentum_drift"].get<double>(), 1e-12);
-    // Energy balance of physics.md section 8 within the integrator's tolerance (rtol 1e-6).
-    EXPECT_LT(s["energy_balance_residual"].get<double>(), 1e-6);
+    // Energy balance of physics.md section 8 within the integrator's tolerance: the residual
+    // scales with rtol (1.4e-7, 1.4e-9, 1.7e-11 at rtol 1e-6, 1e-8, 1e-10 for this scene).
+    EXPECT_LT(s["energy_balance_residual"].get<double>(), 1e-7);
     EXPECT_TRUE(fs::exists(dir / "out" / "continuum.xdmf"));
     auto f = granflow::h5::File::open((dir / "out" / "continuum.h5").string());
     granflow::h5::Dims dims;
