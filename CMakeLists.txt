@@ -42,6 +42,7 @@ add_library(granflow_core STATIC
   src/system_config.cpp
   src/output.cpp
   src/progress.cpp
+  src/interrupt.cpp
   src/linear_theory.cpp
   src/spectral/fft.cpp
   src/spectral/grid.cpp

@@ -3,6 +3,7 @@
 #include "initial_state.hpp"
 #include "observables.hpp"
 
+#include "granflow/interrupt.hpp"
 #include "granflow/io/hdf5.hpp"
 #include "granflow/output.hpp"
 #include "granflow/physics/kinetic_theory.hpp"
@@ -384,6 +385,11 @@ std::string ParticleRun<D>::run() {
             std::max<std::uint64_t>(static_cast<std::uint64_t>(N) / 2, 20000);
         const std::uint64_t target = std::min(
             {end, next_series(), hist.pending(), fields.pending(), snaps.pending(), c + chunk});
+        if (interrupted()) {
+            stop_reason = "interrupted by a signal";
+            record_series();
+            break;
+        }
         if (!engine_->run_until_collisions(target)) {
             stop_reason = "no more collisions: the particles no longer meet";
             record_series();

@@ -2,6 +2,7 @@
 // names, and reports errors on one line (exit 2 for bad input, 1 for a failed run).
 
 #include "granflow/dispersion_command.hpp"
+#include "granflow/interrupt.hpp"
 #include "granflow/scene.hpp"
 #include "granflow/version.hpp"
 
@@ -94,7 +95,17 @@ int main(int argc, char** argv) {
         return app.exit(e) == 0 ? 0 : 2;
     }
     try {
-        if (*run) return run_scene(scene_path, out_dir, overrides, quiet);
+        if (*run) {
+            granflow::install_interrupt_handlers();
+            const int code = run_scene(scene_path, out_dir, overrides, quiet);
+            if (granflow::interrupted()) {
+                std::fprintf(
+                    stderr,
+                    "granflow: interrupted: outputs written up to the last completed step\n");
+                return 130;
+            }
+            return code;
+        }
         if (*dispersion) {
             if (dispersion->count("--L")) disp.L = box_side;
             disp.plot = !no_plot;

@@ -1,5 +1,6 @@
 #include "granflow/continuum/continuum_run.hpp"
 
+#include "granflow/interrupt.hpp"
 #include "granflow/io/hdf5.hpp"
 #include "granflow/output.hpp"
 #include "granflow/progress.hpp"
@@ -444,6 +445,10 @@ std::string ContinuumRun::run() {
             ++next_field;
         }
         if (tau >= c_.tau_end - 1e-9) break;
+        if (interrupted()) {
+            status = "interrupted by a signal";
+            break;
+        }
         double target = std::min(c_.tau_end, series_index * c_.series_dtau);
         if (next_field < c_.fields_tau.size()) target = std::min(target, c_.fields_tau[next_field]);
         try {

@@ -332,3 +332,23 @@ TEST(Cli, EveryShippedSceneIsValid) {
     }
     EXPECT_GE(checked, 10);
 }
+
+TEST(Cli, InterruptWritesCompleteOutputsAndExits130) {
+    const auto dir = scratch("interrupt");
+    const auto scene = write_scene(dir, std::string(kTiny));
+    const std::string cmd =
+        "sh -c '" + std::string(GRANFLOW_EXE) + " run " + scene.string() + " --out " +
+        (dir / "out").string() +
+        " --quiet --set run.tau_end=100000 --set system.N=20000 --set system.phi=0.25 "
+        "> /dev/null 2>&1 & pid=$!; sleep 1.5; kill -INT $pid; wait $pid'";
+    const int status = std::system(cmd.c_str());
+    EXPECT_EQ(WEXITSTATUS(status), 130);
+    const auto s = summary(dir / "out");
+    EXPECT_EQ(s["stop_reason"].get<std::string>(), "interrupted by a signal");
+    EXPECT_GT(s["tau"].get<double>(), 0.0);
+    EXPECT_LT(s["tau"].get<double>(), 100000.0);
+    auto f = granflow::h5::File::open((dir / "out" / "particles.h5").string());
+    EXPECT_TRUE(f.root().exists("observables/tau/value"));
+    for (const auto& e : fs::directory_iterator(dir / "out"))
+        EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
+}
