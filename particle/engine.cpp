@@ -499,18 +499,25 @@ void Engine<D>::rebuild() {
     const std::size_t n = particles_.size();
     rebase_clock(1.0); // keeps the scaled clock small, so positions keep full precision
     for (Particle& p : particles_) advance(p);
-    // Counting sort of the storage by cell: neighbours in space become neighbours in memory.
-    const std::int64_t ncell = box_.cell_count();
-    std::vector<std::int32_t> count(static_cast<std::size_t>(ncell) + 1, 0);
-    std::vector<std::int32_t> cell(n);
+    // Sort the storage along a Z-order (Morton) curve through the cells: neighbours in space
+    // become neighbours in memory in every direction, not only along x.
+    auto spread = [](std::uint64_t v) { // bits of v to every D-th bit
+        std::uint64_t r = 0;
+        for (int b = 0; b < 21; ++b) r |= ((v >> b) & 1u) << (D * b);
+        return r;
+    };
+    std::vector<std::pair<std::uint64_t, std::int32_t>> keys(n);
     for (std::size_t i = 0; i < n; ++i) {
         for (int k = 0; k < D; ++k) particles_[i].r[k] = box_.wrap(particles_[i].r[k]);
-        cell[i] = box_.cell_of_position(particles_[i].r);
-        ++count[static_cast<std::size_t>(cell[i]) + 1];
+        const auto c = box_.coords_of_cell(box_.cell_of_position(particles_[i].r));
+        std::uint64_t key = 0;
+        for (int k = 0; k < D; ++k) key |= spread(static_cast<std::uint64_t>(c[k])) << k;
+        keys[i] = {key, static_cast<std::int32_t>(i)};
     }
-    std::partial_sum(count.begin(), count.end(), count.begin());
+    std::sort(keys.begin(), keys.end()); // ties by index: deterministic
     std::vector<std::int32_t> order(n);
-    for (std::size_t i = 0; i < n; ++i) order[static_cast<std::size_t>(count[cell[i]]++)] = i;
+    for (std::size_t i = 0; i < n; ++i) order[i] = keys[i].second;
+    const std::int64_t ncell = box_.cell_count();
     std::vector<Particle> sorted(n);
     std::vector<std::int32_t> sorted_id(n);
     std::vector<double> sorted_last(last_collision_.size());
