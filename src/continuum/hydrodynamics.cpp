@@ -204,6 +204,7 @@ void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
     for (std::size_t p = 0; p < np; ++p) {
         const double a = value(0, p), b = value(B, p);
         const double rho = std::exp(a), theta = std::exp(b);
+        const double inv_rho = 1.0 / rho, inv_rho_theta = inv_rho / theta;
         if (!std::isfinite(rho) || !std::isfinite(theta))
             throw std::runtime_error("non-finite density or temperature in the right-hand side");
         const double phi = o_.phi0 * rho;
@@ -240,7 +241,7 @@ void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
             for (std::size_t j = i; j < d; ++j, ++c) {
                 const double Pi =
                     (i == j ? rho * theta * p_star - eta_b * div : 0.0) - eta * S[i][j];
-                F[i][j] = F[j][i] = Pi / rho;
+                F[i][j] = F[j][i] = Pi * inv_rho;
                 out_[F0 + c][p] = F[i][j];
             }
         // Momentum, pointwise part.
@@ -257,11 +258,10 @@ void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
             double rb = -adv_b - (2.0 / d_) * p_star * div;
             if (o_.cooling) rb += zeta_star_ * (1.0 - rho * (chi / chi0_) * sq);
             if (o_.viscous_heating)
-                rb += (2.0 / d_) * (0.5 * eta * SS + eta_b * div * div) / (rho * theta);
+                rb += (2.0 / d_) * (0.5 * eta * SS + eta_b * div * div) * inv_rho_theta;
             double gdot = 0.0;
             for (std::size_t j = 0; j < d; ++j) {
-                const double Gj =
-                    (kappa * theta * grad(B, j, p) + mu * rho * grad(0, j, p)) / (rho * theta);
+                const double Gj = kappa * inv_rho * grad(B, j, p) + mu / theta * grad(0, j, p);
                 out_[G0 + j][p] = Gj;
                 gdot += Gj * (grad(0, j, p) + grad(B, j, p));
             }
