@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <numbers>
@@ -138,4 +139,50 @@ TEST(ContinuumValidation, ImexIntegrationAgreesWithExplicit) {
     h.from_real(wave(h, 1, Complex(0, 1e-3)), 0, y.data());
     const auto a = evolve(h, y, 2, 5.0, "erk5"), b = evolve(h, y, 2, 5.0, "imex4");
     EXPECT_LT(std::abs(a.end[2] - b.end[2]), 1e-6 * std::abs(a.end[2]));
+}
+
+TEST(ContinuumValidation, ThreeDimensionalShearAndHeatModesFromTheSameCode) {
+    HydroOptions o;
+    o.model = physics::GasModel{3, 0.9, physics::TransportModel::elastic_enskog};
+    o.phi0 = 0.2;
+    o.L = 60.0;
+    o.grid = 16;
+    const Hydrodynamics h(o);
+    const LinearTheory lt(o.model, 0.2);
+    const auto& g = h.grid();
+    const int n = g.points_per_side();
+    const double k = 2 * std::numbers::pi / o.L;
+    // Shear: u_z(x) = A cos(k x).
+    std::vector<double> y(h.size(), 0.0);
+    spectral::RealField r = g.real_field();
+    for (int z = 0; z < n; ++z)
+        for (int yy = 0; yy < n; ++yy)
+            for (int x = 0; x < n; ++x)
+                r[(static_cast<std::size_t>(z) * n + yy) * n + x] =
+                    1e-6 * std::cos(2 * std::numbers::pi * x / n);
+    h.from_real(r, 3, y.data());
+    const auto e = evolve(h, y, 1, 6.0);
+    const double measured = std::log(std::abs(e.end[3] / e.start[3])) / 6.0;
+    std::printf("3D shear: measured %.6f theory %.6f\n", measured, lt.shear_rate(k));
+    EXPECT_NEAR(measured / lt.shear_rate(k), 1.0, 0.01);
+    // Heat mode (the eigenvalue with the largest real part at this k), from its eigenvector.
+    auto modes = lt.longitudinal_modes(k);
+    const auto heat =
+        *std::max_element(modes.begin(), modes.end(), [](const auto& a, const auto& b) {
+            return a.rate.real() < b.rate.real();
+        });
+    std::vector<double> y2(h.size(), 0.0);
+    for (int f : {0, 1, 4}) {
+        const Complex c = 1e-6 * heat.vector[f == 0 ? 0 : (f == 1 ? 1 : 2)];
+        for (int z = 0; z < n; ++z)
+            for (int yy = 0; yy < n; ++yy)
+                for (int x = 0; x < n; ++x)
+                    r[(static_cast<std::size_t>(z) * n + yy) * n + x] =
+                        std::real(c * std::exp(Complex(0, 2 * std::numbers::pi * x / n)));
+        h.from_real(r, static_cast<std::size_t>(f), y2.data());
+    }
+    const auto e2 = evolve(h, y2, 1, 6.0);
+    const double m2 = std::log(std::abs(e2.end[0] / e2.start[0])) / 6.0;
+    std::printf("3D heat: measured %.6f theory %.6f\n", m2, heat.rate.real());
+    EXPECT_NEAR(m2 / heat.rate.real(), 1.0, 0.01);
 }
