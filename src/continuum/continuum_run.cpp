@@ -69,8 +69,12 @@ ContinuumConfig read_continuum_config(const Scene& scene) {
     in.min_step = 1e-12;
     auto& ic = c.initial;
     ic.kind = scene.get_string("continuum.initial.kind", "noise");
-    if (ic.kind != "noise" && ic.kind != "mode" && ic.kind != "hcs")
-        scene.fail("continuum.initial.kind", "must be \"noise\", \"mode\" or \"hcs\"");
+    if (ic.kind != "noise" && ic.kind != "mode" && ic.kind != "hcs" && ic.kind != "file")
+        scene.fail("continuum.initial.kind", "must be \"noise\", \"mode\", \"hcs\" or \"file\"");
+    if (ic.kind == "file") {
+        ic.path = scene.get_string("continuum.initial.path");
+        ic.frame = scene.get_int("continuum.initial.frame", -1);
+    }
     ic.amplitude = scene.get_double("continuum.initial.amplitude", ic.kind == "mode" ? 1e-3 : 1.0);
     if (!(ic.amplitude >= 0)) scene.fail("continuum.initial.amplitude", "must be >= 0");
     ic.smoothing = scene.get_double("continuum.initial.smoothing", 0.0);
@@ -110,6 +114,10 @@ class ContinuumRun {
 
   private:
     void initial_state();
+    void load_fields(std::vector<spectral::RealField>& f);
+    double start_tau_ = 0.0;
+    double start_mass_ = 1.0;            // <n>/n0 of the file's frame
+    std::vector<double> start_momentum_; // its <n u>/(n0 v_H)
     void record_series(double tau_h);
     void write_frame(h5::Group& root, double tau_h);
     void write_xdmf() const;
@@ -133,6 +141,80 @@ class ContinuumRun {
     std::size_t frames_ = 0;
     std::vector<double> frame_tau_;
 };
+
+// Initial fields from a particle run's coarse-grained fields (particles.h5: n, g, T on an
+// M^d grid with M = continuum.grid and the same L). The HCS reference starts at the frame's
+// mass-weighted temperature T_p: theta = T/T_p, u~ = (g/n)/sqrt(2 T_p); empty cells get
+// n = 1e-3 n0 and T = T_p (their number is reported). The collision clock continues from the
+// frame's tau.
+void ContinuumRun::load_fields(std::vector<spectral::RealField>& f) {
+    const auto& ic = c_.initial;
+    const int d = hydro_.dimension();
+    const std::size_t np = hydro_.grid().real_size();
+    try {
+        auto file = h5::File::open(ic.path);
+        auto fl = file.root().group("fields");
+        h5::Dims dims;
+        const auto n = fl.group("n").read_doubles("value", &dims);
+        if (dims.size() != static_cast<std::size_t>(d + 1))
+            scene_.fail("continuum.initial.path",
+                        "fields of dimension " + std::to_string(dims.size() - 1));
+        for (std::size_t k = 1; k < dims.size(); ++k)
+            if (dims[k] != static_cast<std::uint64_t>(c_.hydro.grid))
+                scene_.fail("continuum.grid",
+                            "does not match the file's grid " + std::to_string(dims[k]));
+        const double Lf = fl.attribute_double("L");
+        if (std::abs(Lf / c_.system.L - 1.0) > 1e-9)
+            scene_.fail("system.L", "does not match the file's box side " + std::to_string(Lf));
+        const auto frames = static_cast<std::int64_t>(dims[0]);
+        const std::int64_t fr = ic.frame < 0 ? frames - 1 : ic.frame;
+        if (fr < 0 || fr >= frames)
+            scene_.fail("continuum.initial.frame",
+                        "the file has " + std::to_string(frames) + " frames");
+        const auto g = fl.group("g").read_doubles("value");
+        const auto T = fl.group("T").read_doubles("value");
+        const auto taus = fl.read_doubles("tau");
+        start_tau_ = taus[static_cast<std::size_t>(fr)];
+        const std::size_t off = static_cast<std::size_t>(fr) * np;
+        double mass = 0.0, energy = 0.0;
+        for (std::size_t p = 0; p < np; ++p) {
+            mass += n[off + p];
+            energy += n[off + p] * T[off + p];
+        }
+        if (!(mass > 0))
+            scene_.fail("continuum.initial.path",
+                        "frame " + std::to_string(fr) + " holds no particles");
+        const double Tp = energy / mass, n_mean = mass / np, vH = std::sqrt(2.0 * Tp);
+        start_mass_ = n_mean / c_.system.n;
+        start_momentum_.assign(static_cast<std::size_t>(d), 0.0);
+        for (std::size_t p = 0; p < np; ++p)
+            for (int i = 0; i < d; ++i)
+                start_momentum_[static_cast<std::size_t>(i)] +=
+                    g[(off + p) * static_cast<std::size_t>(d) + static_cast<std::size_t>(i)] /
+                    (static_cast<double>(np) * c_.system.n * vH);
+        std::size_t empty = 0;
+        for (std::size_t p = 0; p < np; ++p) {
+            const double np_ = n[off + p];
+            const bool hollow = !(np_ > 1e-3 * n_mean);
+            empty += hollow;
+            f[0][p] = std::log((hollow ? 1e-3 * n_mean : np_) / c_.system.n);
+            for (int i = 0; i < d; ++i)
+                f[static_cast<std::size_t>(1 + i)][p] =
+                    hollow
+                        ? 0.0
+                        : g[(off + p) * static_cast<std::size_t>(d) + static_cast<std::size_t>(i)] /
+                              np_ / vH;
+            f[static_cast<std::size_t>(d + 1)][p] =
+                std::log(hollow || !(T[off + p] > 0) ? 1.0 : T[off + p] / Tp);
+        }
+        if (empty > 0)
+            std::fprintf(
+                stderr, "granflow: %zu of %zu cells of %s frame %lld were empty (set to 1e-3 n0)\n",
+                empty, np, ic.path.c_str(), static_cast<long long>(fr));
+    } catch (const h5::Error& e) {
+        scene_.fail("continuum.initial.path", e.what());
+    }
+}
 
 void ContinuumRun::initial_state() {
     const auto& g = hydro_.grid();
@@ -175,6 +257,8 @@ void ContinuumRun::initial_state() {
                 f[static_cast<std::size_t>(1 + i)][p] -= mom[static_cast<std::size_t>(i)] / mass;
             f[0][p] -= std::log(mass / static_cast<double>(np));
         }
+    } else if (ic.kind == "file") {
+        load_fields(f);
     } else if (ic.kind == "mode") {
         const int n = g.points_per_side();
         const int nz = d == 3 ? n : 1;
@@ -198,9 +282,9 @@ void ContinuumRun::initial_state() {
                 }
     }
     for (std::size_t k = 0; k < f.size(); ++k) hydro_.from_real(f[k], k, state_.data());
-    hydro_.collision_clock(state_.data()) = 0.0;
+    hydro_.collision_clock(state_.data()) = start_tau_;
     hydro_.dissipated(state_.data()) = 0.0;
-    if (ic.kind == "noise" && ic.smoothing > 0) {
+    if ((ic.kind == "noise" || ic.kind == "file") && ic.smoothing > 0) {
         // Gaussian smoothing exp(-k^2 s^2/2) (s in units of l0 on the grid): the statistics of
         // averages over a larger volume, with no grid-scale noise left for the filter.
         const double s = ic.smoothing / hydro_.length_unit();
@@ -210,9 +294,12 @@ void ContinuumRun::initial_state() {
                 c[m] *= std::exp(-0.5 * g.k_squared(m) * s * s);
         }
     }
-    // Dropping the Nyquist modes moved mass and momentum a little: restore <n> = n0 and zero
-    // total momentum exactly.
-    hydro_.project(state_.data(), 1.0, std::vector<double>(static_cast<std::size_t>(d), 0.0));
+    // Restore mass and momentum exactly: the file's (cell averages conserve both; the log, the
+    // floor of empty cells, the smoothing and the dropped Nyquist modes do not), otherwise
+    // <n> = n0 and zero momentum.
+    hydro_.project(state_.data(), ic.kind == "file" ? start_mass_ : 1.0,
+                   ic.kind == "file" ? start_momentum_
+                                     : std::vector<double>(static_cast<std::size_t>(d), 0.0));
 }
 
 void ContinuumRun::mean_fields(double& mass, std::vector<double>& momentum, double& thermal,
@@ -431,6 +518,10 @@ std::string ContinuumRun::run() {
     const std::size_t clock = hydro_.clock_index();
     double tau_h = 0.0;
     std::size_t next_field = 0, series_index = 0;
+    const double tau_start = hydro_.collision_clock(state_.data());
+    while (next_field < c_.fields_tau.size() && c_.fields_tau[next_field] < tau_start - 1e-9)
+        ++next_field;
+    while (series_index * c_.series_dtau < tau_start - 1e-9) ++series_index;
     std::string status = "tau_end reached", failure;
     Progress bar("continuum", "tau", 0.0, c_.tau_end, progress_);
     const auto run_begin = std::chrono::steady_clock::now();

@@ -352,3 +352,63 @@ TEST(Cli, InterruptWritesCompleteOutputsAndExits130) {
     for (const auto& e : fs::directory_iterator(dir / "out"))
         EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
 }
+
+TEST(Cli, ContinuumStartsFromTheParticlesCoarseGrainedFields) {
+    const auto dir = scratch("coupled");
+    const auto particles = write_scene(dir, R"([run]
+tau_end = 6.0
+[system]
+dimension = 2
+N = 2000
+L = 80.0
+epsilon = 0.1
+[particles]
+equilibration = 2.0
+[observables]
+fields_tau = [6.0]
+fields_grid = 16
+fields_kernel = "cic"
+)");
+    ASSERT_EQ(run("run " + particles.string() + " --out " + (dir / "p").string(), dir).code, 0);
+    const std::string continuum = std::string(R"([run]
+kind = "continuum"
+tau_end = 10.0
+[system]
+dimension = 2
+N = 2000
+L = 80.0
+epsilon = 0.1
+[continuum]
+grid = 16
+[continuum.initial]
+kind = "file"
+smoothing = 4.0
+path = ")") + (dir / "p" / "particles.h5").string() +
+                                  R"("
+[observables]
+series_dtau = 1.0
+fields_tau = [6.0, 10.0]
+)";
+    std::ofstream(dir / "c.toml") << continuum;
+    const auto r = run("run " + (dir / "c.toml").string() + " --out " + (dir / "c").string(), dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto s = summary(dir / "c");
+    EXPECT_NEAR(s["tau"].get<double>(), 10.0, 1e-9); // the clock continued from the particles' 6
+    EXPECT_LT(s["mass_drift"].get<double>(), 1e-12);
+    auto f = granflow::h5::File::open((dir / "c" / "continuum.h5").string());
+    const auto taus = f.root().group("fields").read_doubles("tau");
+    ASSERT_EQ(taus.size(), 2u);
+    EXPECT_NEAR(taus[0], 6.0, 1e-12);
+    // The continuum's first density frame is the (smoothed) particle density: same mean.
+    granflow::h5::Dims dims;
+    const auto n = f.root().group("fields/n").read_doubles("value", &dims);
+    double mean = 0;
+    for (std::size_t i = 0; i < 256; ++i) mean += n[i] / 256;
+    EXPECT_NEAR(mean, 2000.0 / (80.0 * 80.0), 1e-12);
+    // A grid that does not match the file is refused, naming the key.
+    const auto bad = run("run " + (dir / "c.toml").string() + " --out " + (dir / "bad").string() +
+                             " --set continuum.grid=32",
+                         dir);
+    EXPECT_EQ(bad.code, 2);
+    EXPECT_NE(bad.err.find("continuum.grid"), std::string::npos) << bad.err;
+}

@@ -8,6 +8,7 @@
 #include "granflow/scene.hpp"
 #include "granflow/system_config.hpp"
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -15,11 +16,13 @@
 namespace granflow::continuum {
 
 struct InitialCondition {
-    std::string kind = "noise"; // "noise" (equilibrium statistics), "mode", "hcs"
+    std::string kind = "noise"; // "noise" (equilibrium statistics), "mode", "hcs", "file"
     double amplitude = 1.0;     // noise: multiple of the equilibrium standard deviations
     std::string field = "uy";   // mode: n, ux, uy, uz, T
     std::vector<int> wavevector{1, 0};
-    double smoothing = 0.0; // noise: Gaussian smoothing length in sigma (0: cell averages only)
+    double smoothing = 0.0;  // noise, file: Gaussian smoothing length in sigma (0: none)
+    std::string path;        // file: particles.h5 (coarse-grained fields) or continuum.h5
+    std::int64_t frame = -1; // file: frame index (-1: the last)
 };
 
 struct ContinuumConfig {
