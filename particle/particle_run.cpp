@@ -140,7 +140,7 @@ class ParticleRun {
     std::optional<h5::Series> field_step_, field_time_, field_tau_, field_n_, field_g_, field_e_,
         field_T_;
     std::optional<h5::Series> snap_step_, snap_time_, snap_r_, snap_vstep_, snap_vtime_, snap_v_,
-        snap_tau_;
+        snap_tau_, snap_tau_step_, snap_tau_time_;
 };
 
 template <int D>
@@ -270,6 +270,8 @@ void ParticleRun<D>::write_snapshot(h5::Group& root) {
         snap_v_ = vel.series("value", {N, D});
         auto tau_group = root.group("observables/snapshot_tau");
         snap_tau_ = tau_group.series("value", {});
+        snap_tau_step_ = tau_group.series("step", {}, true);
+        snap_tau_time_ = tau_group.series("time", {});
     }
     const auto step = static_cast<std::int64_t>(engine_->collisions());
     const double t = static_cast<double>(engine_->time()), ta = tau();
@@ -285,6 +287,8 @@ void ParticleRun<D>::write_snapshot(h5::Group& root) {
     snap_vtime_->append(&t);
     snap_v_->append(buf.data());
     snap_tau_->append(&ta);
+    snap_tau_step_->append(&step);
+    snap_tau_time_->append(&t);
 }
 
 template <int D>

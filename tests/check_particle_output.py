@@ -51,6 +51,9 @@ for name in ["position", "velocity"]:
     g = f["particles/all/" + name]
     check(g["value"].shape == (1, 500, 2), f"{name} value shape {g['value'].shape}")
     check(g["step"].shape == (1,) and g["time"].shape == (1,), f"{name} step/time")
+st = f["observables/snapshot_tau"]
+check(st["value"].shape == st["step"].shape == st["time"].shape == (1,), "snapshot_tau is not an H5MD time series")
+check(abs(st["value"][0] - 3.0) < 1e-9, "snapshot tau")
 pos = f["particles/all/position/value"][0]
 check(np.all((pos >= 0) & (pos < 40.0)), "positions outside the box")
 
