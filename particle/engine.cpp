@@ -245,51 +245,40 @@ void Engine<D>::earliest_collision(std::int32_t i, int candidates, double& best_
     }
 }
 
+// Best collision of i with the cells at offsets lo..hi around its cell `home`; with
+// keep_current the stored prediction stands unless a candidate beats it (after a crossing the
+// old neighbourhood's best is still valid, or harmlessly stale). Then the next crossing, and
+// the calendar entry.
 template <int D>
-void Engine<D>::predict_all_neighbours(std::int32_t i) {
+void Engine<D>::predict(std::int32_t i, const std::array<int, D>& home,
+                        const std::array<int, D>& lo, const std::array<int, D>& hi,
+                        bool keep_current) {
     Particle& p = particles_[static_cast<std::size_t>(i)];
-    const auto home = box_.coords_of_cell(p.cell);
-    std::array<int, D> lo, hi;
-    lo.fill(-1);
-    hi.fill(1);
     const int n = gather(home, lo, hi);
-    double best_time = kInf;
-    std::int32_t best_partner = -1;
+    double best_time = keep_current ? p.coll_time : kInf;
+    std::int32_t best_partner = keep_current ? p.coll_partner : -1;
     earliest_collision(i, n, best_time, best_partner);
-    p.coll_time = best_time;
-    p.coll_partner = best_partner;
-    p.coll_partner_collisions =
-        best_partner >= 0 ? particles_[static_cast<std::size_t>(best_partner)].collisions : 0;
-    predict_crossing(i);
-    schedule(i);
-}
-
-template <int D>
-void Engine<D>::predict_after_crossing(std::int32_t i, int dim, int dir) {
-    Particle& p = particles_[static_cast<std::size_t>(i)];
-    const auto home = box_.coords_of_cell(p.cell);
-    // Only the slab of cells that just became adjacent: offset `dir` along `dim`.
-    std::array<int, D> lo, hi;
-    lo.fill(-1);
-    hi.fill(1);
-    lo[dim] = hi[dim] = dir;
-    const int n = gather(home, lo, hi);
-    double best_time = p.coll_time; // still valid (or harmlessly stale): keep unless beaten
-    std::int32_t best_partner = p.coll_partner;
-    earliest_collision(i, n, best_time, best_partner);
-    if (best_partner != p.coll_partner || best_time != p.coll_time) {
+    if (!keep_current || best_partner != p.coll_partner || best_time != p.coll_time) {
         p.coll_time = best_time;
         p.coll_partner = best_partner;
-        p.coll_partner_collisions = particles_[static_cast<std::size_t>(best_partner)].collisions;
+        p.coll_partner_collisions =
+            best_partner >= 0 ? particles_[static_cast<std::size_t>(best_partner)].collisions : 0;
     }
-    predict_crossing(i);
+    predict_crossing(i, home);
     schedule(i);
 }
 
 template <int D>
-void Engine<D>::predict_crossing(std::int32_t i) {
+void Engine<D>::predict_all_neighbours(std::int32_t i) {
+    std::array<int, D> lo, hi;
+    lo.fill(-1);
+    hi.fill(1);
+    predict(i, box_.coords_of_cell(particles_[static_cast<std::size_t>(i)].cell), lo, hi, false);
+}
+
+template <int D>
+void Engine<D>::predict_crossing(std::int32_t i, const std::array<int, D>& home) {
     const Particle& p = particles_[static_cast<std::size_t>(i)];
-    const auto home = box_.coords_of_cell(p.cell);
     Crossing best{kInf, 0, 0};
     for (int k = 0; k < D; ++k) {
         const bool up = p.v[k] > 0.0;
@@ -356,7 +345,12 @@ void Engine<D>::cross(std::int32_t i) {
     p.cell = box_.cell_of_coords(c);
     cells_.insert(p.cell, i);
     ++stats_.cell_crossings;
-    predict_after_crossing(i, x.dim, x.dir);
+    // Only the slab of cells that just became adjacent: offset `dir` along `dim`.
+    std::array<int, D> lo, hi;
+    lo.fill(-1);
+    hi.fill(1);
+    lo[x.dim] = hi[x.dim] = x.dir;
+    predict(i, c, lo, hi, true);
 }
 
 // The event loop is bound by memory latency: events follow each other in time, not in space.
@@ -487,7 +481,7 @@ void Engine<D>::rescale_velocities() {
     for (Particle& p : particles_)
         for (int k = 0; k < D; ++k) p.v[k] -= mean[k];
     for (std::size_t i = 0; i < particles_.size(); ++i)
-        predict_crossing(static_cast<std::int32_t>(i));
+        predict_crossing(static_cast<std::int32_t>(i), box_.coords_of_cell(particles_[i].cell));
     refresh_energy();
     const double s = std::sqrt(energy_at_rescale_ / kinetic_energy_scaled_);
     rebase_clock(s); // rebuilds the calendar from the new crossing times

@@ -124,9 +124,10 @@ class Engine {
                const std::array<int, D>& hi);
     void earliest_collision(std::int32_t i, int candidates, double& best_time,
                             std::int32_t& best_partner);
+    void predict(std::int32_t i, const std::array<int, D>& home, const std::array<int, D>& lo,
+                 const std::array<int, D>& hi, bool keep_current);
     void predict_all_neighbours(std::int32_t i);
-    void predict_after_crossing(std::int32_t i, int dim, int dir);
-    void predict_crossing(std::int32_t i);
+    void predict_crossing(std::int32_t i, const std::array<int, D>& home);
     void schedule(std::int32_t i);
     void collide(std::int32_t i, std::int32_t j);
     void cross(std::int32_t i);

@@ -155,7 +155,6 @@ void ParticleRun<D>::prepare() {
     auto v = maxwellian_velocities<D>(static_cast<std::size_t>(s.N), 1.0, rng_);
     EngineOptions eq = config_.engine;
     eq.alpha = 1.0; // equilibrate elastically (physics.md section 1)
-    eq.tc = config_.engine.tc;
     try {
         engine_.emplace(s.L, r, v, eq);
     } catch (const std::invalid_argument& e) {

@@ -114,6 +114,18 @@ class ContinuumRun {
 
   private:
     void initial_state();
+    // Real time at HCS clock tau_H: dt = dtau_H/omega_H, omega_H = omega0 exp(-gamma0 tau_H).
+    double real_time(double tau_h) const {
+        const double g0 = 0.5 * hydro_.zeta_star();
+        const double omega0 = c_.hydro.model.collision_frequency(c_.system.n, 1.0);
+        return g0 > 0 ? std::expm1(g0 * tau_h) / (g0 * omega0) : tau_h / omega0;
+    }
+    // Projects y onto the initial mass and momentum; the scaled momentum grows as
+    // exp(zeta*/2 tau_H) because v_H decays while the physical momentum is constant.
+    void conserve(double* y, double tau_h, double mass, std::vector<double> momentum) const {
+        for (double& p : momentum) p *= std::exp(0.5 * hydro_.zeta_star() * tau_h);
+        hydro_.project(y, mass, momentum);
+    }
     void load_fields(std::vector<spectral::RealField>& f);
     double start_tau_ = 0.0;
     double start_mass_ = 1.0;            // <n>/n0 of the file's frame
@@ -327,12 +339,10 @@ void ContinuumRun::record_series(double tau_h) {
     double mass, thermal, flow;
     std::vector<double> mom;
     mean_fields(mass, mom, thermal, flow);
-    const double zs = hydro_.zeta_star(), g0 = 0.5 * zs;
-    const double lnTH = -zs * tau_h;
-    const double omega0 = c_.hydro.model.collision_frequency(c_.system.n, 1.0);
+    const double lnTH = -hydro_.zeta_star() * tau_h;
     s_tau_.push_back(hydro_.collision_clock(state_.data()));
     s_tau_h_.push_back(tau_h);
-    s_t_.push_back(g0 > 0 ? std::expm1(g0 * tau_h) / (g0 * omega0) : tau_h / omega0);
+    s_t_.push_back(real_time(tau_h));
     s_lnE_.push_back(std::log((thermal + flow) / energy0_) + lnTH);
     // Energy balance: (E + W) T_H = E(0), relative residual.
     s_balance_.push_back(
@@ -397,9 +407,7 @@ void ContinuumRun::write_frame(h5::Group& root, double tau_h) {
     g.fft().backward(a, out);
     f_vort_->append(out.data());
     const double tau = hydro_.collision_clock(state_.data()), lnTH = -hydro_.zeta_star() * tau_h;
-    const double g0 = 0.5 * hydro_.zeta_star();
-    const double omega0 = c_.hydro.model.collision_frequency(c_.system.n, 1.0);
-    const double t = g0 > 0 ? std::expm1(g0 * tau_h) / (g0 * omega0) : tau_h / omega0;
+    const double t = real_time(tau_h);
     f_tau_->append(&tau);
     frame_tau_.push_back(tau);
     f_tau_h_->append(&tau_h);
@@ -509,11 +517,7 @@ std::string ContinuumRun::run() {
     const double mass_target = hydro_.mass(state_.data());
     const std::vector<double> momentum0 = hydro_.scaled_momentum(state_.data());
     if (!c_.hydro.linearised)
-        integ.set_post_step([&, mass_target, momentum0](double t, double* y) {
-            std::vector<double> target = momentum0;
-            for (double& p : target) p *= std::exp(0.5 * hydro_.zeta_star() * t);
-            hydro_.project(y, mass_target, target);
-        });
+        integ.set_post_step([&](double t, double* y) { conserve(y, t, mass_target, momentum0); });
 
     const std::size_t clock = hydro_.clock_index();
     double tau_h = 0.0;
@@ -549,11 +553,7 @@ std::string ContinuumRun::run() {
                                         state_.data());
             // The state at the root is ARKODE's interpolant between projected steps: project it
             // too.
-            if (!c_.hydro.linearised) {
-                std::vector<double> p = momentum0;
-                for (double& x : p) x *= std::exp(0.5 * hydro_.zeta_star() * tau_h);
-                hydro_.project(state_.data(), mass_target, p);
-            }
+            if (!c_.hydro.linearised) conserve(state_.data(), tau_h, mass_target, momentum0);
         } catch (const std::exception& e) {
             status = "failed";
             failure = std::string("continuum: stopped at tau = ") + std::to_string(tau) + ": " +

@@ -58,23 +58,33 @@ void Hydrodynamics::from_real(const spectral::RealField& in, std::size_t f, doub
     for (std::size_t i = 0; i < spec_; ++i) dst[i] = grid_->nyquist(i) ? Complex(0.0) : s[i];
 }
 
+spectral::RealField Hydrodynamics::density(const double* state) const {
+    spectral::RealField rho;
+    to_real(state, 0, rho);
+    for (double& x : rho) x = std::exp(x);
+    return rho;
+}
+
 double Hydrodynamics::mass(const double* state) const {
-    spectral::RealField a;
-    to_real(state, 0, a);
+    const auto rho = density(state);
     double m = 0.0;
-    for (double x : a) m += std::exp(x);
-    return m / static_cast<double>(a.size());
+    for (double x : rho) m += x;
+    return m / static_cast<double>(rho.size());
 }
 
 std::vector<double> Hydrodynamics::scaled_momentum(const double* state) const {
-    spectral::RealField a, u;
-    to_real(state, 0, a);
+    return scaled_momentum(state, density(state));
+}
+
+std::vector<double> Hydrodynamics::scaled_momentum(const double* state,
+                                                   const spectral::RealField& rho) const {
+    spectral::RealField u;
     std::vector<double> p(static_cast<std::size_t>(d_), 0.0);
     for (int i = 0; i < d_; ++i) {
         to_real(state, static_cast<std::size_t>(1 + i), u);
         double s = 0.0;
-        for (std::size_t k = 0; k < a.size(); ++k) s += std::exp(a[k]) * u[k];
-        p[static_cast<std::size_t>(i)] = s / static_cast<double>(a.size());
+        for (std::size_t k = 0; k < rho.size(); ++k) s += rho[k] * u[k];
+        p[static_cast<std::size_t>(i)] = s / static_cast<double>(rho.size());
     }
     return p;
 }
@@ -83,13 +93,18 @@ void Hydrodynamics::project(double* state, double mass_target,
                             const std::vector<double>& momentum_target) const {
     // The k = 0 coefficient is the sum over the n^d points (FFTW's convention).
     const double points = static_cast<double>(grid_->real_size());
-    const double m = mass(state);
-    field(state, 0)[0] += points * std::log(mass_target / m);
-    const auto p = scaled_momentum(state); // with the corrected density: <rho> = mass_target
+    const auto rho = density(state);
+    double m = 0.0;
+    for (double x : rho) m += x;
+    m /= static_cast<double>(rho.size());
+    // Shifting a by ln(s) multiplies the density, hence the momentum, by s.
+    const double s = mass_target / m;
+    field(state, 0)[0] += points * std::log(s);
+    const auto p = scaled_momentum(state, rho);
     for (int i = 0; i < d_; ++i)
         field(state, static_cast<std::size_t>(1 + i))[0] +=
             points *
-            (momentum_target[static_cast<std::size_t>(i)] - p[static_cast<std::size_t>(i)]) /
+            (momentum_target[static_cast<std::size_t>(i)] - s * p[static_cast<std::size_t>(i)]) /
             mass_target;
 }
 

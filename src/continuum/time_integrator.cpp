@@ -66,13 +66,7 @@ struct TimeIntegrator::Impl {
 
     static int post_step(realtype t, N_Vector y, void* data) {
         auto* self = static_cast<Impl*>(data);
-        try {
-            self->project(t, N_VGetArrayPointer(y));
-            return 0;
-        } catch (...) {
-            self->error = std::current_exception();
-            return -1;
-        }
+        return guarded(self, [&] { self->project(t, N_VGetArrayPointer(y)); });
     }
 
     static int root(realtype, N_Vector y, realtype* g, void* data) {
@@ -81,25 +75,24 @@ struct TimeIntegrator::Impl {
         return 0;
     }
 
-    static int explicit_rhs(realtype t, N_Vector y, N_Vector ydot, void* data) {
-        auto* self = static_cast<Impl*>(data);
+    // A callback's exception is kept and rethrown once ARKStep has returned.
+    template <class F>
+    static int guarded(Impl* self, F&& f) {
         try {
-            self->fe(t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
+            f();
             return 0;
         } catch (...) {
             self->error = std::current_exception();
             return -1; // unrecoverable
         }
     }
+    static int explicit_rhs(realtype t, N_Vector y, N_Vector ydot, void* data) {
+        auto* self = static_cast<Impl*>(data);
+        return guarded(self, [&] { self->fe(t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot)); });
+    }
     static int implicit_rhs(realtype t, N_Vector y, N_Vector ydot, void* data) {
         auto* self = static_cast<Impl*>(data);
-        try {
-            self->fi(t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
-            return 0;
-        } catch (...) {
-            self->error = std::current_exception();
-            return -1;
-        }
+        return guarded(self, [&] { self->fi(t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot)); });
     }
 
     // Matrix-embedded linear solver: (I - gamma L) x = b with gamma from ARKStep.

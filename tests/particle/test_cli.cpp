@@ -65,6 +65,12 @@ nlohmann::json summary(const fs::path& out) {
     return nlohmann::json::parse(in);
 }
 
+// No temporary output is left behind in an output directory.
+void expect_no_temporaries(const fs::path& out) {
+    for (const auto& e : fs::directory_iterator(out))
+        EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
+}
+
 std::size_t lines(const std::string& s) {
     std::size_t n = 0;
     for (char c : s) n += c == '\n';
@@ -91,8 +97,7 @@ TEST(Cli, TinySceneWritesSummaryAndH5md) {
     EXPECT_TRUE(root.exists("h5md"));
     EXPECT_NE(root.group("parameters").read_string("scene").find("epsilon = 0.2"),
               std::string::npos);
-    for (const auto& e : fs::directory_iterator(dir / "out"))
-        EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
+    expect_no_temporaries(dir / "out");
 }
 
 TEST(Cli, MisspeltKeyFailsWithOneLineNamingFileLineAndKey) {
@@ -134,8 +139,7 @@ TEST(Cli, BadValuesExitTwoAndLeaveEarlierOutputsIntact) {
     in >> content;
     EXPECT_EQ(content, "earlier");
     EXPECT_FALSE(fs::exists(out / "particles.h5"));
-    for (const auto& e : fs::directory_iterator(out))
-        EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
+    expect_no_temporaries(out);
 }
 
 TEST(Cli, UnwritableOutputAndMissingSceneFail) {
@@ -349,8 +353,7 @@ TEST(Cli, InterruptWritesCompleteOutputsAndExits130) {
     EXPECT_LT(s["tau"].get<double>(), 100000.0);
     auto f = granflow::h5::File::open((dir / "out" / "particles.h5").string());
     EXPECT_TRUE(f.root().exists("observables/tau/value"));
-    for (const auto& e : fs::directory_iterator(dir / "out"))
-        EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
+    expect_no_temporaries(dir / "out");
 }
 
 TEST(Cli, ContinuumStartsFromTheParticlesCoarseGrainedFields) {

@@ -92,6 +92,8 @@ class Hydrodynamics {
 
   private:
     void nonlinear_rhs(const double* y, double* ydot) const;
+    spectral::RealField density(const double* state) const; // e^a on the n-grid
+    std::vector<double> scaled_momentum(const double* state, const spectral::RealField& rho) const;
     void linear_rhs(const double* y, double* ydot) const;
     double implicit_rate(std::size_t f, std::size_t s) const;
 

@@ -60,8 +60,7 @@ struct GasModel {
     // C_n = d(n p*)/dn = p* + phi dp*/dphi = 1 + 2^{d-2}(1 + alpha) phi chi (1 + g_n).
     double compressibility(double phi) const {
         if (!dense()) return 1.0;
-        const double c = (d == 2 ? 1.0 : 2.0) * (1.0 + alpha);
-        return 1.0 + c * phi * chi(phi) * (1.0 + g_n(phi));
+        return 1.0 + collisional_pressure_coefficient(d, alpha) * phi * chi(phi) * (1.0 + g_n(phi));
     }
 
     // Enskog collision frequency with this model's chi (section 2).
@@ -85,8 +84,7 @@ struct GasModel {
     Local local(double phi) const {
         Local l;
         l.chi = chi(phi);
-        const double c = (d == 2 ? 1.0 : 2.0) * (1.0 + alpha);
-        l.p_star = dense() ? 1.0 + c * phi * l.chi : 1.0;
+        l.p_star = dense() ? 1.0 + collisional_pressure_coefficient(d, alpha) * phi * l.chi : 1.0;
         l.transport = transport_from_chi(phi, l.chi, 1.0);
         return l;
     }

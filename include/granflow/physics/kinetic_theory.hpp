@@ -35,10 +35,14 @@ inline double contact_value_log_derivative(int d, double phi) {
     return -0.5 / (1.0 - 0.5 * phi) + 3.0 / (1.0 - phi);
 }
 
+// 2^{d-2} (1 + alpha): the collisional part of p* per unit phi chi.
+inline double collisional_pressure_coefficient(int d, double alpha) {
+    return (d == 2 ? 1.0 : 2.0) * (1.0 + alpha);
+}
+
 // p* = p/(nT) = 1 + 2^{d-2} (1 + alpha) phi chi (section 4).
 inline double reduced_pressure(int d, double phi, double alpha) {
-    const double prefactor = d == 2 ? 1.0 : 2.0;
-    return 1.0 + prefactor * (1.0 + alpha) * phi * contact_value(d, phi);
+    return 1.0 + collisional_pressure_coefficient(d, alpha) * phi * contact_value(d, phi);
 }
 
 // v_0 = sqrt(2T/m).
