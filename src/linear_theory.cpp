@@ -20,8 +20,11 @@ LinearTheory::LinearTheory(const physics::GasModel& model, double phi)
     const double T = 1.0;
     const double omega = model.collision_frequency(n_, T);
     const auto tc = model.transport(n_, T);
-    gamma0_ = physics::gamma0(model.d, model.alpha);
     zeta_star_ = model.cooling_rate(n_, T) / omega;
+    // The HCS rate of the model, zeta*/2: gamma0 itself at the Enskog level, gamma0 (1 + 3 a2/16)
+    // with Garzo-Dufty's Sonine-corrected cooling. Scaling q with it keeps z_perp = gamma0 (1 -
+    // nu_hat q^2) exact for every model.
+    gamma0_ = 0.5 * zeta_star_;
     t0_ = 1.0 / omega;
     l0_ = physics::thermal_speed(T) / omega;
     nu_hat_ = tc.eta / (n_ * omega);

@@ -83,7 +83,8 @@ int main(int argc, char** argv) {
     dispersion->add_option("--phi", disp.phi, "volume fraction")->required();
     dispersion->add_option("--alpha", disp.alpha, "restitution coefficient")->required();
     dispersion->add_option("--L", box_side, "box side: also q_m, onset and transition times");
-    dispersion->add_option("--transport", disp.transport, "elastic_enskog (default) or dilute");
+    dispersion->add_option("--transport", disp.transport,
+                           "elastic_enskog (default), garzo_dufty or dilute");
     dispersion->add_option("--out", disp.out_dir, "directory for dispersion.csv/.png");
     dispersion->add_flag("--json", disp.json, "print one JSON object instead of the table");
     dispersion->add_flag("--no-plot", no_plot, "skip the PNG");

@@ -34,6 +34,7 @@ class LinearTheory {
   public:
     LinearTheory(const physics::GasModel& model, double phi);
 
+    // zeta*/2 of the model: physics.md's gamma0, times (1 + 3 a2/16) for garzo_dufty.
     double gamma0() const { return gamma0_; }
     double zeta_star() const { return zeta_star_; }
     double nu_hat() const { return nu_hat_; }     // nu t0 / sigma^2

@@ -20,13 +20,12 @@ using Complex = std::complex<double>;
 
 namespace {
 
-HydroOptions options(bool linearised = false) {
+HydroOptions options(physics::TransportModel model = physics::TransportModel::elastic_enskog) {
     HydroOptions o;
-    o.model = physics::GasModel{2, 0.9, physics::TransportModel::elastic_enskog};
+    o.model = physics::GasModel{2, 0.9, model};
     o.phi0 = 0.25;
     o.L = 100.0;
     o.grid = 32;
-    o.linearised = linearised;
     return o;
 }
 
@@ -86,6 +85,10 @@ TEST(ContinuumValidation, HomogeneousCoolingStateIsAFixedPoint) {
     // Haff's dissipation: W = (d/2)(e^{zeta* tau} - 1) in units of T_H, so W' = (d/2) zeta*.
     EXPECT_NEAR(f.back(), h.zeta_star(), 1e-14);
     EXPECT_NEAR(h.zeta_star(), 2 * physics::gamma0(2, 0.9), 1e-15);
+    // Garzo-Dufty's Sonine-corrected cooling rate: zeta* = 2 gamma0 (1 + 3 a2/16).
+    const Hydrodynamics gd(options(physics::TransportModel::garzo_dufty));
+    EXPECT_NEAR(gd.zeta_star(),
+                2 * physics::gamma0(2, 0.9) * (1 + 3 * physics::sonine_a2(2, 0.9) / 16), 1e-15);
 }
 
 TEST(ContinuumValidation, ShearModesGrowAtTheLinearRates) {
@@ -105,29 +108,34 @@ TEST(ContinuumValidation, ShearModesGrowAtTheLinearRates) {
     }
 }
 
+// With Garzo-Dufty the heat flux has its mu grad n part, so the heat and sound modes test it too.
 TEST(ContinuumValidation, HeatAndSoundModesFollowTheEigenvaluesOfM) {
-    const Hydrodynamics h(options());
-    const LinearTheory lt(options().model, 0.25);
-    for (int m : {1, 2}) {
-        const double k = 2 * std::numbers::pi * m / 100.0;
-        for (const auto& mode : lt.longitudinal_modes(k)) {
-            std::vector<double> y(h.size(), 0.0);
-            const Complex A = 1e-6;
-            h.from_real(wave(h, m, A * mode.vector[0]), 0, y.data()); // a ~ delta rho
-            h.from_real(wave(h, m, A * mode.vector[1]), 1, y.data()); // u_x = w_par
-            h.from_real(wave(h, m, A * mode.vector[2]), 3, y.data()); // b ~ theta
-            const double T = 8.0;
-            const auto e = evolve(h, y, m, T);
-            // Every component of the mode evolves as exp(z tau); use the largest one.
-            std::size_t f = 0;
-            for (std::size_t i : {0u, 1u, 3u})
-                if (std::abs(e.start[i]) > std::abs(e.start[f])) f = i;
-            const Complex ratio = e.end[f] / e.start[f];
-            const Complex measured(std::log(std::abs(ratio)) / T, std::arg(ratio) / T);
-            std::printf("m=%d q=%.3f mode z = %+.6f%+.6fi: measured %+.6f%+.6fi\n", m,
-                        k / std::sqrt(lt.gamma0()), mode.rate.real(), mode.rate.imag(),
-                        measured.real(), measured.imag());
-            EXPECT_LT(std::abs(measured - mode.rate), 0.01 * std::abs(mode.rate));
+    for (auto model :
+         {physics::TransportModel::elastic_enskog, physics::TransportModel::garzo_dufty}) {
+        const Hydrodynamics h(options(model));
+        const LinearTheory lt(options(model).model, 0.25);
+        std::printf("%s\n", physics::to_string(model).c_str());
+        for (int m : {1, 2}) {
+            const double k = 2 * std::numbers::pi * m / 100.0;
+            for (const auto& mode : lt.longitudinal_modes(k)) {
+                std::vector<double> y(h.size(), 0.0);
+                const Complex A = 1e-6;
+                h.from_real(wave(h, m, A * mode.vector[0]), 0, y.data()); // a ~ delta rho
+                h.from_real(wave(h, m, A * mode.vector[1]), 1, y.data()); // u_x = w_par
+                h.from_real(wave(h, m, A * mode.vector[2]), 3, y.data()); // b ~ theta
+                const double T = 8.0;
+                const auto e = evolve(h, y, m, T);
+                // Every component of the mode evolves as exp(z tau); use the largest one.
+                std::size_t f = 0;
+                for (std::size_t i : {0u, 1u, 3u})
+                    if (std::abs(e.start[i]) > std::abs(e.start[f])) f = i;
+                const Complex ratio = e.end[f] / e.start[f];
+                const Complex measured(std::log(std::abs(ratio)) / T, std::arg(ratio) / T);
+                std::printf("m=%d q=%.3f mode z = %+.6f%+.6fi: measured %+.6f%+.6fi\n", m,
+                            k / std::sqrt(lt.gamma0()), mode.rate.real(), mode.rate.imag(),
+                            measured.real(), measured.imag());
+                EXPECT_LT(std::abs(measured - mode.rate), 0.01 * std::abs(mode.rate));
+            }
         }
     }
 }

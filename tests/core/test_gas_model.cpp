@@ -71,3 +71,100 @@ TEST(GasModel, CompressibilityIsTheDensityDerivativeOfNPstar) {
         }
     }
 }
+
+TEST(GasModel, GarzoDuftyAtAlphaOneIsElasticEnskog) {
+    for (int d : {2, 3}) {
+        const GasModel gd{d, 1.0, TransportModel::garzo_dufty};
+        const GasModel el{d, 1.0, TransportModel::elastic_enskog};
+        for (double phi : {0.01, 0.2, 0.45}) {
+            const double n = number_density(d, phi), T = 1.7;
+            const auto a = gd.transport(n, T), b = el.transport(n, T);
+            EXPECT_NEAR(a.eta / b.eta, 1.0, 1e-13) << d << " " << phi;
+            EXPECT_NEAR(a.eta_bulk / b.eta_bulk, 1.0, 1e-13);
+            EXPECT_NEAR(a.kappa / b.kappa, 1.0, 1e-13);
+            EXPECT_NEAR(a.mu, 0.0, 1e-15);
+        }
+    }
+}
+
+// The 3D specialisation as published (the GD_99 kinetic-theory option of MFIX), written in the
+// paper's c = 2 a2 and with phi d ln chi/d phi in mu: an independent transcription of d = 3.
+TEST(GasModel, GarzoDuftyThreeDimensionalForm) {
+    for (double alpha : {0.5, 0.8, 0.95})
+        for (double phi : {0.05, 0.3}) {
+            const GasModel gd{3, alpha, TransportModel::garzo_dufty};
+            const double e = alpha, x = contact_value(3, phi), T = 0.6;
+            const double L = phi * contact_value_log_derivative(3, phi); // phi d ln chi/d phi
+            const double n = number_density(3, phi);
+            const double eta0 = 5.0 / 16.0 * std::sqrt(T / pi), kappa0 = 15.0 / 4.0 * eta0;
+            const double c = 32 * (1 - e) * (1 - 2 * e * e) / (81 - 17 * e + 30 * e * e * (1 - e));
+            const double p = 1 + 2 * (1 + e) * phi * x;
+            const double zeta = 5.0 / 12.0 * x * (1 - e * e) * (1 + 3 * c / 32);
+            const double nu_eta = x * (1 - 0.25 * (1 - e) * (1 - e)) * (1 - c / 64);
+            const double gamma = 4.0 / 5.0 * 32 / pi * phi * phi * x * (1 + e) * (1 - c / 32);
+            const double eta_k =
+                (1 - 2.0 / 5.0 * (1 + e) * (1 - 3 * e) * phi * x) / (nu_eta - 0.5 * zeta);
+            const double eta = eta_k * (1 + 4.0 / 5.0 * phi * x * (1 + e)) + 3.0 / 5.0 * gamma;
+            const double nu_k =
+                x / 3 * (1 + e) * (1 + 33.0 / 16.0 * (1 - e) + (19 - 3 * e) / 1024 * c);
+            const double kappa_k = 2.0 / 3.0 *
+                                   (1 + 0.5 * (1 + p) * c +
+                                    3.0 / 5.0 * phi * x * (1 + e) * (1 + e) *
+                                        (2 * e - 1 + (0.5 * (1 + e) - 5 / (3 * (1 + e))) * c)) /
+                                   (nu_k - 2 * zeta);
+            const double kappa = kappa_k * (1 + 6.0 / 5.0 * phi * x * (1 + e)) +
+                                 256.0 / 25.0 * phi * phi / pi * x * (1 + e) * (1 + 7.0 / 32 * c);
+            const double mu_k =
+                2 *
+                ((1 + L) * zeta * kappa_k + (p / 3 + 2.0 / 3.0 * phi * (1 + e) * x * (1 + L)) * c -
+                 4.0 / 5.0 * phi * x * (1 + L / 2) * (1 + e) *
+                     (e * (1 - e) + 0.25 * (4.0 / 3.0 + e * (1 - e)) * c)) /
+                (2 * nu_k - 3 * zeta);
+            const double mu = mu_k * (1 + 6.0 / 5.0 * phi * x * (1 + e));
+            const auto tc = gd.transport(n, T);
+            EXPECT_NEAR(tc.eta / (eta0 * eta), 1.0, 1e-13) << alpha << " " << phi;
+            EXPECT_NEAR(tc.eta_bulk / (eta0 * gamma), 1.0, 1e-13);
+            EXPECT_NEAR(tc.kappa / (kappa0 * kappa), 1.0, 1e-13);
+            EXPECT_NEAR(tc.mu / (T * kappa0 / n * mu), 1.0, 1e-12);
+            // zeta = nu0 zeta* with nu0 = n T/eta0.
+            EXPECT_NEAR(gd.cooling_rate(n, T) / (n * T / eta0 * zeta), 1.0, 1e-13);
+        }
+}
+
+// Low density: the Boltzmann results of Brey, Dufty, Kim and Santos (PRE 58, 4638, 1998) in d
+// dimensions, eta* = 1/(nu_eta* - zeta*/2), kappa* = (d-1)/d (1 + 2 a2)/(nu_k* - 2 zeta*),
+// mu* = 2 zeta*/(2 nu_k* - 3 zeta*) [kappa* + (d-1) a2/(d zeta*)].
+TEST(GasModel, GarzoDuftyDiluteLimit) {
+    for (int d : {2, 3})
+        for (double e : {0.6, 0.9}) {
+            const GasModel gd{d, e, TransportModel::garzo_dufty};
+            const double a2 = sonine_a2(d, e), dd = d, phi = 1e-9, T = 1.0;
+            const double zeta = (dd + 2) / (4 * dd) * (1 - e * e) * (1 + 3 * a2 / 16);
+            const double nu_eta = 3 / (4 * dd) * (1 - e + 2 * dd / 3) * (1 + e) * (1 - a2 / 32);
+            const double nu_k = (1 + e) / dd *
+                                ((dd - 1) / 2 + 3.0 / 16 * (dd + 8) * (1 - e) +
+                                 (4 + 5 * dd - 3 * (4 - dd) * e) / 512 * a2);
+            const double eta = 1 / (nu_eta - zeta / 2);
+            const double kappa = (dd - 1) / dd * (1 + 2 * a2) / (nu_k - 2 * zeta);
+            const double mu =
+                2 * zeta / (2 * nu_k - 3 * zeta) * (kappa + (dd - 1) * a2 / (dd * zeta));
+            const double n = number_density(d, phi);
+            const double eta0 = gd.eta0(T), kappa0 = dd * (dd + 2) / (2 * (dd - 1)) * eta0;
+            const auto tc = gd.transport(n, T);
+            EXPECT_NEAR(tc.eta / (eta0 * eta), 1.0, 1e-7) << d << " " << e;
+            EXPECT_NEAR(tc.kappa / (kappa0 * kappa), 1.0, 1e-7);
+            EXPECT_NEAR(tc.mu * n / (T * kappa0 * mu), 1.0, 1e-7);
+        }
+}
+
+TEST(GasModel, GarzoDuftyCoefficientsStayPositiveForEveryAlpha) {
+    for (int d : {2, 3})
+        for (double e = 0.02; e <= 1.0; e += 0.02)
+            for (double phi : {0.0, 0.2, 0.5}) {
+                const GasModel gd{d, e, TransportModel::garzo_dufty};
+                const auto tc = gd.transport(number_density(d, std::max(phi, 1e-12)), 1.0);
+                EXPECT_GT(tc.eta, 0.0) << d << " " << e << " " << phi;
+                EXPECT_GT(tc.kappa, 0.0) << d << " " << e << " " << phi;
+                EXPECT_TRUE(std::isfinite(tc.mu));
+            }
+}

@@ -12,19 +12,23 @@ using namespace granflow;
 using namespace granflow::physics;
 
 TEST(LinearTheory, LongWavelengthLimitIsPlusGammaZeroAndMinusGammaZero) {
-    for (int d : {2, 3}) {
-        const LinearTheory lt(GasModel{d, 0.8, TransportModel::elastic_enskog}, 0.2);
-        auto z = lt.longitudinal_eigenvalues(0.0);
-        std::vector<double> re;
-        for (auto x : z) re.push_back(x.real());
-        std::sort(re.begin(), re.end());
-        const double g = lt.gamma0();
-        EXPECT_NEAR(re[0], -g, 1e-12);
-        EXPECT_NEAR(re[1], 0.0, 1e-12);
-        EXPECT_NEAR(re[2], g, 1e-12);
-        EXPECT_NEAR(lt.rates_at_q(0.0).shear, g, 1e-15);
-        EXPECT_NEAR(lt.rates_at_q(0.0).heat, g, 1e-12);
-    }
+    for (int d : {2, 3})
+        for (auto model : {TransportModel::elastic_enskog, TransportModel::garzo_dufty}) {
+            const LinearTheory lt(GasModel{d, 0.8, model}, 0.2);
+            auto z = lt.longitudinal_eigenvalues(0.0);
+            std::vector<double> re;
+            for (auto x : z) re.push_back(x.real());
+            std::sort(re.begin(), re.end());
+            const double g = lt.gamma0();
+            const double sonine =
+                model == TransportModel::garzo_dufty ? 1 + 3 * sonine_a2(d, 0.8) / 16 : 1;
+            EXPECT_NEAR(g, physics::gamma0(d, 0.8) * sonine, 1e-14);
+            EXPECT_NEAR(re[0], -g, 1e-12);
+            EXPECT_NEAR(re[1], 0.0, 1e-12);
+            EXPECT_NEAR(re[2], g, 1e-12);
+            EXPECT_NEAR(lt.rates_at_q(0.0).shear, g, 1e-15);
+            EXPECT_NEAR(lt.rates_at_q(0.0).heat, g, 1e-12);
+        }
 }
 
 TEST(LinearTheory, ShearModeIsGammaZeroTimesOneMinusNuHatQSquared) {
@@ -38,7 +42,8 @@ TEST(LinearTheory, ClosedFormThresholdsAgreeWithEigenvalueRoots) {
     for (int d : {2, 3})
         for (double phi : {0.05, 0.25, 0.4})
             for (double alpha : {0.5, 0.9, 0.99})
-                for (auto model : {TransportModel::elastic_enskog, TransportModel::dilute}) {
+                for (auto model : {TransportModel::elastic_enskog, TransportModel::garzo_dufty,
+                                   TransportModel::dilute}) {
                     const LinearTheory lt(GasModel{d, alpha, model}, phi);
                     EXPECT_NEAR(lt.q_perp_star() / lt.q_perp_star_closed_form(), 1.0, 1e-10);
                     const auto qh = lt.q_heat_star(), qh_closed = lt.q_heat_star_closed_form();

@@ -5,7 +5,8 @@
 // tests all call these, so they can never disagree.
 //
 // Units sigma = m = k_B = 1. Every coefficient scales with temperature as physics.md says:
-// eta, eta_b, kappa ~ sqrt(T), mu ~ T^{3/2}, zeta ~ n chi sqrt(T).
+// eta, eta_b, kappa ~ sqrt(T), mu ~ T^{3/2}, zeta ~ n chi sqrt(T). That holds for all three
+// models, which is why the solver can evaluate them once at T = 1 and rescale.
 
 #include "granflow/physics/kinetic_theory.hpp"
 
@@ -18,18 +19,28 @@ namespace granflow::physics {
 
 enum class TransportModel {
     elastic_enskog, // Enskog coefficients of alpha = 1 (2D Gass, 3D Enskog), cooling 2 gamma0 omega
+    garzo_dufty,    // inelastic Enskog (Garzo & Dufty 1999): alpha-dependent, mu term, a2
     dilute,         // Boltzmann limit: chi = 1, collisional transfer dropped
 };
 
 inline TransportModel parse_transport_model(const std::string& name) {
     if (name == "elastic_enskog") return TransportModel::elastic_enskog;
+    if (name == "garzo_dufty") return TransportModel::garzo_dufty;
     if (name == "dilute") return TransportModel::dilute;
     throw std::invalid_argument("unknown transport model '" + name +
-                                "' (known: elastic_enskog, dilute)");
+                                "' (known: elastic_enskog, garzo_dufty, dilute)");
 }
 
 inline std::string to_string(TransportModel m) {
-    return m == TransportModel::elastic_enskog ? "elastic_enskog" : "dilute";
+    switch (m) {
+    case TransportModel::elastic_enskog:
+        return "elastic_enskog";
+    case TransportModel::garzo_dufty:
+        return "garzo_dufty";
+    case TransportModel::dilute:
+        return "dilute";
+    }
+    return "?";
 }
 
 struct TransportCoefficients {
@@ -70,9 +81,13 @@ struct GasModel {
         return geometric * n * chi(volume_fraction(d, n)) * thermal_speed(T);
     }
 
-    // zeta = 2 gamma0 omega (Enskog level; no Sonine correction in these two models).
+    // zeta = 2 gamma0 omega at the Enskog level (elastic_enskog, dilute). Garzo-Dufty adds the
+    // first Sonine correction of the HCS distribution, zeta = 2 gamma0 omega (1 + 3 a2/16), which
+    // is their zeta* nu0 with zeta* = (d+2)/(4d) chi (1 - alpha^2)(1 + 3 a2/16), nu0 = n T/eta0.
     double cooling_rate(double n, double T) const {
-        return 2.0 * gamma0(d, alpha) * collision_frequency(n, T);
+        const double sonine =
+            model == TransportModel::garzo_dufty ? 1.0 + 3.0 * sonine_a2(d, alpha) / 16.0 : 1.0;
+        return 2.0 * gamma0(d, alpha) * collision_frequency(n, T) * sonine;
     }
 
     // Everything the hydrodynamic fluxes need at one point, at T = 1 (scale eta, eta_b, kappa by
@@ -110,6 +125,7 @@ struct GasModel {
         const double e0 = eta0(T);
         const double k0 = d * (d + 2.0) / (2.0 * (d - 1.0)) * e0;
         if (!dense()) return {e0, 0.0, k0, 0.0};
+        if (model == TransportModel::garzo_dufty) return garzo_dufty(phi, x, T);
         const double dd = static_cast<double>(d);
         const double two_d = d == 2 ? 4.0 : 8.0;
         const double bulk = two_d * two_d * 4.0 * phi * phi * x / (std::numbers::pi * (dd + 2.0));
@@ -119,6 +135,65 @@ struct GasModel {
         const double kappa = k0 * (h * h / x + two_d * two_d * 4.0 * (dd - 1.0) * phi * phi * x /
                                                    ((dd + 2.0) * (dd + 2.0) * std::numbers::pi));
         return {eta, e0 * bulk, kappa, 0.0};
+    }
+
+    // Garzo & Dufty, PRE 59, 5895 (1999), standard first Sonine approximation, d dimensions,
+    // written with the van Noije-Ernst a2 (their c = 2 a2). Reduced coefficients are in units of
+    // eta0, kappa0 and T kappa0/n, and every collision frequency in units of nu0 = n T/eta0:
+    //   zeta*   = (d+2)/(4d) chi (1-a^2)(1 + 3a2/16)
+    //   nu_eta* = 3/(4d) chi (1 - a + 2d/3)(1+a)(1 - a2/32)
+    //   eta_k*  = [1 - 2^{d-2}/(d+2) (1+a)(1-3a) phi chi] / (nu_eta* - zeta*/2)
+    //   eta_b*  = 2^{2d+1}/(pi(d+2)) phi^2 chi (1+a)(1 - a2/16)
+    //   eta*    = eta_k* [1 + 2^{d-1}/(d+2) (1+a) phi chi] + d/(d+2) eta_b*
+    //   nu_k*   = (1+a)/d chi [(d-1)/2 + 3(d+8)(1-a)/16 + (4 + 5d - 3(4-d)a) a2/512]
+    //   kappa_k* = (d-1)/d [1 + 2a2 + 3 2^{d-3}/(d+2) phi chi (1+a)^2 (2a - 1 + a2(1+a))]
+    //              / (nu_k* - 2 zeta*)
+    //   kappa*  = kappa_k* [1 + 3 2^{d-2}/(d+2) (1+a) phi chi]
+    //             + 2^{2d+1}(d-1)/((d+2)^2 pi) phi^2 chi (1+a)(1 + 7a2/16)
+    //   mu_k*   = 2 [g_n zeta* kappa_k* + (d-1)/d a2 + 3 2^{d-2}(d-1)/(d(d+2)) phi chi (1+a)
+    //              (1 + phi/2 dln chi/dphi)(a(a-1) + a2/6 (10 + 2d - 3a + 3a^2))] / (2 nu_k* - 3
+    //              zeta*)
+    //   mu*     = mu_k* [1 + 3 2^{d-2}/(d+2) (1+a) phi chi]
+    // At alpha = 1 these reduce term by term to elastic_enskog (mu = 0); at d = 3 to the 3D form
+    // of MFIX's GD_99 option, with phi d ln chi/d phi where that code has phi d chi/d phi (the
+    // logarithmic derivative is what the Chapman-Enskog expansion produces). The first-order
+    // cooling-rate term zeta_U div u is not included (see ARCHITECTURE.md, continuum limits).
+    // The three Sonine denominators are chi times a function of alpha that stays positive on
+    // (0, 1] in 2D and 3D (tests/core/test_gas_model.cpp scans it).
+    TransportCoefficients garzo_dufty(double phi, double x, double T) const {
+        const double dd = d, a = alpha, a2 = sonine_a2(d, alpha), pi = std::numbers::pi;
+        const double p2 = d == 2 ? 1.0 : 2.0; // 2^{d-2}
+        const double e0 = eta0(T), k0 = dd * (dd + 2.0) / (2.0 * (dd - 1.0)) * e0;
+        const double zeta = (dd + 2.0) / (4.0 * dd) * x * (1 - a * a) * (1 + 3 * a2 / 16);
+        const double nu_eta =
+            3.0 / (4.0 * dd) * x * (1 - a + 2.0 * dd / 3.0) * (1 + a) * (1 - a2 / 32);
+        const double eta_k =
+            (1 - p2 / (dd + 2) * (1 + a) * (1 - 3 * a) * phi * x) / (nu_eta - zeta / 2);
+        const double eta_b =
+            32 * p2 * p2 / (pi * (dd + 2)) * phi * phi * x * (1 + a) * (1 - a2 / 16);
+        const double eta =
+            eta_k * (1 + 2 * p2 / (dd + 2) * (1 + a) * phi * x) + dd / (dd + 2) * eta_b;
+        const double nu_k = (1 + a) / dd * x *
+                            ((dd - 1) / 2 + 3 * (dd + 8) * (1 - a) / 16 +
+                             (4 + 5 * dd - 3 * (4 - dd) * a) * a2 / 512);
+        const double kappa_k =
+            (dd - 1) / dd *
+            (1 + 2 * a2 +
+             1.5 * p2 / (dd + 2) * phi * x * (1 + a) * (1 + a) * (2 * a - 1 + a2 * (1 + a))) /
+            (nu_k - 2 * zeta);
+        const double transfer = 1 + 3 * p2 / (dd + 2) * (1 + a) * phi * x;
+        const double kappa = kappa_k * transfer + 32 * p2 * p2 * (dd - 1) /
+                                                      ((dd + 2) * (dd + 2) * pi) * phi * phi * x *
+                                                      (1 + a) * (1 + 7 * a2 / 16);
+        const double dlnchi = contact_value_log_derivative(d, phi);
+        const double mu_k =
+            2 *
+            ((1 + phi * dlnchi) * zeta * kappa_k + (dd - 1) / dd * a2 +
+             3 * p2 * (dd - 1) / (dd * (dd + 2)) * phi * x * (1 + a) * (1 + 0.5 * phi * dlnchi) *
+                 (a * (a - 1) + a2 / 6 * (10 + 2 * dd - 3 * a + 3 * a * a))) /
+            (2 * nu_k - 3 * zeta);
+        const double n = number_density(d, phi);
+        return {e0 * eta, e0 * eta_b, k0 * kappa, T * k0 / n * mu_k * transfer};
     }
 };
 
