@@ -69,9 +69,11 @@ ContinuumConfig read_continuum_config(const Scene& scene) {
     in.min_step = 1e-12;
     auto& ic = c.initial;
     ic.kind = scene.get_string("continuum.initial.kind", "noise");
-    if (ic.kind != "noise" && ic.kind != "mode" && ic.kind != "hcs" && ic.kind != "file")
-        scene.fail("continuum.initial.kind", "must be \"noise\", \"mode\", \"hcs\" or \"file\"");
-    if (ic.kind == "file") {
+    if (ic.kind != "noise" && ic.kind != "mode" && ic.kind != "hcs" && ic.kind != "file" &&
+        ic.kind != "restart")
+        scene.fail("continuum.initial.kind",
+                   "must be \"noise\", \"mode\", \"hcs\", \"file\" or \"restart\"");
+    if (ic.kind == "file" || ic.kind == "restart") {
         ic.path = scene.get_string("continuum.initial.path");
         ic.frame = scene.get_int("continuum.initial.frame", -1);
     }
@@ -127,11 +129,19 @@ class ContinuumRun {
         hydro_.project(y, mass, momentum);
     }
     void load_fields(std::vector<spectral::RealField>& f);
+    void load_restart();
+    nlohmann::json dynamics() const;
     double start_tau_ = 0.0;
+    // Where the integration starts: tau_H, first step, counts so far (non-zero on a restart).
+    double start_tau_h_ = 0.0, start_h_ = 0.0;
+    long start_steps_ = 0, start_rhs_ = 0;
+    // The invariants every step is projected onto: <rho> and the scaled momentum at tau_H = 0.
+    double mass_target_ = 1.0;
+    std::vector<double> momentum_target_;
     double start_mass_ = 1.0;            // <n>/n0 of the file's frame
     std::vector<double> start_momentum_; // its <n u>/(n0 v_H)
     void record_series(double tau_h);
-    void write_frame(h5::Group& root, double tau_h);
+    void write_frame(h5::Group& root, double tau_h, double h_next, long steps, long rhs);
     void write_xdmf() const;
     std::string extremes() const;
     void mean_fields(double& mass, std::vector<double>& momentum, double& thermal,
@@ -355,7 +365,7 @@ void ContinuumRun::record_series(double tau_h) {
     for (double m : mom) s_momentum_.push_back(m * std::sqrt(2.0) * std::exp(0.5 * lnTH));
 }
 
-void ContinuumRun::write_frame(h5::Group& root, double tau_h) {
+void ContinuumRun::write_frame(h5::Group& root, double tau_h, double h_next, long steps, long rhs) {
     const auto& g = hydro_.grid();
     const int d = hydro_.dimension();
     const auto n = static_cast<std::uint64_t>(g.points_per_side());
@@ -413,13 +423,93 @@ void ContinuumRun::write_frame(h5::Group& root, double tau_h) {
     f_tau_h_->append(&tau_h);
     f_time_->append(&t);
     f_lnTH_->append(&lnTH);
-    // Every frame carries the full state and its clocks, from which a run can continue.
+    // Every frame is a restart: the full state, the clocks, the first step the integrator takes
+    // from here (it is reset at every frame, so a restarted run repeats the same steps), the
+    // invariants and the settings that fix the dynamics.
     auto rs = root.group("restart");
-    rs.write("state_" + std::to_string(frames_), state_,
-             {static_cast<std::uint64_t>(state_.size())});
+    auto fr = rs.group("frame_" + std::to_string(frames_));
+    fr.write("state", state_, {static_cast<std::uint64_t>(state_.size())});
+    fr.write("momentum_target", momentum_target_,
+             {static_cast<std::uint64_t>(momentum_target_.size())});
+    fr.attribute("tau_H", tau_h);
+    fr.attribute("h_next", h_next);
+    fr.attribute("steps", static_cast<std::int64_t>(steps));
+    fr.attribute("rhs_evaluations", static_cast<std::int64_t>(rhs));
+    fr.attribute("energy0", energy0_);
+    fr.attribute("mass0", mass0_);
+    fr.attribute("mass_target", mass_target_);
+    fr.attribute("dynamics", dynamics().dump());
     rs.attribute("latest_frame", static_cast<std::int64_t>(frames_));
-    rs.attribute("tau_H", tau_h);
     ++frames_;
+}
+
+// Everything a restart must share with the run it continues for the steps to repeat exactly.
+nlohmann::json ContinuumRun::dynamics() const {
+    const auto& h = c_.hydro;
+    const auto& in = c_.integrator;
+    return {{"system.dimension", c_.system.dimension},
+            {"system.L", c_.system.L},
+            {"system.phi", c_.system.phi},
+            {"system.alpha", c_.system.alpha},
+            {"continuum.transport", physics::to_string(h.model.model)},
+            {"continuum.grid", h.grid},
+            {"continuum.filter_order", h.filter_order},
+            {"continuum.mu_term", h.mu_term},
+            {"continuum.viscous_heating", h.viscous_heating},
+            {"continuum.cooling", h.cooling},
+            {"continuum.energy_equation", h.energy_equation},
+            {"continuum.equations", h.linearised ? "linearised" : "nonlinear"},
+            {"continuum.threads", h.threads},
+            {"continuum.integrator", in.method},
+            {"continuum.rtol", in.rtol},
+            {"continuum.atol", in.atol},
+            {"continuum.fixed_step", in.fixed_step}};
+}
+
+// Continues from frame `continuum.initial.frame` (default: the last) of an earlier
+// continuum.h5, provided the scene fixes the same dynamics (checked key by key).
+void ContinuumRun::load_restart() {
+    const auto& ic = c_.initial;
+    try {
+        auto file = h5::File::open(ic.path);
+        auto rs = file.root().group("restart");
+        const std::int64_t latest = rs.attribute_integer("latest_frame");
+        const std::int64_t k = ic.frame < 0 ? latest : ic.frame;
+        if (k < 0 || k > latest)
+            scene_.fail("continuum.initial.frame",
+                        ic.path + " has restart frames 0 to " + std::to_string(latest));
+        auto fr = rs.group("frame_" + std::to_string(k));
+        const auto then = nlohmann::json::parse(fr.attribute_string("dynamics"));
+        const auto now = dynamics();
+        for (const auto& [key, value] : now.items())
+            if (!then.contains(key) || then[key] != value)
+                scene_.fail(key, "is " + value.dump() + " but " + ic.path + " was run with " +
+                                     (then.contains(key) ? then[key].dump() : "(none)"));
+        h5::Dims dims;
+        state_ = fr.read_doubles("state", &dims);
+        if (state_.size() != hydro_.size())
+            scene_.fail("continuum.initial.path",
+                        ic.path + ": restart state of " + std::to_string(state_.size()) +
+                            " values, expected " + std::to_string(hydro_.size()));
+        momentum_target_ = fr.read_doubles("momentum_target");
+        start_tau_h_ = fr.attribute_double("tau_H");
+        start_h_ = fr.attribute_double("h_next");
+        start_steps_ = fr.attribute_integer("steps");
+        start_rhs_ = fr.attribute_integer("rhs_evaluations");
+        energy0_ = fr.attribute_double("energy0");
+        mass0_ = fr.attribute_double("mass0");
+        mass_target_ = fr.attribute_double("mass_target");
+        for (double v : state_)
+            if (!std::isfinite(v))
+                scene_.fail("continuum.initial.path", ic.path + ": restart frame " +
+                                                          std::to_string(k) +
+                                                          " holds a non-finite value");
+        start_tau_ = hydro_.collision_clock(state_.data());
+    } catch (const h5::Error& e) {
+        scene_.fail("continuum.initial.path", e.what());
+    } catch (const nlohmann::json::exception& e) {
+        scene_.fail("continuum.initial.path", ic.path + ": unreadable restart settings");
+    }
 }
 
 // Where the last good state is most extreme: the densest and the coldest grid points.
@@ -494,11 +584,18 @@ std::string ContinuumRun::run() {
     par.attribute("version", std::string(kVersion));
     par.attribute("l0", hydro_.length_unit());
 
-    initial_state();
-    double mass0, thermal0, flow0;
-    mean_fields(mass0, momentum0_, thermal0, flow0);
-    energy0_ = thermal0 + flow0;
-    mass0_ = mass0;
+    const bool restart = c_.initial.kind == "restart";
+    if (restart) {
+        load_restart();
+    } else {
+        initial_state();
+        double mass0, thermal0, flow0;
+        mean_fields(mass0, momentum0_, thermal0, flow0);
+        energy0_ = thermal0 + flow0;
+        mass0_ = mass0;
+        mass_target_ = hydro_.mass(state_.data());
+        momentum_target_ = hydro_.scaled_momentum(state_.data());
+    }
 
     const bool imex = is_imex(c_.integrator.method);
     TimeIntegrator integ(
@@ -512,15 +609,19 @@ std::string ContinuumRun::run() {
         imex ? TimeIntegrator::LinearSolve(
                    [&](double gm, const double* b, double* x) { hydro_.solve_implicit(gm, b, x); })
              : TimeIntegrator::LinearSolve{});
-    integ.reset(0.0, state_.data());
+    integ.reset(start_tau_h_, state_.data(), start_h_);
+    integ.add_counts(start_steps_, start_rhs_);
+    // The first step after the latest reset, and the step count then: a frame written before
+    // any step has been taken passes that step on unchanged.
+    double reset_h = start_h_;
+    long reset_steps = integ.steps();
     // Exact mass and momentum after every step (see Hydrodynamics::project).
-    const double mass_target = hydro_.mass(state_.data());
-    const std::vector<double> momentum0 = hydro_.scaled_momentum(state_.data());
     if (!c_.hydro.linearised)
-        integ.set_post_step([&](double t, double* y) { conserve(y, t, mass_target, momentum0); });
+        integ.set_post_step(
+            [&](double t, double* y) { conserve(y, t, mass_target_, momentum_target_); });
 
     const std::size_t clock = hydro_.clock_index();
-    double tau_h = 0.0;
+    double tau_h = start_tau_h_;
     std::size_t next_field = 0, series_index = 0;
     const double tau_start = hydro_.collision_clock(state_.data());
     while (next_field < c_.fields_tau.size() && c_.fields_tau[next_field] < tau_start - 1e-9)
@@ -535,9 +636,17 @@ std::string ContinuumRun::run() {
             record_series(tau_h);
             while (series_index * c_.series_dtau <= tau + 1e-9) ++series_index;
         }
-        while (next_field < c_.fields_tau.size() && c_.fields_tau[next_field] <= tau + 1e-9) {
-            write_frame(root, tau_h);
-            ++next_field;
+        if (next_field < c_.fields_tau.size() && c_.fields_tau[next_field] <= tau + 1e-9) {
+            // Restart the integrator at every frame so that a run continued from this frame
+            // takes exactly the steps this one takes (bitwise the same outputs).
+            const double h = integ.steps() == reset_steps ? reset_h : integ.next_step();
+            while (next_field < c_.fields_tau.size() && c_.fields_tau[next_field] <= tau + 1e-9) {
+                write_frame(root, tau_h, h, integ.steps(), integ.rhs_evaluations());
+                ++next_field;
+            }
+            integ.reset(tau_h, state_.data(), h);
+            reset_h = h;
+            reset_steps = integ.steps();
         }
         if (tau >= c_.tau_end - 1e-9) break;
         if (interrupted()) {
@@ -553,7 +662,8 @@ std::string ContinuumRun::run() {
                                         state_.data());
             // The state at the root is ARKODE's interpolant between projected steps: project it
             // too.
-            if (!c_.hydro.linearised) conserve(state_.data(), tau_h, mass_target, momentum0);
+            if (!c_.hydro.linearised)
+                conserve(state_.data(), tau_h, mass_target_, momentum_target_);
         } catch (const std::exception& e) {
             status = "failed";
             failure = std::string("continuum: stopped at tau = ") + std::to_string(tau) + ": " +

@@ -63,6 +63,7 @@ struct TimeIntegrator::Impl {
     std::function<void(double, double*)> project;
     std::size_t root_index = 0;
     double root_value = 0.0;
+    long steps_before = 0, rhs_before = 0; // totals before the last reset
 
     static int post_step(realtype t, N_Vector y, void* data) {
         auto* self = static_cast<Impl*>(data);
@@ -164,12 +165,22 @@ TimeIntegrator::~TimeIntegrator() {
     if (s.ctx) SUNContext_Free(&s.ctx);
 }
 
-void TimeIntegrator::reset(double t0, const double* y0) {
+void TimeIntegrator::reset(double t0, const double* y0, double h0) {
     auto& s = *impl_;
+    // ReInit zeroes ARKODE's counters: keep the totals.
+    const long steps_so_far = steps(), rhs_so_far = rhs_evaluations();
+    s.steps_before = steps_so_far;
+    s.rhs_before = rhs_so_far;
     double* y = N_VGetArrayPointer(s.y);
     for (std::size_t i = 0; i < s.n; ++i) y[i] = y0[i];
     const Method& m = method(s.config.method);
     ARKStepReInit(s.ark, Impl::explicit_rhs, m.imex ? Impl::implicit_rhs : nullptr, t0, s.y);
+    if (s.config.fixed_step <= 0) ARKStepSetInitStep(s.ark, h0);
+}
+
+void TimeIntegrator::add_counts(long steps, long rhs_evaluations) {
+    impl_->steps_before += steps;
+    impl_->rhs_before += rhs_evaluations;
 }
 
 namespace {
@@ -220,13 +231,19 @@ double TimeIntegrator::advance_until(std::size_t index, double value, double t_m
 long TimeIntegrator::steps() const {
     long n = 0;
     ARKStepGetNumSteps(impl_->ark, &n);
-    return n;
+    return impl_->steps_before + n;
 }
 
 long TimeIntegrator::rhs_evaluations() const {
     long fe = 0, fi = 0;
     ARKStepGetNumRhsEvals(impl_->ark, &fe, &fi);
-    return fe + fi;
+    return impl_->rhs_before + fe + fi;
+}
+
+double TimeIntegrator::next_step() const {
+    realtype h = 0;
+    ARKStepGetCurrentStep(impl_->ark, &h);
+    return h;
 }
 
 double TimeIntegrator::last_step() const {

@@ -311,6 +311,72 @@ fields_tau = [0.0, 4.0]
     EXPECT_NE(fail.err.find("continuum: stopped at tau ="), std::string::npos) << fail.err;
 }
 
+// Every frame is a restart: continuing from the middle frame reproduces the uninterrupted run's
+// later frames bit for bit (noise initial state, ImEx steps with error control, threads = 1).
+TEST(Cli, ContinuumRestartContinuesBitwise) {
+    const auto dir = scratch("continuum_restart");
+    const std::string text = R"([run]
+kind = "continuum"
+tau_end = 30.0
+[system]
+dimension = 2
+L = 120.0
+phi = 0.25
+epsilon = 0.1
+seed = 5
+[continuum]
+grid = 32
+integrator = "imex4"
+rtol = 1e-6
+[continuum.initial]
+kind = "noise"
+smoothing = 4.0
+[observables]
+series_dtau = 2.5
+fields_tau = [0.0, 10.0, 20.0, 30.0]
+)";
+    const auto scene = write_scene(dir, text);
+    ASSERT_EQ(run("run " + scene.string() + " --out " + (dir / "full").string(), dir).code, 0);
+    const std::string from = (dir / "full" / "continuum.h5").string();
+    const auto r =
+        run("run " + scene.string() + " --out " + (dir / "cont").string() +
+                " --set continuum.initial.kind=\"restart\"" + " --set continuum.initial.path=\"" +
+                from + "\"" + " --set continuum.initial.frame=1",
+            dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    auto a = granflow::h5::File::open(from);
+    auto b = granflow::h5::File::open((dir / "cont" / "continuum.h5").string());
+    // The continued run's frames 0, 1, 2 are the full run's frames 1, 2, 3.
+    for (int k = 0; k < 3; ++k) {
+        const auto sa =
+            a.root().group("restart/frame_" + std::to_string(k + 1)).read_doubles("state");
+        const auto sb = b.root().group("restart/frame_" + std::to_string(k)).read_doubles("state");
+        ASSERT_EQ(sa.size(), sb.size());
+        std::size_t differ = 0;
+        for (std::size_t i = 0; i < sa.size(); ++i) differ += sa[i] != sb[i];
+        EXPECT_EQ(differ, 0u) << "frame " << k;
+    }
+    const auto fa = summary(dir / "full"), fb = summary(dir / "cont");
+    EXPECT_EQ(fa["steps"], fb["steps"]);
+    EXPECT_EQ(fa["rhs_evaluations"], fb["rhs_evaluations"]);
+    EXPECT_EQ(fa["tau_H"].get<double>(), fb["tau_H"].get<double>());
+    // A scene whose dynamics differ from the file's is refused, naming the key.
+    const auto bad =
+        run("run " + scene.string() + " --out " + (dir / "bad").string() +
+                " --set continuum.initial.kind=\"restart\"" + " --set continuum.initial.path=\"" +
+                from + "\"" + " --set continuum.rtol=1e-7",
+            dir);
+    EXPECT_EQ(bad.code, 2);
+    EXPECT_NE(bad.err.find("continuum.rtol"), std::string::npos) << bad.err;
+    const auto missing =
+        run("run " + scene.string() + " --out " + (dir / "bad").string() +
+                " --set continuum.initial.kind=\"restart\"" + " --set continuum.initial.path=\"" +
+                (dir / "nope.h5").string() + "\"",
+            dir);
+    EXPECT_EQ(missing.code, 2);
+    EXPECT_NE(missing.err.find("nope.h5"), std::string::npos) << missing.err;
+}
+
 TEST(Cli, EveryShippedSceneIsValid) {
     // Each scene in cases/ parses, passes validation and starts (run very briefly).
     const auto dir = scratch("cases");

@@ -46,7 +46,11 @@ class TimeIntegrator {
     TimeIntegrator(const TimeIntegrator&) = delete;
     TimeIntegrator& operator=(const TimeIntegrator&) = delete;
 
-    void reset(double t0, const double* y0);
+    // Starts afresh at (t0, y0), as a newly made integrator would: no step history, first step
+    // h0 (0: ARKODE estimates it). The step and evaluation counts carry on across resets.
+    void reset(double t0, const double* y0, double h0 = 0.0);
+    // Counts done before this integrator existed (a run continued from a restart).
+    void add_counts(long steps, long rhs_evaluations);
     // Called on the solution after every accepted step (a projection onto the invariants).
     void set_post_step(std::function<void(double t, double* y)> project);
     // Integrates to exactly t_out and writes y(t_out). Throws IntegrationError on failure.
@@ -59,6 +63,7 @@ class TimeIntegrator {
     long steps() const;
     long rhs_evaluations() const; // explicit plus implicit evaluations
     double last_step() const;
+    double next_step() const; // the step size ARKODE will try next
     double current_time() const;
 
     struct Impl;
