@@ -46,6 +46,7 @@ add_library(granflow_core STATIC
   src/linear_theory.cpp
   src/spectral/fft.cpp
   src/spectral/grid.cpp
+  src/analysis/structure_factors.cpp
   src/continuum/time_integrator.cpp
   src/continuum/hydrodynamics.cpp
   src/continuum/continuum_run.cpp

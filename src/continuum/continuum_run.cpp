@@ -1,5 +1,6 @@
 #include "granflow/continuum/continuum_run.hpp"
 
+#include "granflow/analysis/structure_factors.hpp"
 #include "granflow/interrupt.hpp"
 #include "granflow/io/hdf5.hpp"
 #include "granflow/output.hpp"
@@ -159,6 +160,8 @@ class ContinuumRun {
     std::vector<double> s_balance_;
     std::vector<double> s_tau_, s_tau_h_, s_t_, s_lnE_, s_thermal_, s_flow_, s_mass_, s_momentum_;
     std::optional<h5::Series> f_tau_, f_tau_h_, f_time_, f_lnTH_, f_n_, f_theta_, f_vort_;
+    std::optional<h5::Series> sp_tau_, sp_nn_, sp_par_, sp_perp_, sp_ee_;
+    void write_spectra(h5::Group& root, const std::vector<spectral::RealField>& f, double tau);
     std::vector<h5::Series> f_u_;
     std::size_t frames_ = 0;
     std::vector<double> frame_tau_;
@@ -257,12 +260,17 @@ void ContinuumRun::initial_state() {
             ic.amplitude * ic.amplitude / (elastic.compressibility(c_.system.phi) * n_vc);
         const double var_u = ic.amplitude * ic.amplitude / (2.0 * n_vc);
         const double var_T = ic.amplitude * ic.amplitude * 2.0 / (d * n_vc);
+        // Velocity and temperature variances are those of the cell's own particle number
+        // n0 rho V_c, so that the momentum density has variance n T/V_c exactly (S_par =
+        // S_perp = 1) rather than picking up the density fluctuations as well.
         Random rng(c_.system.seed);
-        const double s_rho = std::sqrt(std::log1p(var_rho)), s_T = std::sqrt(std::log1p(var_T));
+        const double s_rho = std::sqrt(std::log1p(var_rho));
         for (std::size_t p = 0; p < np; ++p) {
             f[0][p] = -0.5 * s_rho * s_rho + s_rho * rng.normal();
+            const double rho = std::exp(f[0][p]);
             for (int i = 0; i < d; ++i)
-                f[static_cast<std::size_t>(1 + i)][p] = std::sqrt(var_u) * rng.normal();
+                f[static_cast<std::size_t>(1 + i)][p] = std::sqrt(var_u / rho) * rng.normal();
+            const double s_T = std::sqrt(std::log1p(var_T / rho));
             f[static_cast<std::size_t>(d + 1)][p] = -0.5 * s_T * s_T + s_T * rng.normal();
         }
         // Exact mass N and zero momentum.
@@ -417,6 +425,7 @@ void ContinuumRun::write_frame(h5::Group& root, double tau_h, double h_next, lon
     g.fft().backward(a, out);
     f_vort_->append(out.data());
     const double tau = hydro_.collision_clock(state_.data()), lnTH = -hydro_.zeta_star() * tau_h;
+    write_spectra(root, f, tau);
     const double t = real_time(tau_h);
     f_tau_->append(&tau);
     frame_tau_.push_back(tau);
@@ -441,6 +450,54 @@ void ContinuumRun::write_frame(h5::Group& root, double tau_h, double h_next, lon
     fr.attribute("dynamics", dynamics().dump());
     rs.attribute("latest_frame", static_cast<std::int64_t>(frames_));
     ++frames_;
+}
+
+// Shell-averaged S_nn, S_par, S_perp, S_ee of the frame (analysis/structure_factors.hpp) in
+// units of T_H: the momentum density n u = n0 rho u~ sqrt(2 T_H), the energy density
+// n0 rho T_H (d/2 theta + u~^2).
+void ContinuumRun::write_spectra(h5::Group& root, const std::vector<spectral::RealField>& f,
+                                 double tau) {
+    const int d = hydro_.dimension();
+    analysis::GridFields gf;
+    gf.d = d;
+    gf.M = hydro_.grid().points_per_side();
+    gf.L = c_.system.L;
+    const std::size_t np = f[0].size(), dd = static_cast<std::size_t>(d);
+    gf.n.resize(np);
+    gf.g.resize(np * dd);
+    gf.energy.resize(np);
+    for (std::size_t p = 0; p < np; ++p) {
+        const double n = c_.system.n * std::exp(f[0][p]);
+        double u2 = 0.0;
+        for (std::size_t i = 0; i < dd; ++i) {
+            const double u = f[1 + i][p];
+            gf.g[p * dd + i] = std::sqrt(2.0) * n * u;
+            u2 += u * u;
+        }
+        gf.n[p] = n;
+        gf.energy[p] = n * (0.5 * d * std::exp(f[dd + 1][p]) + u2);
+    }
+    const auto s = analysis::structure_factors(gf, 1.0);
+    const auto shells = static_cast<std::uint64_t>(s.k.size());
+    if (!sp_nn_) {
+        auto sp = root.group("spectra");
+        sp.attribute("description",
+                     std::string("shell averages S(k) per particle, velocity and energy in "
+                                 "units of T_H (analysis/structure_factors.hpp)"));
+        sp.write("k", s.k, {shells});
+        std::vector<double> modes(s.modes.begin(), s.modes.end());
+        sp.write("modes", modes, {shells});
+        sp_tau_ = sp.series("tau", {});
+        sp_nn_ = sp.group("nn").series("value", {shells});
+        sp_par_ = sp.group("par").series("value", {shells});
+        sp_perp_ = sp.group("perp").series("value", {shells});
+        sp_ee_ = sp.group("ee").series("value", {shells});
+    }
+    sp_tau_->append(&tau);
+    sp_nn_->append(s.nn.data());
+    sp_par_->append(s.par.data());
+    sp_perp_->append(s.perp.data());
+    sp_ee_->append(s.ee.data());
 }
 
 // Everything a restart must share with the run it continues for the steps to repeat exactly.

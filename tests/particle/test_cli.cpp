@@ -2,6 +2,7 @@
 // keys that arrive where they are used.
 
 #include "granflow/io/hdf5.hpp"
+#include "granflow/physics/gas_model.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -375,6 +376,48 @@ fields_tau = [0.0, 10.0, 20.0, 30.0]
             dir);
     EXPECT_EQ(missing.code, 2);
     EXPECT_NE(missing.err.find("nope.h5"), std::string::npos) << missing.err;
+}
+
+// Equilibrium noise as the spectra see it: S_nn = 1/C_n (elastic Enskog, Henderson chi) and
+// S_par = S_perp = 1 in units of T_H, within the statistical error of ~2000 modes.
+TEST(Cli, ContinuumNoiseHasTheEquilibriumStructureFactors) {
+    const auto dir = scratch("continuum_noise");
+    const auto scene = write_scene(dir, R"([run]
+kind = "continuum"
+tau_end = 0.01
+[system]
+dimension = 2
+L = 300.0
+phi = 0.25
+epsilon = 0.1
+seed = 9
+[continuum]
+grid = 96
+[continuum.initial]
+kind = "noise"
+[observables]
+fields_tau = [0.0]
+)");
+    ASSERT_EQ(run("run " + scene.string() + " --out " + (dir / "o").string(), dir).code, 0);
+    auto f = granflow::h5::File::open((dir / "o" / "continuum.h5").string());
+    const auto sp = f.root().group("spectra");
+    const auto modes = sp.read_doubles("modes");
+    auto mean = [&](const char* name) {
+        const auto v = sp.group(name).read_doubles("value");
+        double s = 0, w = 0;
+        for (std::size_t b = 0; b < modes.size(); ++b) {
+            s += modes[b] * v[b];
+            w += modes[b];
+        }
+        return std::make_pair(s / w, 4.0 / std::sqrt(w / 2)); // value, 4 sigma
+    };
+    const granflow::physics::GasModel elastic{2, 1.0,
+                                              granflow::physics::TransportModel::elastic_enskog};
+    const double s0 = 1.0 / elastic.compressibility(0.25);
+    const auto [nn, tol] = mean("nn");
+    EXPECT_NEAR(nn / s0, 1.0, tol) << nn << " vs " << s0;
+    EXPECT_NEAR(mean("par").first, 1.0, tol);
+    EXPECT_NEAR(mean("perp").first, 1.0, tol);
 }
 
 TEST(Cli, EveryShippedSceneIsValid) {
