@@ -1,5 +1,7 @@
 #include "granflow/continuum/hydrodynamics.hpp"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -32,11 +34,11 @@ Hydrodynamics::Hydrodynamics(const HydroOptions& options) : o_(options), d_(opti
             filter_[s] =
                 std::exp(-36.0 * std::pow(std::sqrt(grid_->k_squared(s)) / kmax, o_.filter_order));
     }
+    constants_ = m.transport_constants();
+    block_.assign(11, std::vector<double>(kBlock));
     const std::size_t nfields = field_count();
-    spec_work_.assign(nfields * (1 + d_) + 8, grid_->spectral_field());
+    flux_hat_ = grid_->spectral_field();
     pad_.assign(nfields * (1 + d_), spectral::RealField(grid_->padded_fft().real_size()));
-    out_.assign(nfields + d_ * (d_ + 1) / 2 + d_,
-                spectral::RealField(grid_->padded_fft().real_size()));
 }
 
 Complex* Hydrodynamics::field(double* state, std::size_t f) const {
@@ -192,131 +194,170 @@ void Hydrodynamics::linear_rhs(const double* y, double* ydot) const {
     ydot[n_unknowns_ - 1] = 0.0; // no energy bookkeeping for the linearised equations
 }
 
+// The pointwise part of the nonlinear tendencies (the equations in hydrodynamics.hpp) for
+// padded points [p0, p0 + nb). Three passes: the exponentials (scalar library calls), the gas
+// model's coefficients (GasModel::local_block), then the arithmetic, which with D fixed and
+// the clock and loss written per point instead of summed is a loop the compiler vectorises.
+template <int D>
+void Hydrodynamics::pointwise(std::size_t p0, std::size_t nb, double& clock, double& loss) const {
+    constexpr std::size_t NF = D + 2, B = D + 1, NFlux = D * (D + 1) / 2;
+    const double* val[NF];
+    const double* grd[NF][D];
+    for (std::size_t f = 0; f < NF; ++f) {
+        val[f] = pad_[f * (D + 1)].data() + p0;
+        for (std::size_t j = 0; j < D; ++j) grd[f][j] = pad_[f * (D + 1) + 1 + j].data() + p0;
+    }
+    double* ten[NF];
+    double* Fo[NFlux];
+    double* Go[D];
+    // Results overwrite the padded inputs: every input of point i is read before any result
+    // of point i is written, and points do not interact.
+    for (std::size_t f = 0; f < NF; ++f) ten[f] = pad_[f].data() + p0;
+    for (std::size_t c = 0; c < NFlux; ++c) Fo[c] = pad_[NF + c].data() + p0;
+    for (std::size_t j = 0; j < D; ++j) Go[j] = pad_[NF + NFlux + j].data() + p0;
+    double* rho = block_[0].data();
+    double* sq = block_[1].data();
+    double* phi = block_[2].data();
+    double* chi = block_[3].data();
+    double* p_star = block_[4].data();
+    double* eta_c = block_[5].data();
+    double* eta_b_c = block_[6].data();
+    double* kappa_c = block_[7].data();
+    double* mu_c = block_[8].data();
+    double* clock_p = block_[9].data();
+    double* loss_p = block_[10].data();
+
+    bool finite = true;
+    for (std::size_t i = 0; i < nb; ++i) {
+        rho[i] = std::exp(val[0][i]);
+        sq[i] = std::exp(0.5 * val[B][i]);                    // sqrt(theta)
+        finite = finite && rho[i] <= 1e300 && sq[i] <= 1e150; // false for inf and NaN
+        phi[i] = o_.phi0 * rho[i];
+    }
+    if (!finite)
+        throw std::runtime_error("non-finite density or temperature in the right-hand side");
+    o_.model.local_block(constants_, phi, nb, {chi, p_star, eta_c, eta_b_c, kappa_c, mu_c});
+
+    const double zeta = zeta_star_, inv_chi0 = 1.0 / chi0_, two_over_d = 2.0 / D;
+    const double es = eta_scale_, ks = kappa_scale_, ms = o_.mu_term ? mu_scale_ : 0.0;
+    // Switches as factors (zeta* is already 0 without cooling): branch-free, so vectorisable.
+    const double heating = o_.viscous_heating ? 1.0 : 0.0;
+    const double energy = o_.energy_equation ? 1.0 : 0.0;
+    // Upper-triangle index pairs of the symmetric flux F_ij.
+    constexpr auto pairs = [] {
+        std::array<std::array<std::size_t, 2>, NFlux> t{};
+        std::size_t c = 0;
+        for (std::size_t a = 0; a < D; ++a)
+            for (std::size_t j = a; j < D; ++j) t[c++] = {a, j};
+        return t;
+    }();
+#pragma GCC ivdep
+    for (std::size_t i = 0; i < nb; ++i) {
+        const double r = rho[i], s = sq[i], theta = s * s;
+        const double inv_rho = 1.0 / r, inv_rho_theta = inv_rho / theta;
+        const double eta = eta_c[i] * s * es, eta_b = eta_b_c[i] * s * es;
+        const double kappa = kappa_c[i] * s * ks, mu = mu_c[i] * theta * s * ms;
+        double u[D], ga[D], gb[D], G[D][D]; // G[j][a] = d_j u_a
+        for (std::size_t a = 0; a < D; ++a) {
+            u[a] = val[1 + a][i];
+            ga[a] = grd[0][a][i];
+            gb[a] = grd[B][a][i];
+        }
+        for (std::size_t a = 0; a < D; ++a)
+            for (std::size_t j = 0; j < D; ++j) G[j][a] = grd[1 + a][j][i];
+        double div = 0.0, adv_a = 0.0, adv_b = 0.0;
+        for (std::size_t a = 0; a < D; ++a) {
+            div += G[a][a];
+            adv_a += u[a] * ga[a];
+            adv_b += u[a] * gb[a];
+        }
+        // Traceless strain S, stress over density F = Pi/rho (physics.md section 4).
+        double F[D][D], SS = 0.0;
+        for (std::size_t a = 0; a < D; ++a)
+            for (std::size_t j = 0; j < D; ++j) {
+                const double S = G[a][j] + G[j][a] - (a == j ? two_over_d * div : 0.0);
+                SS += S * S;
+                const double Pi = (a == j ? r * theta * p_star[i] - eta_b * div : 0.0) - eta * S;
+                F[a][j] = Pi * inv_rho;
+            }
+        for (std::size_t c = 0; c < NFlux; ++c) Fo[c][i] = F[pairs[c][0]][pairs[c][1]];
+        // Continuity and momentum, pointwise parts.
+        ten[0][i] = -adv_a - div;
+        for (std::size_t a = 0; a < D; ++a) {
+            double adv = 0.0, fa = 0.0;
+            for (std::size_t j = 0; j < D; ++j) {
+                adv += u[j] * G[j][a];
+                fa += F[a][j] * ga[j];
+            }
+            ten[1 + a][i] = -adv + 0.5 * zeta * u[a] - 0.5 * fa;
+        }
+        // Energy, pointwise part, and the heat flux over (rho theta).
+        const double collide = r * chi[i] * inv_chi0 * s; // local collision rate / omega_H
+        double rb = -adv_b - two_over_d * p_star[i] * div + zeta * (1.0 - collide) +
+                    heating * two_over_d * (0.5 * eta * SS + eta_b * div * div) * inv_rho_theta;
+        double gdot = 0.0;
+        for (std::size_t j = 0; j < D; ++j) {
+            const double Gj = energy * (kappa * inv_rho * gb[j] + mu / theta * ga[j]);
+            Go[j][i] = Gj;
+            gdot += Gj * (ga[j] + gb[j]);
+        }
+        ten[B][i] = energy * rb + two_over_d * gdot;
+        clock_p[i] = collide;
+        loss_p[i] = collide * r * theta;
+    }
+    for (std::size_t i = 0; i < nb; ++i) {
+        clock += clock_p[i];
+        loss += loss_p[i];
+    }
+}
+
 void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
-    const auto& m = o_.model;
+
     const std::size_t nf = field_count(), d = static_cast<std::size_t>(d_);
     const std::size_t B = d + 1; // index of b
     // 1. Fields and their gradients onto the padded grid: pad_[f*(d+1)] = field f,
     //    pad_[f*(d+1) + 1 + j] = d_j field f.
     for (std::size_t f = 0; f < nf; ++f) {
-        auto& sf = spec_work_[0];
-        sf.assign(field(y, f), field(y, f) + spec_);
-        grid_->to_padded(sf, pad_[f * (d + 1)]);
-        for (std::size_t j = 0; j < d; ++j) {
-            grid_->derivative(sf, static_cast<int>(j), spec_work_[1]);
-            grid_->to_padded(spec_work_[1], pad_[f * (d + 1) + 1 + j]);
-        }
+        grid_->to_padded(field(y, f), pad_[f * (d + 1)]);
+        for (std::size_t j = 0; j < d; ++j)
+            grid_->to_padded(field(y, f), pad_[f * (d + 1) + 1 + j], static_cast<int>(j));
     }
-    auto value = [&](std::size_t f, std::size_t p) { return pad_[f * (d + 1)][p]; };
-    auto grad = [&](std::size_t f, std::size_t j, std::size_t p) {
-        return pad_[f * (d + 1) + 1 + j][p];
-    };
-
-    // 2. Pointwise terms on the padded grid. out_: [0..nf) tendencies, then F_ij (i <= j), G_j.
+    // 2. Pointwise terms on the padded grid, a cache-sized block at a time.
+    // Results in pad_: [0..nf) tendencies, then F_ij (i <= j), then G_j.
     const std::size_t np = pad_[0].size();
-    const std::size_t F0 = nf, G0 = nf + d * (d + 1) / 2;
     double clock = 0.0, loss = 0.0;
-    for (std::size_t p = 0; p < np; ++p) {
-        const double a = value(0, p), b = value(B, p);
-        const double rho = std::exp(a), theta = std::exp(b);
-        const double inv_rho = 1.0 / rho, inv_rho_theta = inv_rho / theta;
-        if (!std::isfinite(rho) || !std::isfinite(theta))
-            throw std::runtime_error("non-finite density or temperature in the right-hand side");
-        const double phi = o_.phi0 * rho;
-        const auto local = m.local(phi);
-        const double chi = local.chi, p_star = local.p_star;
-        const auto& tc = local.transport;
-        const double sq = std::sqrt(theta);
-        const double eta = tc.eta * sq * eta_scale_, eta_b = tc.eta_bulk * sq * eta_scale_;
-        const double kappa = tc.kappa * sq * kappa_scale_;
-        const double mu = o_.mu_term ? tc.mu * theta * sq * mu_scale_ : 0.0;
-        double u[3] = {0, 0, 0}, G[3][3] = {{0}}, div = 0.0;
-        for (std::size_t i = 0; i < d; ++i) {
-            u[i] = value(1 + i, p);
-            for (std::size_t j = 0; j < d; ++j) G[j][i] = grad(1 + i, j, p); // G[j][i] = d_j u_i
-            div += G[i][i];
-        }
-        double S[3][3], SS = 0.0;
-        for (std::size_t i = 0; i < d; ++i)
-            for (std::size_t j = 0; j < d; ++j) {
-                S[i][j] = G[i][j] + G[j][i] - (i == j ? 2.0 / d_ * div : 0.0);
-                SS += S[i][j] * S[i][j];
-            }
-        // Continuity.
-        double adv_a = 0.0, adv_b = 0.0;
-        for (std::size_t j = 0; j < d; ++j) {
-            adv_a += u[j] * grad(0, j, p);
-            adv_b += u[j] * grad(B, j, p);
-        }
-        out_[0][p] = -adv_a - div;
-        // Stress over density, F = Pi/rho.
-        std::size_t c = 0;
-        double F[3][3];
-        for (std::size_t i = 0; i < d; ++i)
-            for (std::size_t j = i; j < d; ++j, ++c) {
-                const double Pi =
-                    (i == j ? rho * theta * p_star - eta_b * div : 0.0) - eta * S[i][j];
-                F[i][j] = F[j][i] = Pi * inv_rho;
-                out_[F0 + c][p] = F[i][j];
-            }
-        // Momentum, pointwise part.
-        for (std::size_t i = 0; i < d; ++i) {
-            double adv = 0.0, fa = 0.0;
-            for (std::size_t j = 0; j < d; ++j) {
-                adv += u[j] * G[j][i];
-                fa += F[i][j] * grad(0, j, p);
-            }
-            out_[1 + i][p] = -adv + 0.5 * zeta_star_ * u[i] - 0.5 * fa;
-        }
-        // Energy, pointwise part, and the heat flux over (rho theta).
-        if (o_.energy_equation) {
-            double rb = -adv_b - (2.0 / d_) * p_star * div;
-            if (o_.cooling) rb += zeta_star_ * (1.0 - rho * (chi / chi0_) * sq);
-            if (o_.viscous_heating)
-                rb += (2.0 / d_) * (0.5 * eta * SS + eta_b * div * div) * inv_rho_theta;
-            double gdot = 0.0;
-            for (std::size_t j = 0; j < d; ++j) {
-                const double Gj = kappa * inv_rho * grad(B, j, p) + mu / theta * grad(0, j, p);
-                out_[G0 + j][p] = Gj;
-                gdot += Gj * (grad(0, j, p) + grad(B, j, p));
-            }
-            out_[B][p] = rb + (2.0 / d_) * gdot;
-        } else {
-            out_[B][p] = 0.0;
-            for (std::size_t j = 0; j < d; ++j) out_[G0 + j][p] = 0.0;
-        }
-        clock += rho * (chi / chi0_) * sq;
-        loss += rho * rho * theta * sq * (chi / chi0_);
+    for (std::size_t p0 = 0; p0 < np; p0 += kBlock) {
+        const std::size_t nb = std::min(kBlock, np - p0);
+        if (d_ == 2)
+            pointwise<2>(p0, nb, clock, loss);
+        else
+            pointwise<3>(p0, nb, clock, loss);
     }
 
+    const std::size_t F0 = nf, G0 = nf + d * (d + 1) / 2;
     // 3. Back to the n-grid (truncation), then the flux divergences in spectral space.
-    for (std::size_t f = 0; f < nf; ++f) {
-        grid_->from_padded(out_[f], spec_work_[2]);
-        Complex* dst = field(ydot, f);
-        for (std::size_t s = 0; s < spec_; ++s) dst[s] = spec_work_[2][s];
-    }
+    for (std::size_t f = 0; f < nf; ++f) grid_->from_padded(pad_[f], field(ydot, f));
     const Complex I(0.0, 1.0);
     std::size_t c = 0;
     for (std::size_t i = 0; i < d; ++i)
         for (std::size_t j = i; j < d; ++j, ++c) {
-            grid_->from_padded(out_[F0 + c], spec_work_[3]);
+            grid_->from_padded(pad_[F0 + c], flux_hat_);
             for (std::size_t s = 0; s < spec_; ++s) {
                 if (grid_->nyquist(s)) continue;
                 // -1/2 d_j F_ij into u_i, and (symmetric) -1/2 d_i F_ij into u_j.
-                field(ydot, 1 + i)[s] -=
-                    0.5 * I * grid_->k(static_cast<int>(j), s) * spec_work_[3][s];
+                field(ydot, 1 + i)[s] -= 0.5 * I * grid_->k(static_cast<int>(j), s) * flux_hat_[s];
                 if (i != j)
                     field(ydot, 1 + j)[s] -=
-                        0.5 * I * grid_->k(static_cast<int>(i), s) * spec_work_[3][s];
+                        0.5 * I * grid_->k(static_cast<int>(i), s) * flux_hat_[s];
             }
         }
     if (o_.energy_equation)
         for (std::size_t j = 0; j < d; ++j) {
-            grid_->from_padded(out_[G0 + j], spec_work_[3]);
+            grid_->from_padded(pad_[G0 + j], flux_hat_);
             for (std::size_t s = 0; s < spec_; ++s)
                 if (!grid_->nyquist(s))
                     field(ydot, B)[s] +=
-                        (2.0 / d_) * I * grid_->k(static_cast<int>(j), s) * spec_work_[3][s];
+                        (2.0 / d_) * I * grid_->k(static_cast<int>(j), s) * flux_hat_[s];
         }
     // 4. Filter.
     for (std::size_t f = 0; f < nf; ++f) {

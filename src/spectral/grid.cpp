@@ -54,6 +54,21 @@ PeriodicGrid::PeriodicGrid(int dimension, int n, double L, int threads, bool mea
                 padded_index_[s] =
                     (static_cast<std::size_t>(pz) * (d_ >= 2 ? m_ : 1) + py) * hm + x;
             }
+    // Padded rows (fixed y, z) that carry n-grid modes, and which n-grid row; Nyquist rows
+    // (y or z index n/2) and the padding rows stay zero.
+    const int pm_y = d_ >= 2 ? m_ : 1, pm_z = d_ == 3 ? m_ : 1;
+    row_source_.assign(static_cast<std::size_t>(pm_y) * static_cast<std::size_t>(pm_z), -1);
+    auto source = [&](int p) { // padded index -> n-grid index, or -1
+        const int sgn = p <= m_ / 2 ? p : p - m_;
+        if (std::abs(sgn) >= n_ / 2) return -1;
+        return sgn < 0 ? sgn + n_ : sgn;
+    };
+    for (int pz = 0; pz < pm_z; ++pz)
+        for (int py = 0; py < pm_y; ++py) {
+            const int sy = source(py), sz = d_ == 3 ? source(pz) : 0;
+            if (sy < 0 || sz < 0) continue;
+            row_source_[static_cast<std::size_t>(pz) * pm_y + py] = static_cast<long>(sz) * ny + sy;
+        }
     pad_a_.resize(padded_->spectral_size());
     pad_b_.resize(padded_->spectral_size());
 }
@@ -70,19 +85,45 @@ void PeriodicGrid::derivative(const SpectralField& f, int axis, SpectralField& o
 }
 
 void PeriodicGrid::to_padded(const SpectralField& f, RealField& out) const {
-    // Same function on the finer grid: coefficients scale with the number of points.
-    const double scale = std::pow(static_cast<double>(m_) / n_, d_);
-    std::fill(pad_a_.begin(), pad_a_.end(), std::complex<double>(0.0));
-    for (std::size_t s = 0; s < f.size(); ++s)
-        if (!nyquist_[s]) pad_a_[padded_index_[s]] = scale * f[s];
-    padded_->backward(pad_a_, out);
+    to_padded(f.data(), out);
+}
+
+void PeriodicGrid::to_padded(const std::complex<double>* f, RealField& out, int axis) const {
+    // Same function on the finer grid: coefficients scale with the number of points, (m/n)^d,
+    // and the inverse transform's 1/m^d is folded in here, so the factor is 1/n^d. Row by row
+    // (rows are contiguous x runs): each padded coefficient is written once, data or zero.
+    const double scale = 1.0 / std::pow(static_cast<double>(n_), d_);
+    const std::size_t hx = static_cast<std::size_t>(n_ / 2 + 1),
+                      hm = static_cast<std::size_t>(m_ / 2 + 1);
+    const std::size_t nx = static_cast<std::size_t>(n_ / 2); // x = n/2 is Nyquist: zero
+    const std::vector<double>* ka = axis < 0 ? nullptr : &k_[static_cast<std::size_t>(axis)];
+    std::complex<double>* dst = pad_a_.data();
+    for (std::size_t row = 0; row < row_source_.size(); ++row, dst += hm) {
+        const long src = row_source_[row];
+        std::size_t x = 0;
+        if (src >= 0) {
+            const std::size_t s0 = static_cast<std::size_t>(src) * hx;
+            if (!ka)
+                for (; x < nx; ++x) dst[x] = scale * f[s0 + x];
+            else
+                for (; x < nx; ++x)
+                    dst[x] = std::complex<double>(0.0, scale * (*ka)[s0 + x]) * f[s0 + x];
+        }
+        for (; x < hm; ++x) dst[x] = 0.0;
+    }
+    padded_->backward_unnormalised_destroying(pad_a_, out);
 }
 
 void PeriodicGrid::from_padded(const RealField& f, SpectralField& out) const {
+    out.resize(fft_.spectral_size());
+    from_padded(f, out.data());
+}
+
+void PeriodicGrid::from_padded(const RealField& f, std::complex<double>* out) const {
     padded_->forward(f, pad_b_);
     const double scale = std::pow(static_cast<double>(n_) / m_, d_);
-    out.resize(fft_.spectral_size());
-    for (std::size_t s = 0; s < out.size(); ++s)
+    const std::size_t ns = fft_.spectral_size();
+    for (std::size_t s = 0; s < ns; ++s)
         out[s] = nyquist_[s] ? std::complex<double>(0.0) : scale * pad_b_[padded_index_[s]];
 }
 

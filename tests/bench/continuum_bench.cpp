@@ -1,9 +1,10 @@
 // Continuum benchmark: time per right-hand-side evaluation against the time of the FFTs it
 // needs, per grid size, and bytes per grid point. Medians over repeats in this run.
 //
-//   continuum_bench [--sizes 128,256,512] [--repeat R] [--threads T]
+//   continuum_bench [--sizes 128,256,512,1024,2048] [--repeat R] [--threads T]
 
 #include "granflow/continuum/hydrodynamics.hpp"
+#include "granflow/continuum/time_integrator.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -43,7 +44,7 @@ long rss_kb() {
 } // namespace
 
 int main(int argc, char** argv) {
-    std::vector<int> sizes{128, 256, 512};
+    std::vector<int> sizes{128, 256, 512, 1024, 2048};
     int repeat = 5, threads = 1;
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--sizes") && i + 1 < argc) {
@@ -61,10 +62,14 @@ int main(int argc, char** argv) {
             return 2;
         }
     }
-    std::printf("# granflow continuum benchmark: 2D nonlinear RHS, %d thread(s), medians of %d\n",
+    std::printf("# granflow continuum benchmark: 2D nonlinear RHS (elastic Enskog, phi = 0.25), "
+                "%d thread(s), medians of %d\n",
                 threads, repeat);
-    std::printf("%6s %12s %14s %16s %8s %14s\n", "N", "RHS ms", "its FFTs ms", "1 fwd+bwd N ms",
-                "ratio", "bytes/point");
+    std::printf("# its FFTs: the 21 padded transforms one RHS does, each on its own array, FFTW "
+                "alone\n");
+    std::printf("%6s %10s %12s %8s %14s %10s %12s %14s\n", "N", "RHS ms", "its FFTs ms", "ratio",
+                "1 fwd+bwd N ms", "steps/s", "bytes/point", "RHS/(N^2 lnN)");
+    double first_scaled = 0.0;
     for (int n : sizes) {
         const long rss0 = rss_kb();
         continuum::HydroOptions o;
@@ -81,20 +86,46 @@ int main(int argc, char** argv) {
             for (std::size_t p = 0; p < r.size(); ++p) r[p] = 0.1 * std::sin(0.001 * p * (k + 1));
             h.from_real(r, k, y.data());
         }
-        const double rhs = time_it([&] { h.rhs(y.data(), f.data()); }, repeat);
-        // The FFTs one RHS needs: (d+2)(d+1) padded inverse and d+2 + d(d+1)/2 + d padded
-        // forward transforms (21 in 2D).
+        const int reps = n >= 1024 ? std::max(3, repeat / 3) : repeat;
+        const double rhs = time_it([&] { h.rhs(y.data(), f.data()); }, reps);
+        // Memory of the solver: state, right-hand side and every scratch array it keeps.
+        const double bytes = (rss_kb() - rss0) * 1024.0 / (static_cast<double>(n) * n);
+
+        // Steps per second: the default ImEx4 integrator at a fixed step (6 explicit and 6
+        // implicit stages a step, no error-control retries), from the same state.
+        continuum::IntegratorConfig ic;
+        ic.method = "imex4";
+        ic.fixed_step = 0.01;
+        continuum::TimeIntegrator integ(
+            h.size(), ic, [&](double, const double* yy, double* ff) { h.explicit_rhs(yy, ff); },
+            [&](double, const double* yy, double* ff) { h.implicit_rhs(yy, ff); },
+            [&](double g, const double* b, double* x) { h.solve_implicit(g, b, x); });
+        std::vector<double> ys = y;
+        integ.reset(0.0, ys.data());
+        const int steps = n >= 1024 ? 2 : 10;
+        const auto t0 = std::chrono::steady_clock::now();
+        integ.advance_to(steps * ic.fixed_step, ys.data());
+        const double step_rate =
+            integ.steps() /
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+        // The FFTs one RHS needs, as FFTW executes them, each on its own array as in the RHS
+        // (so that they meet the same caches): (d+2)(d+1) padded inverse and
+        // (d+2) + d(d+1)/2 + d padded forward transforms (12 + 9 = 21 in 2D).
         const auto& pf = h.grid().padded_fft();
-        spectral::SpectralField s(pf.spectral_size());
-        spectral::RealField r(pf.real_size(), 0.5);
-        const double one_pad = time_it(
-                                   [&] {
-                                       pf.forward(r, s);
-                                       pf.backward(s, r);
-                                   },
-                                   repeat) /
-                               2.0;
-        const double ffts = 21.0 * one_pad;
+        const int n_inverse = 12, n_forward = 9;
+        std::vector<spectral::SpectralField> sp(static_cast<std::size_t>(n_inverse + n_forward),
+                                                spectral::SpectralField(pf.spectral_size()));
+        std::vector<spectral::RealField> rp(static_cast<std::size_t>(n_inverse + n_forward),
+                                            spectral::RealField(pf.real_size(), 0.0));
+        const double ffts = time_it(
+            [&] {
+                for (std::size_t k = 0; k < static_cast<std::size_t>(n_inverse); ++k)
+                    pf.backward_unnormalised_destroying(sp[k], rp[k]);
+                for (std::size_t k = static_cast<std::size_t>(n_inverse); k < sp.size(); ++k)
+                    pf.forward(rp[k], sp[k]);
+            },
+            reps);
         const auto& nf = h.grid().fft();
         spectral::SpectralField sn(nf.spectral_size());
         spectral::RealField rn(nf.real_size(), 0.5);
@@ -103,10 +134,13 @@ int main(int argc, char** argv) {
                 nf.forward(rn, sn);
                 nf.backward(sn, rn);
             },
-            repeat);
-        const double bytes = (rss_kb() - rss0) * 1024.0 / (static_cast<double>(n) * n);
-        std::printf("%6d %12.3f %14.3f %16.3f %8.2f %14.0f\n", n, rhs * 1e3, ffts * 1e3, pair * 1e3,
-                    rhs / ffts, bytes);
+            reps);
+        // Growth with the grid: RHS time over N^2 ln N, relative to the first size.
+        const double scaled = rhs / (static_cast<double>(n) * n * std::log(static_cast<double>(n)));
+        if (first_scaled == 0.0) first_scaled = scaled;
+        std::printf("%6d %10.3f %12.3f %8.2f %14.3f %10.2f %12.0f %14.2f\n", n, rhs * 1e3,
+                    ffts * 1e3, rhs / ffts, pair * 1e3, step_rate, bytes, scaled / first_scaled);
+        std::fflush(stdout);
     }
     return 0;
 }

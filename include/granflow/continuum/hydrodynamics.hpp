@@ -92,6 +92,9 @@ class Hydrodynamics {
 
   private:
     void nonlinear_rhs(const double* y, double* ydot) const;
+    template <int D>
+    void pointwise(std::size_t p0, std::size_t nb, double& clock, double& loss) const;
+    static constexpr std::size_t kBlock = 512; // padded points per pass of the pointwise terms
     spectral::RealField density(const double* state) const; // e^a on the n-grid
     std::vector<double> scaled_momentum(const double* state, const spectral::RealField& rho) const;
     void linear_rhs(const double* y, double* ydot) const;
@@ -106,9 +109,10 @@ class Hydrodynamics {
     std::vector<double> filter_;
     mutable long evaluations_ = 0;
     // Scratch: spectral work arrays and padded real fields.
-    mutable std::vector<spectral::SpectralField> spec_work_;
-    mutable std::vector<spectral::RealField> pad_;
-    mutable std::vector<spectral::RealField> out_;
+    mutable spectral::SpectralField flux_hat_;
+    mutable std::vector<spectral::RealField> pad_; // fields and gradients in, results out
+    physics::GasModel::TransportConstants constants_;
+    mutable std::vector<std::vector<double>> block_; // per-block pointwise scratch
 };
 
 } // namespace granflow::continuum

@@ -90,51 +90,9 @@ struct GasModel {
         return 2.0 * gamma0(d, alpha) * collision_frequency(n, T) * sonine;
     }
 
-    // Everything the hydrodynamic fluxes need at one point, at T = 1 (scale eta, eta_b, kappa by
-    // sqrt(T) and mu by T^{3/2}), with chi evaluated once: the solver's inner loop.
-    struct Local {
-        double chi, p_star;
-        TransportCoefficients transport;
-    };
-    Local local(double phi) const {
-        Local l;
-        l.chi = chi(phi);
-        l.p_star = dense() ? 1.0 + collisional_pressure_coefficient(d, alpha) * phi * l.chi : 1.0;
-        l.transport = transport_from_chi(phi, l.chi, 1.0);
-        return l;
-    }
-
     // Dilute shear viscosity eta_0 and conductivity kappa_0 = d(d+2)/(2(d-1)) eta_0.
     double eta0(double T) const {
         return (d == 2 ? 0.5 : 5.0 / 16.0) * std::sqrt(T / std::numbers::pi);
-    }
-
-    // Elastic Enskog in d dimensions; at d = 2 these are Gass's forms and at d = 3 Enskog's as
-    // quoted in physics.md (tests/core/test_gas_model.cpp checks both term by term):
-    //   eta_b = eta0 2^{2d+2} phi^2 chi / (pi (d+2))            (2D: 16/pi, 3D: 256/(5 pi))
-    //   eta   = eta0 [(1 + 2^d phi chi/(d+2))^2/chi + d/(d+2) eta_b/eta0]
-    //   kappa = kappa0 [(1 + 3 2^{d-1} phi chi/(d+2))^2/chi + 2^{2d+2}(d-1) phi^2 chi/((d+2)^2 pi)]
-    // The bulk-viscosity prefactor 16/pi in 2D is the one consistent with Gass's shear
-    // viscosity, whose (1 + 8/pi) phi^2 chi term is 2/4 of it; 8/pi would break that.
-    TransportCoefficients transport(double n, double T) const {
-        const double phi = volume_fraction(d, n);
-        return transport_from_chi(phi, chi(phi), T);
-    }
-
-    TransportCoefficients transport_from_chi(double phi, double x, double T) const {
-        const double e0 = eta0(T);
-        const double k0 = d * (d + 2.0) / (2.0 * (d - 1.0)) * e0;
-        if (!dense()) return {e0, 0.0, k0, 0.0};
-        if (model == TransportModel::garzo_dufty) return garzo_dufty(phi, x, T);
-        const double dd = static_cast<double>(d);
-        const double two_d = d == 2 ? 4.0 : 8.0;
-        const double bulk = two_d * two_d * 4.0 * phi * phi * x / (std::numbers::pi * (dd + 2.0));
-        const double s = 1.0 + two_d * phi * x / (dd + 2.0);
-        const double h = 1.0 + 1.5 * two_d * phi * x / (dd + 2.0);
-        const double eta = e0 * (s * s / x + dd / (dd + 2.0) * bulk);
-        const double kappa = k0 * (h * h / x + two_d * two_d * 4.0 * (dd - 1.0) * phi * phi * x /
-                                                   ((dd + 2.0) * (dd + 2.0) * std::numbers::pi));
-        return {eta, e0 * bulk, kappa, 0.0};
     }
 
     // Garzo & Dufty, PRE 59, 5895 (1999), standard first Sonine approximation, d dimensions,
@@ -154,46 +112,114 @@ struct GasModel {
     //              (1 + phi/2 dln chi/dphi)(a(a-1) + a2/6 (10 + 2d - 3a + 3a^2))] / (2 nu_k* - 3
     //              zeta*)
     //   mu*     = mu_k* [1 + 3 2^{d-2}/(d+2) (1+a) phi chi]
-    // At alpha = 1 these reduce term by term to elastic_enskog (mu = 0); at d = 3 to the 3D form
-    // of MFIX's GD_99 option, with phi d ln chi/d phi where that code has phi d chi/d phi (the
+    // At alpha = 1 these are the elastic Enskog coefficients (2D Gass, 3D Enskog as quoted in
+    // physics.md; mu = 0), which is how elastic_enskog is evaluated; tests/core/test_gas_model.cpp
+    // checks them against the published forms term by term. At d = 3 they are the 3D form of
+    // MFIX's GD_99 option, with phi d ln chi/d phi where that code has phi d chi/d phi (the
     // logarithmic derivative is what the Chapman-Enskog expansion produces). The first-order
     // cooling-rate term zeta_U div u is not included (see ARCHITECTURE.md, continuum limits).
     // The three Sonine denominators are chi times a function of alpha that stays positive on
-    // (0, 1] in 2D and 3D (tests/core/test_gas_model.cpp scans it).
-    TransportCoefficients garzo_dufty(double phi, double x, double T) const {
-        const double dd = d, a = alpha, a2 = sonine_a2(d, alpha), pi = std::numbers::pi;
-        const double p2 = d == 2 ? 1.0 : 2.0; // 2^{d-2}
-        const double e0 = eta0(T), k0 = dd * (dd + 2.0) / (2.0 * (dd - 1.0)) * e0;
-        const double zeta = (dd + 2.0) / (4.0 * dd) * x * (1 - a * a) * (1 + 3 * a2 / 16);
-        const double nu_eta =
-            3.0 / (4.0 * dd) * x * (1 - a + 2.0 * dd / 3.0) * (1 + a) * (1 - a2 / 32);
-        const double eta_k =
-            (1 - p2 / (dd + 2) * (1 + a) * (1 - 3 * a) * phi * x) / (nu_eta - zeta / 2);
-        const double eta_b =
-            32 * p2 * p2 / (pi * (dd + 2)) * phi * phi * x * (1 + a) * (1 - a2 / 16);
-        const double eta =
-            eta_k * (1 + 2 * p2 / (dd + 2) * (1 + a) * phi * x) + dd / (dd + 2) * eta_b;
-        const double nu_k = (1 + a) / dd * x *
+    // (0, 1] in 2D and 3D (the tests scan it). The dilute model keeps only the kinetic parts
+    // at alpha = 1 with chi = 1.
+    //
+    // Every chi-dependence is explicit, so one set of alpha-dependent constants serves every
+    // point; with X = phi chi:
+    //   eta*   = (1 - e1 X)(1 + e2 X)/(e3 chi) + e4 phi X,       eta_b* = b1 phi X
+    //   kappa* = (k0 + k1 X)(1 + k2 X)/(k3 chi) + k4 phi X
+    //   mu*    = [g_n z2 (k0 + k1 X)/k3 + m0 + m1 X (1 + phi/2 dln chi/dphi)] (1 + k2 X)/(m2 chi)
+    struct TransportConstants {
+        double e1, e2, e3, e4, b1, k0, k1, k2, k3, k4, z2, m0, m1, m2;
+        bool mu = false;
+    };
+    TransportConstants transport_constants() const {
+        const bool gd = model == TransportModel::garzo_dufty;
+        const double dd = d, a = gd ? alpha : 1.0, a2 = gd ? sonine_a2(d, alpha) : 0.0;
+        const double pi = std::numbers::pi, p2 = d == 2 ? 1.0 : 2.0; // 2^{d-2}
+        const double z = (dd + 2) / (4 * dd) * (1 - a * a) * (1 + 3 * a2 / 16);
+        const double nu_eta = 3 / (4 * dd) * (1 - a + 2 * dd / 3) * (1 + a) * (1 - a2 / 32);
+        const double nu_k = (1 + a) / dd *
                             ((dd - 1) / 2 + 3 * (dd + 8) * (1 - a) / 16 +
                              (4 + 5 * dd - 3 * (4 - dd) * a) * a2 / 512);
-        const double kappa_k =
-            (dd - 1) / dd *
-            (1 + 2 * a2 +
-             1.5 * p2 / (dd + 2) * phi * x * (1 + a) * (1 + a) * (2 * a - 1 + a2 * (1 + a))) /
-            (nu_k - 2 * zeta);
-        const double transfer = 1 + 3 * p2 / (dd + 2) * (1 + a) * phi * x;
-        const double kappa = kappa_k * transfer + 32 * p2 * p2 * (dd - 1) /
-                                                      ((dd + 2) * (dd + 2) * pi) * phi * phi * x *
-                                                      (1 + a) * (1 + 7 * a2 / 16);
-        const double dlnchi = contact_value_log_derivative(d, phi);
-        const double mu_k =
-            2 *
-            ((1 + phi * dlnchi) * zeta * kappa_k + (dd - 1) / dd * a2 +
-             3 * p2 * (dd - 1) / (dd * (dd + 2)) * phi * x * (1 + a) * (1 + 0.5 * phi * dlnchi) *
-                 (a * (a - 1) + a2 / 6 * (10 + 2 * dd - 3 * a + 3 * a * a))) /
-            (2 * nu_k - 3 * zeta);
-        const double n = number_density(d, phi);
-        return {e0 * eta, e0 * eta_b, k0 * kappa, T * k0 / n * mu_k * transfer};
+        const double c = dense() ? 1.0 : 0.0; // collisional transfer on or off
+        TransportConstants t;
+        t.e1 = c * p2 / (dd + 2) * (1 + a) * (1 - 3 * a);
+        t.e2 = c * 2 * p2 / (dd + 2) * (1 + a);
+        t.e3 = nu_eta - z / 2;
+        t.b1 = c * 32 * p2 * p2 / (pi * (dd + 2)) * (1 + a) * (1 - a2 / 16);
+        t.e4 = dd / (dd + 2) * t.b1;
+        t.k0 = (dd - 1) / dd * (1 + 2 * a2);
+        t.k1 = c * (dd - 1) / dd * 1.5 * p2 / (dd + 2) * (1 + a) * (1 + a) *
+               (2 * a - 1 + a2 * (1 + a));
+        t.k2 = c * 3 * p2 / (dd + 2) * (1 + a);
+        t.k3 = nu_k - 2 * z;
+        t.k4 =
+            c * 32 * p2 * p2 * (dd - 1) / ((dd + 2) * (dd + 2) * pi) * (1 + a) * (1 + 7 * a2 / 16);
+        t.z2 = 2 * z;
+        t.m0 = 2 * (dd - 1) / dd * a2;
+        t.m1 = 2 * c * 3 * p2 * (dd - 1) / (dd * (dd + 2)) * (1 + a) *
+               (a * (a - 1) + a2 / 6 * (10 + 2 * dd - 3 * a + 3 * a * a));
+        t.m2 = 2 * nu_k - 3 * z;
+        t.mu = gd;
+        return t;
+    }
+
+    // Coefficients at one point from the constants, chi and (for mu) d ln chi/d phi, at T = 1.
+    // Scale eta, eta_b, kappa by sqrt(T) and mu by T^{3/2}.
+    TransportCoefficients transport_at(const TransportConstants& t, double phi, double x,
+                                       double inv_x, double dlnchi) const {
+        const double e0 = eta0(1.0), k0 = d * (d + 2.0) / (2.0 * (d - 1.0)) * e0;
+        const double X = phi * x;
+        const double eta = (1 - t.e1 * X) * (1 + t.e2 * X) * inv_x / t.e3 + t.e4 * phi * X;
+        const double kappa_k = (t.k0 + t.k1 * X) * inv_x / t.k3;
+        const double transfer = 1 + t.k2 * X;
+        const double kappa = kappa_k * transfer + t.k4 * phi * X;
+        double mu = 0.0;
+        if (t.mu)
+            mu = ((1 + phi * dlnchi) * t.z2 * x * kappa_k + t.m0 +
+                  t.m1 * X * (1 + 0.5 * phi * dlnchi)) *
+                 transfer * inv_x / t.m2 / number_density(d, phi);
+        return {e0 * eta, e0 * t.b1 * phi * X, k0 * kappa, k0 * mu};
+    }
+
+    TransportCoefficients transport(double n, double T) const {
+        const double phi = volume_fraction(d, n), x = chi(phi);
+        const auto tc = transport_at(transport_constants(), phi, x, 1.0 / x,
+                                     dense() ? contact_value_log_derivative(d, phi) : 0.0);
+        const double s = std::sqrt(T);
+        return {tc.eta * s, tc.eta_bulk * s, tc.kappa * s, tc.mu * T * s};
+    }
+
+    // The solver's inner loop, a block at a time: for phi[0..n) the contact value, p* and the
+    // transport coefficients at T = 1. The branches are outside the loops, which the compiler
+    // vectorises; chi and 1/chi come from one division.
+    struct LocalBlock {
+        double *chi, *p_star, *eta, *eta_bulk, *kappa, *mu;
+    };
+    void local_block(const TransportConstants& t, const double* phi, std::size_t n,
+                     const LocalBlock& out) const {
+        const double pc = collisional_pressure_coefficient(d, alpha);
+        // chi = q/r with q = 1 - c1 phi and r = (1 - phi)^2 (1 - c3 phi): 2D Henderson
+        // (c1 = 7/16, c3 = 0), 3D Carnahan-Starling (c1 = 1/2, c3 = 1).
+        const double c1 = d == 2 ? 7.0 / 16.0 : 0.5, c3 = d == 2 ? 0.0 : 1.0;
+        const double q1 = d == 2 ? 7.0 : 0.5, q0 = d == 2 ? 16.0 : 1.0, r1 = d == 2 ? 2.0 : 3.0;
+        const bool is_dense = dense(), want_mu = t.mu;
+#pragma GCC ivdep
+        for (std::size_t i = 0; i < n; ++i) {
+            const double f = phi[i];
+            const double q = 1.0 - c1 * f, r = (1.0 - f) * (1.0 - f) * (1.0 - c3 * f);
+            const double inv_qr = 1.0 / (q * r);
+            const double x = is_dense ? q * q * inv_qr : 1.0;
+            const double inv_x = is_dense ? r * r * inv_qr : 1.0;
+            // d ln chi/d phi = -q1/(q0 - q1 phi) + r1/(1 - phi), only where mu needs it.
+            const double dlnchi = want_mu ? -q1 / (q0 - q1 * f) + r1 / (1.0 - f) : 0.0;
+            const auto tc = transport_at(t, f, x, inv_x, dlnchi);
+            out.chi[i] = x;
+            out.p_star[i] = is_dense ? 1.0 + pc * f * x : 1.0;
+            out.eta[i] = tc.eta;
+            out.eta_bulk[i] = tc.eta_bulk;
+            out.kappa[i] = tc.kappa;
+            out.mu[i] = tc.mu;
+        }
     }
 };
 

@@ -50,6 +50,9 @@ class RealFft {
     void forward(const RealField& in, SpectralField& out) const;
     // Inverse, normalised by 1/N so that backward(forward(f)) = f; `in` is left unchanged.
     void backward(const SpectralField& in, RealField& out) const;
+    // The inverse without the 1/N and without copying: `in` is overwritten (FFTW's c2r works in
+    // it). For callers that rebuild their input every time and fold 1/N into it.
+    void backward_unnormalised_destroying(SpectralField& in, RealField& out) const;
 
   private:
     std::vector<int> shape_;

@@ -43,6 +43,10 @@ class PeriodicGrid {
     // Spectral (n grid) -> physical values on the padded grid, and back (truncating).
     void to_padded(const SpectralField& f, RealField& out) const;
     void from_padded(const RealField& f, SpectralField& out) const;
+    // The same on raw spectral arrays of spectral_size() values; to_padded can take the
+    // derivative along `axis` on the way (i k_axis f, Nyquist zeroed) at no extra pass.
+    void to_padded(const std::complex<double>* f, RealField& out, int axis = -1) const;
+    void from_padded(const RealField& f, std::complex<double>* out) const;
     const RealFft& padded_fft() const { return *padded_; }
 
   private:
@@ -55,6 +59,7 @@ class PeriodicGrid {
     std::vector<double> k2_;
     std::vector<char> nyquist_;
     std::vector<std::size_t> padded_index_; // n-grid spectral index -> padded spectral index
+    std::vector<long> row_source_;          // padded row -> n-grid row holding its modes, or -1
     mutable SpectralField pad_a_, pad_b_;
     mutable RealField real_a_, real_b_;
 };
