@@ -137,8 +137,8 @@ class ParticleRun {
     std::optional<Engine<D>> engine_;
     TimeSeries series_;
     std::optional<h5::Series> hist_step_, hist_time_, hist_tau_, hist_comp_, hist_speed_;
-    std::optional<h5::Series> field_step_, field_time_, field_tau_, field_n_, field_g_, field_e_,
-        field_T_;
+    std::optional<h5::Series> field_step_, field_time_, field_tau_, field_lnE_, field_n_, field_g_,
+        field_e_, field_T_;
     std::optional<h5::Series> snap_step_, snap_time_, snap_r_, snap_vstep_, snap_vtime_, snap_v_,
         snap_tau_, snap_tau_step_, snap_tau_time_;
 };
@@ -231,6 +231,7 @@ void ParticleRun<D>::write_fields(h5::Group& root) {
         field_step_ = g.series("step", {}, true);
         field_time_ = g.series("time", {});
         field_tau_ = g.series("tau", {});
+        field_lnE_ = g.series("ln_energy_ratio", {});
         field_n_ = g.group("n").series("value", grid);
         h5::Dims gdims = grid;
         gdims.push_back(D);
@@ -249,6 +250,10 @@ void ParticleRun<D>::write_fields(h5::Group& root) {
     field_step_->append(&step);
     field_time_->append(&t);
     field_tau_->append(&ta);
+    // The fields are in the engine's rescaled velocity units; ln(E/E(0)) of the frame ties
+    // them to the initial energy.
+    const double lnE = engine_->ln_energy_ratio();
+    field_lnE_->append(&lnE);
     field_n_->append(f.n.data());
     field_g_->append(f.g.data());
     field_e_->append(f.e.data());

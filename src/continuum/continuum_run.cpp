@@ -139,7 +139,11 @@ class ContinuumRun {
     // The invariants every step is projected onto: <rho> and the scaled momentum at tau_H = 0.
     double mass_target_ = 1.0;
     std::vector<double> momentum_target_;
-    double start_mass_ = 1.0;            // <n>/n0 of the file's frame
+    double start_mass_ = 1.0; // <n>/n0 of the file's frame
+    // ln(E/E(0)) relative to the particle run's initial energy when starting from its fields:
+    // the frame's ln E/E(0), its temperature T_p and energy per particle e_p (its units).
+    double file_lnE_ = 0.0, file_Tp_ = 1.0, file_e_ = 1.0;
+    double ln_energy_offset_ = 0.0;      // added to ln(E/E_start) everywhere
     std::vector<double> start_momentum_; // its <n u>/(n0 v_H)
     void record_series(double tau_h);
     void write_frame(h5::Group& root, double tau_h, double h_next, long steps, long rhs);
@@ -159,7 +163,7 @@ class ContinuumRun {
     // Series.
     std::vector<double> s_balance_;
     std::vector<double> s_tau_, s_tau_h_, s_t_, s_lnE_, s_thermal_, s_flow_, s_mass_, s_momentum_;
-    std::optional<h5::Series> f_tau_, f_tau_h_, f_time_, f_lnTH_, f_n_, f_theta_, f_vort_;
+    std::optional<h5::Series> f_tau_, f_tau_h_, f_time_, f_lnTH_, f_lnE_, f_n_, f_theta_, f_vort_;
     std::optional<h5::Series> sp_tau_, sp_nn_, sp_par_, sp_perp_, sp_ee_;
     void write_spectra(h5::Group& root, const std::vector<spectral::RealField>& f, double tau);
     std::vector<h5::Series> f_u_;
@@ -200,6 +204,8 @@ void ContinuumRun::load_fields(std::vector<spectral::RealField>& f) {
         const auto T = fl.group("T").read_doubles("value");
         const auto taus = fl.read_doubles("tau");
         start_tau_ = taus[static_cast<std::size_t>(fr)];
+        file_lnE_ = fl.read_doubles("ln_energy_ratio")[static_cast<std::size_t>(fr)];
+        const auto e = fl.group("e").read_doubles("value");
         const std::size_t off = static_cast<std::size_t>(fr) * np;
         double mass = 0.0, energy = 0.0;
         for (std::size_t p = 0; p < np; ++p) {
@@ -210,6 +216,10 @@ void ContinuumRun::load_fields(std::vector<spectral::RealField>& f) {
             scene_.fail("continuum.initial.path",
                         "frame " + std::to_string(fr) + " holds no particles");
         const double Tp = energy / mass, n_mean = mass / np, vH = std::sqrt(2.0 * Tp);
+        double kinetic = 0.0;
+        for (std::size_t p = 0; p < np; ++p) kinetic += n[off + p] * e[off + p];
+        file_Tp_ = Tp;
+        file_e_ = kinetic / mass;
         start_mass_ = n_mean / c_.system.n;
         start_momentum_.assign(static_cast<std::size_t>(d), 0.0);
         for (std::size_t p = 0; p < np; ++p)
@@ -330,6 +340,19 @@ void ContinuumRun::initial_state() {
     hydro_.project(state_.data(), ic.kind == "file" ? start_mass_ : 1.0,
                    ic.kind == "file" ? start_momentum_
                                      : std::vector<double>(static_cast<std::size_t>(d), 0.0));
+    if (ic.kind == "file") {
+        // And the particles' energy: the smoothing removes the kinetic energy of grid-scale
+        // velocity noise (about 1/(n V_c) of the thermal energy) and lowers the mean of
+        // exp(b); both go back as heat, a uniform factor on theta (the k = 0 mode of b).
+        double mass, thermal, flow;
+        std::vector<double> mom;
+        mean_fields(mass, mom, thermal, flow);
+        const double target = mass * file_e_ / file_Tp_;
+        if (!(target > flow && thermal > 0))
+            scene_.fail("continuum.initial.path", "frame energy below its flow energy");
+        hydro_.field(state_.data(), static_cast<std::size_t>(d + 1))[0] +=
+            static_cast<double>(np) * std::log((target - flow) / thermal);
+    }
 }
 
 void ContinuumRun::mean_fields(double& mass, std::vector<double>& momentum, double& thermal,
@@ -361,7 +384,7 @@ void ContinuumRun::record_series(double tau_h) {
     s_tau_.push_back(hydro_.collision_clock(state_.data()));
     s_tau_h_.push_back(tau_h);
     s_t_.push_back(real_time(tau_h));
-    s_lnE_.push_back(std::log((thermal + flow) / energy0_) + lnTH);
+    s_lnE_.push_back(std::log((thermal + flow) / energy0_) + lnTH + ln_energy_offset_);
     // Energy balance: (E + W) T_H = E(0), relative residual.
     s_balance_.push_back(
         ((thermal + flow + hydro_.dissipated(state_.data())) * std::exp(lnTH) - energy0_) /
@@ -390,6 +413,7 @@ void ContinuumRun::write_frame(h5::Group& root, double tau_h, double h_next, lon
         f_tau_h_ = fl.series("tau_H", {});
         f_time_ = fl.series("time", {});
         f_lnTH_ = fl.series("ln_T_H", {});
+        f_lnE_ = fl.series("ln_energy_ratio", {});
         f_n_ = fl.group("n").series("value", dims);
         f_theta_ = fl.group("theta").series("value", dims);
         f_vort_ = fl.group("vorticity").series("value", dims);
@@ -432,6 +456,11 @@ void ContinuumRun::write_frame(h5::Group& root, double tau_h, double h_next, lon
     f_tau_h_->append(&tau_h);
     f_time_->append(&t);
     f_lnTH_->append(&lnTH);
+    double mass, thermal, flow;
+    std::vector<double> mom;
+    mean_fields(mass, mom, thermal, flow);
+    const double lnE = std::log((thermal + flow) / energy0_) + lnTH + ln_energy_offset_;
+    f_lnE_->append(&lnE);
     // Every frame is a restart: the full state, the clocks, the first step the integrator takes
     // from here (it is reset at every frame, so a restarted run repeats the same steps), the
     // invariants and the settings that fix the dynamics.
@@ -447,6 +476,7 @@ void ContinuumRun::write_frame(h5::Group& root, double tau_h, double h_next, lon
     fr.attribute("energy0", energy0_);
     fr.attribute("mass0", mass0_);
     fr.attribute("mass_target", mass_target_);
+    fr.attribute("ln_energy_offset", ln_energy_offset_);
     fr.attribute("dynamics", dynamics().dump());
     rs.attribute("latest_frame", static_cast<std::int64_t>(frames_));
     ++frames_;
@@ -556,6 +586,7 @@ void ContinuumRun::load_restart() {
         energy0_ = fr.attribute_double("energy0");
         mass0_ = fr.attribute_double("mass0");
         mass_target_ = fr.attribute_double("mass_target");
+        ln_energy_offset_ = fr.attribute_double("ln_energy_offset");
         for (double v : state_)
             if (!std::isfinite(v))
                 scene_.fail("continuum.initial.path", ic.path + ": restart frame " +
@@ -650,6 +681,10 @@ std::string ContinuumRun::run() {
         mean_fields(mass0, momentum0_, thermal0, flow0);
         energy0_ = thermal0 + flow0;
         mass0_ = mass0;
+        // From particles: the continuum's initial energy per particle, in the particles' units,
+        // over theirs at that frame (smoothing and the dropped grid modes change it a little).
+        if (c_.initial.kind == "file")
+            ln_energy_offset_ = file_lnE_ + std::log(file_Tp_ * (energy0_ / mass0_) / file_e_);
         mass_target_ = hydro_.mass(state_.data());
         momentum_target_ = hydro_.scaled_momentum(state_.data());
     }

@@ -517,6 +517,13 @@ fields_tau = [6.0, 10.0]
     double mean = 0;
     for (std::size_t i = 0; i < 256; ++i) mean += n[i] / 256;
     EXPECT_NEAR(mean, 2000.0 / (80.0 * 80.0), 1e-12);
+    // Energy continues from the particles' E/E(0): exactly the same at the hand-over (what
+    // the smoothing takes from grid-scale motion goes back as heat), then falling.
+    auto pf = granflow::h5::File::open((dir / "p" / "particles.h5").string());
+    const double lnE_p = pf.root().group("fields").read_doubles("ln_energy_ratio")[0];
+    const auto lnE_c = f.root().group("fields").read_doubles("ln_energy_ratio");
+    EXPECT_NEAR(lnE_c[0], lnE_p, 1e-12) << lnE_c[0] << " vs " << lnE_p;
+    EXPECT_LT(lnE_c[1], lnE_c[0]);
     // A grid that does not match the file is refused, naming the key.
     const auto bad = run("run " + (dir / "c.toml").string() + " --out " + (dir / "bad").string() +
                              " --set continuum.grid=32",
