@@ -47,6 +47,7 @@ add_library(granflow_core STATIC
   src/spectral/fft.cpp
   src/spectral/grid.cpp
   src/analysis/structure_factors.cpp
+  src/analysis/frame_analysis.cpp
   src/continuum/time_integrator.cpp
   src/continuum/hydrodynamics.cpp
   src/continuum/continuum_run.cpp

@@ -1,0 +1,52 @@
+#pragma once
+// Analysis of one frame of grid fields (physics.md sections 3 and 5), the same code for the
+// particles' coarse-grained fields and the continuum's: correlation functions G_ab(r),
+// structure factors S_ab(k), the vortex diameter xi, flow and thermal energy, the density PDF,
+// and the shear-state indicator.
+
+#include "granflow/analysis/structure_factors.hpp"
+
+#include <vector>
+
+namespace granflow::analysis {
+
+// n^2 G_ab(r) = (1/V) int dR delta a(R + r) delta b(R), averaged over displacements with |r| in
+// bins of width dr up to L/2 (minimum image). G_par = r^ r^ : G_gg and G_perp (per transverse
+// direction) come from the momentum density g = n u and are given over T, G_ee over T^2, so
+// that all four are O(1) numbers at r = 0 whatever the cooling.
+struct Correlations {
+    std::vector<double> r;    // bin centres
+    std::vector<long> counts; // grid displacements per bin
+    double spacing = 0.0;     // the grid's cell size
+    std::vector<double> nn, ee, par, perp;
+};
+Correlations correlations(const GridFields& f, double temperature, double dr);
+
+// xi: the position of the first negative minimum of G_perp(r) that is the lowest value
+// within a window of at least 3 bins and 3 cells either side, refined by a least-squares
+// parabola over that window; NaN when G_perp has none within L/2.
+double vortex_diameter(const Correlations& c);
+
+struct FrameAnalysis {
+    double temperature = 0;         // mean thermal T per particle, (2/d)(E - flow)/N
+    double flow_fraction = 0;       // flow kinetic energy sum(g^2/2n) over the total
+    double density_contrast = 0;    // std(n)/mean(n) over cells
+    double dense_mass_fraction = 0; // mass in cells with n > threshold * mean(n)
+    double shear_fraction = 0;      // flow energy in transverse modes with |k| = 2 pi/L
+    double xi = 0;
+    Correlations G;
+    ShellSpectra S;
+    std::vector<double> pdf_edges, pdf; // density PDF of n/mean(n), normalised to unit area
+};
+
+struct AnalysisOptions {
+    double dr = 1.0;              // correlation bin width (sigma)
+    double dense_threshold = 2.0; // "dense" cells: n above this multiple of the mean
+    double pdf_max = 6.0;         // density PDF range [0, pdf_max) in units of the mean
+    int pdf_bins = 60;
+};
+
+// f.energy must hold the kinetic energy density (lab frame).
+FrameAnalysis analyse_frame(const GridFields& f, const AnalysisOptions& options);
+
+} // namespace granflow::analysis
