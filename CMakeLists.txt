@@ -48,6 +48,8 @@ add_library(granflow_core STATIC
   src/spectral/grid.cpp
   src/analysis/structure_factors.cpp
   src/analysis/frame_analysis.cpp
+  src/analysis/field_file.cpp
+  src/analyze_command.cpp
   src/continuum/time_integrator.cpp
   src/continuum/hydrodynamics.cpp
   src/continuum/continuum_run.cpp

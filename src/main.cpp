@@ -1,6 +1,7 @@
 // granflow: the command-line driver. It reads a scene, hands it to the module its run.kind
 // names, and reports errors on one line (exit 2 for bad input, 1 for a failed run).
 
+#include "granflow/analyze_command.hpp"
 #include "granflow/dispersion_command.hpp"
 #include "granflow/interrupt.hpp"
 #include "granflow/scene.hpp"
@@ -90,6 +91,18 @@ int main(int argc, char** argv) {
     dispersion->add_flag("--no-plot", no_plot, "skip the PNG");
     dispersion->add_flag("--quiet", disp.quiet, "print nothing but errors");
 
+    auto* analyze = app.add_subcommand(
+        "analyze", "correlations, spectra, vortex size, shear indicator of a run's field frames");
+    granflow::AnalyzeOptions an;
+    analyze->add_option("file", an.file, "particles.h5 or continuum.h5")->required();
+    analyze->add_option("--tau", an.taus, "analyse the frames nearest to these tau")->take_all();
+    analyze->add_option("--bin", an.bin, "correlation bin width in sigma (default: grid spacing)");
+    analyze->add_option("--dense-threshold", an.dense_threshold,
+                        "dense cells: n above this multiple of the mean (default 2)");
+    analyze->add_option("--out", an.out_dir, "output directory (default beside the file)");
+    analyze->add_flag("--json", an.json, "print one JSON object");
+    analyze->add_flag("--quiet", an.quiet, "print nothing but errors");
+
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -107,6 +120,7 @@ int main(int argc, char** argv) {
             }
             return code;
         }
+        if (*analyze) return granflow::run_analyze(an);
         if (*dispersion) {
             if (dispersion->count("--L")) disp.L = box_side;
             disp.plot = !no_plot;

@@ -78,6 +78,7 @@ Correlations correlations(const GridFields& f, double temperature, double dr) {
 
     Correlations c;
     c.spacing = h;
+    c.cells = static_cast<double>(np);
     const auto bins = static_cast<std::size_t>(std::floor(0.5 * f.L / dr)) + 1;
     c.r.resize(bins);
     for (std::size_t b = 0; b < bins; ++b) c.r[b] = (static_cast<double>(b) + 0.5) * dr;
@@ -139,8 +140,9 @@ double vortex_diameter(const Correlations& c) {
     const auto& G = c.perp;
     const double bins_per_cell = c.r.size() > 1 ? c.spacing / (c.r[1] - c.r[0]) : 1.0;
     const auto w = static_cast<std::size_t>(std::max(3.0, std::ceil(3.0 * bins_per_cell)));
+    const double noise = G.empty() ? 0.0 : 3.0 * std::abs(G[0]) / std::sqrt(std::max(1.0, c.cells));
     for (std::size_t b = w; b + w < G.size(); ++b) {
-        if (!(G[b] < 0)) continue;
+        if (!(G[b] < -noise)) continue;
         bool lowest = true;
         for (std::size_t k = b - w; k <= b + w; ++k) lowest = lowest && !(G[k] < G[b]);
         if (!lowest) continue;

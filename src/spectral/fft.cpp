@@ -94,8 +94,7 @@ void RealFft::backward(const SpectralField& in, RealField& out) const {
 
 void RealFft::backward_unnormalised_destroying(SpectralField& in, RealField& out) const {
     out.resize(real_size_);
-    fftw_execute_dft_c2r(plans_->backward, reinterpret_cast<fftw_complex*>(in.data()),
-                         out.data());
+    fftw_execute_dft_c2r(plans_->backward, reinterpret_cast<fftw_complex*>(in.data()), out.data());
 }
 
 } // namespace granflow::spectral

@@ -138,7 +138,7 @@ TEST(FrameAnalysis, ShearWaveGivesTheBesselMinimumAndTheShearIndicator) {
         AnalysisOptions o;
         o.dr = 2.0;
         const auto a = analyse_frame(f, o);
-        EXPECT_NEAR(a.temperature, 1.0, 1e-10); // sums over 65536 cells
+        EXPECT_NEAR(a.temperature, 1.0, 1e-10);      // sums over 65536 cells
         EXPECT_NEAR(a.density_contrast, 0.0, 1e-10); // round-off of the mean
         if (m == 1) {
             EXPECT_NEAR(a.shear_fraction, 1.0, 1e-12);

@@ -40,6 +40,17 @@ Result run(const std::string& args, const fs::path& dir) {
     return {WEXITSTATUS(status), ss.str()};
 }
 
+// Runs granflow and returns what it printed on stdout (for --json).
+std::string run_stdout(const std::string& args, const fs::path& dir) {
+    const auto out = dir / "stdout.txt";
+    const std::string cmd = std::string(GRANFLOW_EXE) + " " + args + " > " + out.string();
+    if (std::system(cmd.c_str()) != 0) return "";
+    std::ifstream in(out);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+}
+
 fs::path write_scene(const fs::path& dir, const std::string& text) {
     const auto p = dir / "scene.toml";
     std::ofstream(p) << text;
@@ -524,6 +535,45 @@ fields_tau = [6.0, 10.0]
     const auto lnE_c = f.root().group("fields").read_doubles("ln_energy_ratio");
     EXPECT_NEAR(lnE_c[0], lnE_p, 1e-12) << lnE_c[0] << " vs " << lnE_p;
     EXPECT_LT(lnE_c[1], lnE_c[0]);
+    // One analysis for both representations of the same state: a continuum started without
+    // smoothing holds the particles' fields except the Nyquist modes (31 of the 256 modes of
+    // this 16^2 grid, at most 12% of the variance of white noise), so at the hand-over its
+    // energy agrees exactly and its density contrast lies between sqrt(225/256) = 0.9375 and
+    // 1 times the particles'.
+    ASSERT_EQ(run("run " + (dir / "c.toml").string() + " --out " + (dir / "c0").string() +
+                      " --set continuum.initial.smoothing=0 --set run.tau_end=6.5 --set "
+                      "observables.fields_tau=[6.0]",
+                  dir)
+                  .code,
+              0);
+    const auto jp =
+        nlohmann::json::parse(run_stdout("analyze " + (dir / "p" / "particles.h5").string() +
+                                             " --json --out " + (dir / "ap").string(),
+                                         dir));
+    const auto jc =
+        nlohmann::json::parse(run_stdout("analyze " + (dir / "c0" / "continuum.h5").string() +
+                                             " --tau 6 --json --out " + (dir / "ac").string(),
+                                         dir));
+    ASSERT_EQ(jp["frames"].size(), 1u);
+    ASSERT_EQ(jc["frames"].size(), 1u);
+    const auto &fp = jp["frames"][0], &fc = jc["frames"][0];
+    for (const char* key :
+         {"tau", "energy_ratio", "haff_ratio", "xi", "shear_fraction", "density_contrast"}) {
+        EXPECT_TRUE(fp.contains(key)) << key;
+        EXPECT_TRUE(fc.contains(key)) << key;
+    }
+    EXPECT_NEAR(fc["energy_ratio"].get<double>() / fp["energy_ratio"].get<double>(), 1.0, 1e-10);
+    EXPECT_NEAR(fc["tau"].get<double>(), 6.0, 1e-12);
+    const double ratio =
+        fc["density_contrast"].get<double>() / fp["density_contrast"].get<double>();
+    EXPECT_GT(ratio, 0.9375);
+    EXPECT_LT(ratio, 1.0 + 1e-9);
+    for (const char* out :
+         {"analysis.h5", "analysis.csv", "correlations.csv", "spectra.csv", "density_pdf.csv"})
+        EXPECT_TRUE(fs::exists(dir / "ap" / out)) << out;
+    const auto missing = run("analyze " + (dir / "nothing.h5").string(), dir);
+    EXPECT_EQ(missing.code, 2);
+    EXPECT_NE(missing.err.find("nothing.h5"), std::string::npos) << missing.err;
     // A grid that does not match the file is refused, naming the key.
     const auto bad = run("run " + (dir / "c.toml").string() + " --out " + (dir / "bad").string() +
                              " --set continuum.grid=32",

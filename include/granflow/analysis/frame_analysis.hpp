@@ -18,13 +18,15 @@ struct Correlations {
     std::vector<double> r;    // bin centres
     std::vector<long> counts; // grid displacements per bin
     double spacing = 0.0;     // the grid's cell size
+    double cells = 0.0;       // number of grid cells
     std::vector<double> nn, ee, par, perp;
 };
 Correlations correlations(const GridFields& f, double temperature, double dr);
 
 // xi: the position of the first negative minimum of G_perp(r) that is the lowest value
-// within a window of at least 3 bins and 3 cells either side, refined by a least-squares
-// parabola over that window; NaN when G_perp has none within L/2.
+// within a window of at least 3 bins and 3 cells either side and deeper than the sampling
+// noise of the frame, 3 G_perp(0)/sqrt(cells), refined by a least-squares parabola over that
+// window; NaN when G_perp has none within L/2 (an equilibrium-like frame has none).
 double vortex_diameter(const Correlations& c);
 
 struct FrameAnalysis {

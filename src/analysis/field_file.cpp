@@ -1,0 +1,88 @@
+#include "granflow/analysis/field_file.hpp"
+
+#include "granflow/io/hdf5.hpp"
+#include "granflow/scene.hpp"
+#include "granflow/system_config.hpp"
+
+#include <cmath>
+
+namespace granflow::analysis {
+
+FieldFile open_field_file(const std::string& path) {
+    FieldFile f;
+    f.path = path;
+    try {
+        auto file = h5::File::open(path);
+        auto root = file.root();
+        const auto scene =
+            Scene::from_string(root.group("parameters").read_string("scene_effective"),
+                               path + ":/parameters/scene_effective");
+        const std::string kind = scene.get_string("run.kind", "particles");
+        const auto sys = read_system(scene, kind == "particles");
+        f.kind = kind;
+        f.d = sys.dimension;
+        f.L = sys.L;
+        f.alpha = sys.alpha;
+        f.phi = sys.phi;
+        auto fl = root.group("fields");
+        h5::Dims dims;
+        f.n_ = fl.group("n").read_doubles("value", &dims);
+        if (dims.size() != static_cast<std::size_t>(f.d + 1) || dims[0] == 0)
+            throw InputError(path + ": fields/n has no frames of dimension " + std::to_string(f.d));
+        f.M = static_cast<int>(dims[1]);
+        f.tau = fl.read_doubles("tau");
+        f.ln_energy_ratio = fl.read_doubles("ln_energy_ratio");
+        if (kind == "particles") {
+            f.a_ = fl.group("g").read_doubles("value");
+            f.b_ = fl.group("e").read_doubles("value");
+        } else if (kind == "continuum") {
+            f.a_ = fl.group("theta").read_doubles("value");
+            for (int i = 0; i < f.d; ++i) {
+                const auto u = fl.group(std::string("u") + char('x' + i)).read_doubles("value");
+                f.c_.insert(f.c_.end(), u.begin(), u.end());
+            }
+        } else {
+            throw InputError(path + ": run.kind '" + kind + "' has no fields to analyse");
+        }
+        if (f.tau.size() != dims[0] || f.ln_energy_ratio.size() != dims[0])
+            throw InputError(path + ": fields/tau or fields/ln_energy_ratio do not match the " +
+                             std::to_string(dims[0]) + " frames");
+    } catch (const h5::Error& e) {
+        throw InputError(path + ": " + e.what());
+    }
+    return f;
+}
+
+GridFields FieldFile::frame(std::size_t k) const {
+    GridFields g;
+    g.d = d;
+    g.M = M;
+    g.L = L;
+    std::size_t np = 1;
+    for (int a = 0; a < d; ++a) np *= static_cast<std::size_t>(M);
+    const std::size_t dd = static_cast<std::size_t>(d), off = k * np;
+    g.n.assign(n_.begin() + static_cast<std::ptrdiff_t>(off),
+               n_.begin() + static_cast<std::ptrdiff_t>(off + np));
+    g.g.resize(np * dd);
+    g.energy.resize(np);
+    if (kind == "particles") {
+        // g = n u (interleaved), e = kinetic energy per particle.
+        for (std::size_t i = 0; i < np * dd; ++i) g.g[i] = a_[off * dd + i];
+        for (std::size_t p = 0; p < np; ++p) g.energy[p] = g.n[p] * b_[off + p];
+    } else {
+        // Velocities in units of sqrt(T_H): u = sqrt(2) u~; energy n (d/2 theta + u~^2) T_H.
+        const std::size_t frames = tau.size();
+        for (std::size_t p = 0; p < np; ++p) {
+            double u2 = 0;
+            for (std::size_t i = 0; i < dd; ++i) {
+                const double u = c_[(i * frames + k) * np + p];
+                g.g[p * dd + i] = std::sqrt(2.0) * g.n[p] * u;
+                u2 += u * u;
+            }
+            g.energy[p] = g.n[p] * (0.5 * d * a_[off + p] + u2);
+        }
+    }
+    return g;
+}
+
+} // namespace granflow::analysis
