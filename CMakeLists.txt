@@ -50,6 +50,7 @@ add_library(granflow_core STATIC
   src/analysis/frame_analysis.cpp
   src/analysis/field_file.cpp
   src/analyze_command.cpp
+  src/compare_command.cpp
   src/continuum/time_integrator.cpp
   src/continuum/hydrodynamics.cpp
   src/continuum/continuum_run.cpp
@@ -73,8 +74,8 @@ add_library(granflow_particle STATIC
 target_include_directories(granflow_particle PUBLIC particle)
 target_link_libraries(granflow_particle PUBLIC granflow_core PRIVATE nlohmann_json::nlohmann_json)
 
-add_executable(granflow src/main.cpp)
-target_link_libraries(granflow PRIVATE granflow_particle CLI11::CLI11)
+add_executable(granflow src/main.cpp src/coupled_run.cpp)
+target_link_libraries(granflow PRIVATE granflow_particle CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 enable_testing()
 add_subdirectory(tests)

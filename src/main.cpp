@@ -2,6 +2,7 @@
 // names, and reports errors on one line (exit 2 for bad input, 1 for a failed run).
 
 #include "granflow/analyze_command.hpp"
+#include "granflow/compare_command.hpp"
 #include "granflow/dispersion_command.hpp"
 #include "granflow/interrupt.hpp"
 #include "granflow/scene.hpp"
@@ -9,6 +10,7 @@
 
 #include "granflow/continuum/continuum_run.hpp"
 
+#include "coupled_run.hpp"
 #include "particle_run.hpp"
 
 #include <CLI/CLI.hpp>
@@ -54,7 +56,12 @@ int run_scene(const std::string& scene_path, const std::string& out_dir,
         if (!quiet) std::cout << summary;
         return 0;
     }
-    scene.fail("run.kind", "unknown kind of run (known: particles, continuum)");
+    if (kind == "coupled") {
+        const std::string summary = granflow::run_coupled(scene, out, !quiet);
+        if (!quiet) std::cout << summary;
+        return 0;
+    }
+    scene.fail("run.kind", "unknown kind of run (known: particles, continuum, coupled)");
 }
 
 } // namespace
@@ -103,6 +110,16 @@ int main(int argc, char** argv) {
     analyze->add_flag("--json", an.json, "print one JSON object");
     analyze->add_flag("--quiet", an.quiet, "print nothing but errors");
 
+    auto* compare = app.add_subcommand(
+        "compare", "particles against continuum at equal tau: report.md, CSVs and plots");
+    granflow::CompareOptions cmp;
+    bool cmp_no_plot = false;
+    compare->add_option("particles", cmp.particles, "particles.h5")->required();
+    compare->add_option("continuum", cmp.continuum, "continuum.h5")->required();
+    compare->add_option("--out", cmp.out_dir, "output directory (default beside the files)");
+    compare->add_flag("--no-plot", cmp_no_plot, "skip the PNGs");
+    compare->add_flag("--quiet", cmp.quiet, "print nothing but errors");
+
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -121,6 +138,12 @@ int main(int argc, char** argv) {
             return code;
         }
         if (*analyze) return granflow::run_analyze(an);
+        if (*compare) {
+            cmp.plot = !cmp_no_plot;
+            const std::string report = granflow::run_compare(cmp);
+            if (!cmp.quiet) std::cout << report;
+            return 0;
+        }
         if (*dispersion) {
             if (dispersion->count("--L")) disp.L = box_side;
             disp.plot = !no_plot;

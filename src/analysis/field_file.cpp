@@ -17,14 +17,18 @@ FieldFile open_field_file(const std::string& path) {
         const auto scene =
             Scene::from_string(root.group("parameters").read_string("scene_effective"),
                                path + ":/parameters/scene_effective");
-        const std::string kind = scene.get_string("run.kind", "particles");
-        const auto sys = read_system(scene, kind == "particles");
+        const auto sys = read_system(scene, false);
+        auto fl = root.group("fields");
+        // What the file holds decides how to read it (a coupled scene writes both kinds).
+        const std::string kind = fl.exists("g")       ? "particles"
+                                 : fl.exists("theta") ? "continuum"
+                                                      : "";
+        if (kind.empty()) throw InputError(path + ": no particle or continuum fields");
         f.kind = kind;
         f.d = sys.dimension;
         f.L = sys.L;
         f.alpha = sys.alpha;
         f.phi = sys.phi;
-        auto fl = root.group("fields");
         h5::Dims dims;
         f.n_ = fl.group("n").read_doubles("value", &dims);
         if (dims.size() != static_cast<std::size_t>(f.d + 1) || dims[0] == 0)
@@ -41,8 +45,6 @@ FieldFile open_field_file(const std::string& path) {
                 const auto u = fl.group(std::string("u") + char('x' + i)).read_doubles("value");
                 f.c_.insert(f.c_.end(), u.begin(), u.end());
             }
-        } else {
-            throw InputError(path + ": run.kind '" + kind + "' has no fields to analyse");
         }
         if (f.tau.size() != dims[0] || f.ln_energy_ratio.size() != dims[0])
             throw InputError(path + ": fields/tau or fields/ln_energy_ratio do not match the " +

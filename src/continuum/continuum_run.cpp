@@ -117,12 +117,16 @@ class ContinuumRun {
 
   private:
     void initial_state();
-    // Real time at HCS clock tau_H: dt = dtau_H/omega_H, omega_H = omega0 exp(-gamma0 tau_H).
+    // Real time at HCS clock tau_H: dt = dtau_H/omega_H, omega_H = omega0 exp(-gamma0 tau_H),
+    // in units sigma/sqrt(T0/m) of the initial temperature: from a particle frame the clock
+    // starts at that frame's t and omega0 is taken at its real temperature.
     double real_time(double tau_h) const {
         const double g0 = 0.5 * hydro_.zeta_star();
         const double omega0 = c_.hydro.model.collision_frequency(c_.system.n, 1.0);
-        return g0 > 0 ? std::expm1(g0 * tau_h) / (g0 * omega0) : tau_h / omega0;
+        const double t = g0 > 0 ? std::expm1(g0 * tau_h) / (g0 * omega0) : tau_h / omega0;
+        return time_offset_ + time_scale_ * t;
     }
+    double time_offset_ = 0.0, time_scale_ = 1.0;
     // Projects y onto the initial mass and momentum; the scaled momentum grows as
     // exp(zeta*/2 tau_H) because v_H decays while the physical momentum is constant.
     void conserve(double* y, double tau_h, double mass, std::vector<double> momentum) const {
@@ -205,6 +209,7 @@ void ContinuumRun::load_fields(std::vector<spectral::RealField>& f) {
         const auto taus = fl.read_doubles("tau");
         start_tau_ = taus[static_cast<std::size_t>(fr)];
         file_lnE_ = fl.read_doubles("ln_energy_ratio")[static_cast<std::size_t>(fr)];
+        time_offset_ = fl.read_doubles("time")[static_cast<std::size_t>(fr)];
         const auto e = fl.group("e").read_doubles("value");
         const std::size_t off = static_cast<std::size_t>(fr) * np;
         double mass = 0.0, energy = 0.0;
@@ -220,6 +225,9 @@ void ContinuumRun::load_fields(std::vector<spectral::RealField>& f) {
         for (std::size_t p = 0; p < np; ++p) kinetic += n[off + p] * e[off + p];
         file_Tp_ = Tp;
         file_e_ = kinetic / mass;
+        // The particles' velocities are rescaled; their real T_p = T_p e_real/e with the real
+        // energy per particle e_real = (d/2) T0 E/E(0), T0 = 1.
+        time_scale_ = 1.0 / std::sqrt(Tp * 0.5 * d * std::exp(file_lnE_) / file_e_);
         start_mass_ = n_mean / c_.system.n;
         start_momentum_.assign(static_cast<std::size_t>(d), 0.0);
         for (std::size_t p = 0; p < np; ++p)
@@ -477,6 +485,8 @@ void ContinuumRun::write_frame(h5::Group& root, double tau_h, double h_next, lon
     fr.attribute("mass0", mass0_);
     fr.attribute("mass_target", mass_target_);
     fr.attribute("ln_energy_offset", ln_energy_offset_);
+    fr.attribute("time_offset", time_offset_);
+    fr.attribute("time_scale", time_scale_);
     fr.attribute("dynamics", dynamics().dump());
     rs.attribute("latest_frame", static_cast<std::int64_t>(frames_));
     ++frames_;
@@ -587,6 +597,8 @@ void ContinuumRun::load_restart() {
         mass0_ = fr.attribute_double("mass0");
         mass_target_ = fr.attribute_double("mass_target");
         ln_energy_offset_ = fr.attribute_double("ln_energy_offset");
+        time_offset_ = fr.attribute_double("time_offset");
+        time_scale_ = fr.attribute_double("time_scale");
         for (double v : state_)
             if (!std::isfinite(v))
                 scene_.fail("continuum.initial.path", ic.path + ": restart frame " +

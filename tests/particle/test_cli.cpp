@@ -534,6 +534,9 @@ fields_tau = [6.0, 10.0]
     const double lnE_p = pf.root().group("fields").read_doubles("ln_energy_ratio")[0];
     const auto lnE_c = f.root().group("fields").read_doubles("ln_energy_ratio");
     EXPECT_NEAR(lnE_c[0], lnE_p, 1e-12) << lnE_c[0] << " vs " << lnE_p;
+    // Real time continues from the particles' too.
+    EXPECT_DOUBLE_EQ(f.root().group("fields").read_doubles("time")[0],
+                     pf.root().group("fields").read_doubles("time")[0]);
     EXPECT_LT(lnE_c[1], lnE_c[0]);
     // One analysis for both representations of the same state: a continuum started without
     // smoothing holds the particles' fields except the Nyquist modes (31 of the 256 modes of

@@ -1,0 +1,236 @@
+#include "granflow/compare_command.hpp"
+
+#include "granflow/analysis/field_file.hpp"
+#include "granflow/analysis/frame_analysis.hpp"
+#include "granflow/io/hdf5.hpp"
+#include "granflow/linear_theory.hpp"
+#include "granflow/output.hpp"
+#include "granflow/physics/kinetic_theory.hpp"
+#include "granflow/scene.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <optional>
+#include <sstream>
+
+namespace granflow {
+
+namespace {
+
+struct Series {
+    std::vector<double> tau, t, lnE;
+};
+
+Series particle_series(const std::string& path) {
+    Series s;
+    try {
+        auto f = h5::File::open(path);
+        auto o = f.root().group("observables");
+        s.tau = o.group("tau").read_doubles("value");
+        s.t = o.group("tau").read_doubles("time");
+        s.lnE = o.group("ln_energy_ratio").read_doubles("value");
+    } catch (const h5::Error& e) {
+        throw InputError(path + ": " + e.what());
+    }
+    return s;
+}
+
+Series continuum_series(const std::string& path) {
+    Series s;
+    try {
+        auto f = h5::File::open(path);
+        auto o = f.root().group("observables");
+        s.tau = o.group("ln_energy_ratio").read_doubles("tau");
+        s.lnE = o.group("ln_energy_ratio").read_doubles("value");
+        s.t = o.group("time").read_doubles("value");
+    } catch (const h5::Error& e) {
+        throw InputError(path + ": " + e.what());
+    }
+    return s;
+}
+
+// Linear interpolation of y(x) at x0 (x increasing); nullopt outside the range.
+std::optional<double> interpolate(const std::vector<double>& x, const std::vector<double>& y,
+                                  double x0) {
+    if (x.empty() || x0 < x.front() || x0 > x.back()) return std::nullopt;
+    std::size_t i = 1;
+    while (i < x.size() && x[i] < x0) ++i;
+    if (i == x.size()) return y.back();
+    const double w = x[i] > x[i - 1] ? (x0 - x[i - 1]) / (x[i] - x[i - 1]) : 0.0;
+    return y[i - 1] + w * (y[i] - y[i - 1]);
+}
+
+std::string fmt(double x, const char* f = "%.4g") {
+    if (!std::isfinite(x)) return "-";
+    char b[64];
+    std::snprintf(b, sizeof b, f, x);
+    return b;
+}
+
+} // namespace
+
+std::string run_compare(const CompareOptions& o) {
+    for (const auto& p : {o.particles, o.continuum})
+        if (!std::filesystem::exists(p)) throw InputError(p + ": no such file");
+    const auto P = analysis::open_field_file(o.particles);
+    const auto C = analysis::open_field_file(o.continuum);
+    if (P.kind != "particles") throw InputError(o.particles + ": not a particle run");
+    if (C.kind != "continuum") throw InputError(o.continuum + ": not a continuum run");
+    if (P.d != C.d || std::abs(P.L / C.L - 1) > 1e-9 || std::abs(P.alpha - C.alpha) > 1e-12 ||
+        std::abs(P.phi / C.phi - 1) > 1e-6)
+        throw InputError(o.continuum + ": a different gas from " + o.particles +
+                         " (dimension, L, phi or alpha differ)");
+    const std::filesystem::path out =
+        o.out_dir.empty()
+            ? std::filesystem::path(o.continuum).parent_path().parent_path() / "compare"
+            : std::filesystem::path(o.out_dir);
+    prepare_output_directory(out);
+    const int d = P.d;
+    const double rate = physics::hcs_decay_per_collision(d, P.alpha);
+    const double n = physics::number_density(d, P.phi);
+    const double omega0 = physics::collision_frequency(d, n, 1.0);
+
+    // Series at equal tau: E(tau), tau(t), and Haff's law for both.
+    const auto sp = particle_series(o.particles), sc = continuum_series(o.continuum);
+    std::ostringstream energy;
+    energy << "# rate=" << rate << " omega0=" << omega0
+           << "  Haff: ln E/E0 = -rate tau, tau = (2/rate) ln(1 + rate omega0 t/2)\n";
+    energy << "source,tau,t,ln_energy_ratio,ln_haff\n";
+    for (std::size_t i = 0; i < sp.tau.size(); ++i)
+        energy << "particles," << sp.tau[i] << "," << sp.t[i] << "," << sp.lnE[i] << ","
+               << -rate * sp.tau[i] << "\n";
+    for (std::size_t i = 0; i < sc.tau.size(); ++i)
+        energy << "continuum," << sc.tau[i] << "," << sc.t[i] << "," << sc.lnE[i] << ","
+               << -rate * sc.tau[i] << "\n";
+    write_text_file(out / "energy.csv", energy.str());
+
+    // Frames at common tau, one analysis for both.
+    analysis::AnalysisOptions ao;
+    ao.dr = P.L / P.M;
+    std::ostringstream frames, corr, spec;
+    frames
+        << "tau,E_particles,E_continuum,haff_particles,haff_continuum,xi_particles,"
+           "xi_continuum,shear_particles,shear_continuum,contrast_particles,contrast_continuum\n";
+    corr << "tau,source,r,G_nn,G_perp\n";
+    spec << "tau,source,k,S_perp,S_perp_linear\n";
+    physics::GasModel model{d, P.alpha, physics::TransportModel::elastic_enskog};
+    try {
+        auto sc_file = h5::File::open(o.continuum);
+        const auto scene = Scene::from_string(
+            sc_file.root().group("parameters").read_string("scene_effective"), o.continuum);
+        if (scene.has("continuum.transport"))
+            model.model = physics::parse_transport_model(scene.get_string("continuum.transport"));
+    } catch (const std::exception&) {
+        // keep elastic_enskog, the continuum's default
+    }
+    const LinearTheory theory(model, P.phi);
+    struct Row {
+        double tau, Ep, Ec, xip, xic, shp, shc, cp, cc;
+    };
+    std::vector<Row> rows;
+    std::optional<analysis::ShellSpectra> first_c;
+    double first_tau = 0;
+    for (std::size_t kc = 0; kc < C.frames(); ++kc) {
+        std::optional<std::size_t> kp;
+        for (std::size_t k = 0; k < P.frames(); ++k)
+            if (std::abs(P.tau[k] - C.tau[kc]) <= 1e-6 * std::max(1.0, std::abs(C.tau[kc]))) kp = k;
+        if (!kp) continue;
+        const auto ap = analysis::analyse_frame(P.frame(*kp), ao);
+        const auto ac = analysis::analyse_frame(C.frame(kc), ao);
+        const double tau = C.tau[kc];
+        const Row r{tau,
+                    std::exp(P.ln_energy_ratio[*kp]),
+                    std::exp(C.ln_energy_ratio[kc]),
+                    ap.xi,
+                    ac.xi,
+                    ap.shear_fraction,
+                    ac.shear_fraction,
+                    ap.density_contrast,
+                    ac.density_contrast};
+        rows.push_back(r);
+        frames << tau << "," << r.Ep << "," << r.Ec << "," << r.Ep * std::exp(rate * tau) << ","
+               << r.Ec * std::exp(rate * tau) << "," << r.xip << "," << r.xic << "," << r.shp << ","
+               << r.shc << "," << r.cp << "," << r.cc << "\n";
+        for (const auto* a : {&ap, &ac})
+            for (std::size_t b = 0; b < a->G.r.size(); ++b)
+                if (a->G.counts[b] > 0)
+                    corr << tau << "," << (a == &ap ? "particles" : "continuum") << "," << a->G.r[b]
+                         << "," << a->G.nn[b] << "," << a->G.perp[b] << "\n";
+        // Linear theory for S_perp: each shell grows as exp(2 z_perp(k) (tau - tau_1)) from the
+        // continuum's first common frame (deterministic; no noise term).
+        if (!first_c) {
+            first_c = ac.S;
+            first_tau = tau;
+        }
+        for (const auto* a : {&ap, &ac})
+            for (std::size_t b = 0; b < a->S.k.size(); ++b) {
+                const double k = a->S.k[b];
+                const double lin =
+                    first_c->perp[b] * std::exp(2 * theory.shear_rate(k) * (tau - first_tau));
+                spec << tau << "," << (a == &ap ? "particles" : "continuum") << "," << k << ","
+                     << a->S.perp[b] << "," << lin << "\n";
+            }
+    }
+    if (rows.empty())
+        throw InputError(o.continuum + ": no field frame at a tau that " + o.particles + " has");
+    write_text_file(out / "frames.csv", frames.str());
+    write_text_file(out / "correlations.csv", corr.str());
+    write_text_file(out / "spectra.csv", spec.str());
+
+    // Where the two part.
+    std::optional<double> part_E, part_xi;
+    for (const auto& r : rows) {
+        if (!part_E && std::abs(r.Ec / r.Ep - 1) > o.energy_tolerance) part_E = r.tau;
+        if (!part_xi && std::isfinite(r.xip) && std::isfinite(r.xic) &&
+            std::abs(r.xic / r.xip - 1) > o.xi_tolerance)
+            part_xi = r.tau;
+    }
+    // Series: the largest |ln E_c - ln E_p| at the continuum's series points.
+    double worst = 0, worst_tau = 0;
+    for (std::size_t i = 0; i < sc.tau.size(); ++i)
+        if (const auto lp = interpolate(sp.tau, sp.lnE, sc.tau[i]))
+            if (std::abs(sc.lnE[i] - *lp) > worst) {
+                worst = std::abs(sc.lnE[i] - *lp);
+                worst_tau = sc.tau[i];
+            }
+
+    std::ostringstream md;
+    md << "# Particles and continuum compared\n\n"
+       << "- particles: `" << o.particles << "`\n- continuum: `" << o.continuum << "`\n"
+       << "- gas: d = " << d << ", L = " << P.L << ", phi = " << P.phi << ", alpha = " << P.alpha
+       << ", transport " << physics::to_string(model.model) << "; fields on " << P.M << "^" << d
+       << " cells\n"
+       << "- compared at equal collision count tau; Haff: ln E/E(0) = -" << fmt(rate, "%.6g")
+       << " tau\n\n"
+       << "| tau | E/E0 particles | E/E0 continuum | ratio | xi particles | xi continuum | "
+          "shear p | shear c | contrast p | contrast c |\n"
+       << "|---|---|---|---|---|---|---|---|---|---|\n";
+    for (const auto& r : rows)
+        md << "| " << fmt(r.tau) << " | " << fmt(r.Ep) << " | " << fmt(r.Ec) << " | "
+           << fmt(r.Ec / r.Ep, "%.4f") << " | " << fmt(r.xip) << " | " << fmt(r.xic) << " | "
+           << fmt(r.shp, "%.3f") << " | " << fmt(r.shc, "%.3f") << " | " << fmt(r.cp, "%.3f")
+           << " | " << fmt(r.cc, "%.3f") << " |\n";
+    md << "\nLargest difference of ln E(tau) over the continuum's series: " << fmt(worst)
+       << " (at tau = " << fmt(worst_tau) << ").\n\n";
+    md << "Where they part (first common frame beyond " << fmt(100 * o.energy_tolerance)
+       << "% in E or " << fmt(100 * o.xi_tolerance) << "% in xi): E "
+       << (part_E ? "at tau = " + fmt(*part_E) : std::string("never")) << ", xi "
+       << (part_xi ? "at tau = " + fmt(*part_xi) : std::string("never")) << ".\n";
+    bool plotted = false;
+    if (o.plot) {
+        const std::string script = std::string(GRANFLOW_SOURCE_DIR) + "/scripts/plot_compare.py";
+        const std::string cmd =
+            "/usr/bin/python3 '" + script + "' '" + out.string() + "' > /dev/null";
+        plotted = std::system(cmd.c_str()) == 0;
+        if (!plotted)
+            std::fprintf(stderr, "granflow: warning: plots not made (%s failed)\n", script.c_str());
+    }
+    if (plotted)
+        md << "\nPlots: energy.png, tau_t.png, correlations.png, xi.png, spectra.png, "
+              "ratios.png.\n";
+    write_text_file(out / "report.md", md.str());
+    return md.str();
+}
+
+} // namespace granflow

@@ -1,0 +1,78 @@
+#include "coupled_run.hpp"
+
+#include "granflow/compare_command.hpp"
+#include "granflow/continuum/continuum_run.hpp"
+#include "granflow/output.hpp"
+
+#include "particle_run.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+namespace granflow {
+
+std::string run_coupled(const Scene& scene, const std::filesystem::path& out, bool progress) {
+    auto pc = particle::read_particle_config(scene);
+    auto cc = continuum::read_continuum_config(scene);
+    if (scene.has("continuum.initial.kind"))
+        scene.fail("continuum.initial.kind",
+                   "a coupled run starts the continuum from the particles (leave it out)");
+    const double tau0 = scene.get_double("coupling.tau_0");
+    if (!(tau0 >= 0 && tau0 < pc.tau_end))
+        scene.fail("coupling.tau_0", "must lie in [0, run.tau_end)");
+    const double cell = pc.system.L / cc.hydro.grid;
+    const double smoothing = scene.get_double("coupling.smoothing", cell);
+    if (!(smoothing >= 0)) scene.fail("coupling.smoothing", "must be >= 0 (a length in sigma)");
+    if (scene.has("observables.fields_grid") && pc.observables.fields_grid != cc.hydro.grid)
+        scene.fail("observables.fields_grid",
+                   "must equal continuum.grid in a coupled run (or be left out)");
+    // The particles coarse-grain on the continuum's grid at every field tau and at tau_0.
+    pc.observables.fields_grid = cc.hydro.grid;
+    auto& ft = pc.observables.fields_tau;
+    ft.push_back(tau0);
+    std::sort(ft.begin(), ft.end());
+    ft.erase(std::unique(ft.begin(), ft.end(),
+                         [](double a, double b) { return std::abs(a - b) < 1e-9; }),
+             ft.end());
+    const auto frame =
+        std::find_if(ft.begin(), ft.end(), [&](double t) { return std::abs(t - tau0) < 1e-9; }) -
+        ft.begin();
+    scene.finish();
+
+    prepare_output_directory(out);
+    if (progress)
+        std::fprintf(stderr,
+                     "granflow: coupled d=%d N=%lld L=%.6g phi=%.4g alpha=%.6g: particles to "
+                     "tau=%.6g, continuum %d^d from tau=%.6g -> %s\n",
+                     pc.system.dimension, static_cast<long long>(pc.system.N), pc.system.L,
+                     pc.system.phi, pc.system.alpha, pc.tau_end, cc.hydro.grid, tau0,
+                     out.string().c_str());
+    const auto p_summary =
+        particle::run_particles(scene, pc, particle::RunOptions{out / "particles", progress});
+    cc.initial.kind = "file";
+    cc.initial.path = (out / "particles" / "particles.h5").string();
+    cc.initial.frame = static_cast<std::int64_t>(frame);
+    cc.initial.smoothing = smoothing;
+    const auto c_summary = continuum::run_continuum(scene, cc, out / "continuum", progress);
+
+    CompareOptions co;
+    co.particles = cc.initial.path;
+    co.continuum = (out / "continuum" / "continuum.h5").string();
+    co.out_dir = (out / "compare").string();
+    co.quiet = !progress;
+    run_compare(co);
+    nlohmann::json s = {{"kind", "coupled"},
+                        {"tau_0", tau0},
+                        {"smoothing", smoothing},
+                        {"particles", nlohmann::json::parse(p_summary)},
+                        {"continuum", nlohmann::json::parse(c_summary)},
+                        {"report", (out / "compare" / "report.md").string()}};
+    const std::string text = s.dump(2) + "\n";
+    write_text_file(out / "summary.json", text);
+    return text;
+}
+
+} // namespace granflow
