@@ -1,10 +1,11 @@
 #!/usr/bin/python3
 """Plots of `granflow compare` (particles against continuum at equal tau).
 
-    /usr/bin/python3 scripts/plot_compare.py OUT_DIR
+    /usr/bin/python3 scripts/plot_compare.py OUT_DIR [PARTICLES.h5 CONTINUUM.h5]
 
 reads OUT_DIR/{energy,frames,correlations,spectra}.csv and writes energy.png, tau_t.png,
-correlations.png, xi.png, spectra.png and ratios.png there.
+correlations.png, xi.png, spectra.png and ratios.png there; given the two files, also
+fields.png: density maps with flow arrows of both at the common tau, side by side.
 """
 import os
 import sys
@@ -134,7 +135,57 @@ def main(out):
     plt.close(fig)
 
 
+def frames(path):
+    """tau, n/n0 and the flow direction (u_x, u_y) of every field frame of a granflow file."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        fl = f["fields"]
+        tau = fl["tau"][:]
+        n = fl["n"]["value"][:]
+        if "g" in fl:  # particles: momentum density
+            g = fl["g"]["value"][:]
+            with np.errstate(invalid="ignore", divide="ignore"):
+                ux = np.where(n > 0, g[..., 0] / n, 0.0)
+                uy = np.where(n > 0, g[..., 1] / n, 0.0)
+        else:  # continuum: u / v_H
+            ux, uy = fl["ux"]["value"][:], fl["uy"]["value"][:]
+        L = fl.attrs["L"]
+    return tau, n, ux, uy, float(L)
+
+
+def fields_plot(out, particles, continuum, taus):
+    tp, nparts, uxp, uyp, L = frames(particles)
+    tc, ncont, uxc, uyc, _ = frames(continuum)
+    fig, axes = plt.subplots(2, len(taus), figsize=(3.3 * len(taus), 6.2), squeeze=False)
+    for j, t0 in enumerate(taus):
+        for i, (t, n, ux, uy, name) in enumerate(
+            ((tp, nparts, uxp, uyp, "particles"), (tc, ncont, uxc, uyc, "continuum"))
+        ):
+            k = int(np.argmin(np.abs(t - t0)))
+            a = axes[i][j]
+            rho = n[k] / n[k].mean()
+            im = a.imshow(rho, origin="lower", extent=(0, L, 0, L), vmin=0, cmap="viridis")
+            M = rho.shape[0]
+            step = max(1, M // 24)
+            x = (np.arange(M) + 0.5) * L / M
+            X, Y = np.meshgrid(x[::step], x[::step])
+            U, V = ux[k][::step, ::step], uy[k][::step, ::step]
+            norm = np.sqrt(U**2 + V**2).max() or 1.0
+            a.quiver(X, Y, U / norm, V / norm, color="white", scale=30, width=0.004)
+            a.set_title(r"%s, $\tau = %g$" % (name, t0), fontsize=9)
+            a.set_xticks([])
+            a.set_yticks([])
+            fig.colorbar(im, ax=a, fraction=0.046, pad=0.02)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "fields.png"), dpi=110)
+    plt.close(fig)
+
+
 if __name__ == "__main__":
-    if len(sys.argv) != 2:
+    if len(sys.argv) not in (2, 4):
         sys.exit(__doc__)
     main(sys.argv[1])
+    if len(sys.argv) == 4:
+        fr = read(os.path.join(sys.argv[1], "frames.csv"))
+        fields_plot(sys.argv[1], sys.argv[2], sys.argv[3], np.unique(fr["tau"]))

@@ -132,9 +132,11 @@ std::string run_compare(const CompareOptions& o) {
     std::optional<analysis::ShellSpectra> first_c;
     double first_tau = 0;
     for (std::size_t kc = 0; kc < C.frames(); ++kc) {
+        // The particles sample tau in steps of 2/N (one collision): frames match within a few.
+        const double tol = P.N > 0 ? 4.0 / static_cast<double>(P.N) : 1e-6;
         std::optional<std::size_t> kp;
         for (std::size_t k = 0; k < P.frames(); ++k)
-            if (std::abs(P.tau[k] - C.tau[kc]) <= 1e-6 * std::max(1.0, std::abs(C.tau[kc]))) kp = k;
+            if (std::abs(P.tau[k] - C.tau[kc]) <= tol + 1e-9 * std::abs(C.tau[kc])) kp = k;
         if (!kp) continue;
         const auto ap = analysis::analyse_frame(P.frame(*kp), ao);
         const auto ac = analysis::analyse_frame(C.frame(kc), ao);
@@ -220,15 +222,15 @@ std::string run_compare(const CompareOptions& o) {
     bool plotted = false;
     if (o.plot) {
         const std::string script = std::string(GRANFLOW_SOURCE_DIR) + "/scripts/plot_compare.py";
-        const std::string cmd =
-            "/usr/bin/python3 '" + script + "' '" + out.string() + "' > /dev/null";
+        const std::string cmd = "/usr/bin/python3 '" + script + "' '" + out.string() + "' '" +
+                                o.particles + "' '" + o.continuum + "' > /dev/null";
         plotted = std::system(cmd.c_str()) == 0;
         if (!plotted)
             std::fprintf(stderr, "granflow: warning: plots not made (%s failed)\n", script.c_str());
     }
     if (plotted)
-        md << "\nPlots: energy.png, tau_t.png, correlations.png, xi.png, spectra.png, "
-              "ratios.png.\n";
+        md << "\nPlots: fields.png (density and flow side by side), energy.png, tau_t.png, "
+              "correlations.png, xi.png, spectra.png, ratios.png.\n";
     write_text_file(out / "report.md", md.str());
     return md.str();
 }

@@ -2,6 +2,7 @@
 
 #include "granflow/compare_command.hpp"
 #include "granflow/continuum/continuum_run.hpp"
+#include "granflow/io/hdf5.hpp"
 #include "granflow/output.hpp"
 
 #include "particle_run.hpp"
@@ -37,6 +38,8 @@ std::string run_coupled(const Scene& scene, const std::filesystem::path& out, bo
     ft.erase(std::unique(ft.begin(), ft.end(),
                          [](double a, double b) { return std::abs(a - b) < 1e-9; }),
              ft.end());
+    // The continuum writes its first frame at the hand-over too.
+    cc.fields_tau = ft;
     const auto frame =
         std::find_if(ft.begin(), ft.end(), [&](double t) { return std::abs(t - tau0) < 1e-9; }) -
         ft.begin();
@@ -52,6 +55,16 @@ std::string run_coupled(const Scene& scene, const std::filesystem::path& out, bo
                      out.string().c_str());
     const auto p_summary =
         particle::run_particles(scene, pc, particle::RunOptions{out / "particles", progress});
+    // The particles reach tau_0 to within one collision: the continuum's first frame is
+    // where they actually coarse-grained.
+    try {
+        auto f = h5::File::open((out / "particles" / "particles.h5").string());
+        cc.fields_tau[static_cast<std::size_t>(frame)] =
+            f.root().group("fields").read_doubles("tau").at(static_cast<std::size_t>(frame));
+    } catch (const std::exception& e) {
+        throw std::runtime_error(std::string("coupled: the particles' hand-over frame: ") +
+                                 e.what());
+    }
     cc.initial.kind = "file";
     cc.initial.path = (out / "particles" / "particles.h5").string();
     cc.initial.frame = static_cast<std::int64_t>(frame);

@@ -29,6 +29,7 @@ FieldFile open_field_file(const std::string& path) {
         f.L = sys.L;
         f.alpha = sys.alpha;
         f.phi = sys.phi;
+        f.N = static_cast<long long>(sys.N);
         h5::Dims dims;
         f.n_ = fl.group("n").read_doubles("value", &dims);
         if (dims.size() != static_cast<std::size_t>(f.d + 1) || dims[0] == 0)

@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -431,6 +432,67 @@ fields_tau = [0.0]
     EXPECT_NEAR(mean("perp").first, 1.0, tol);
 }
 
+// A coupled scene end to end: particles to tau_end, the continuum from their fields at tau_0,
+// the comparison; the hand-over conserves the energy, and bad coupling keys are refused.
+TEST(Cli, CoupledSceneRunsBothAndCompares) {
+    const auto dir = scratch("coupled_scene");
+    const std::string text = R"([run]
+kind = "coupled"
+tau_end = 8.0
+[system]
+dimension = 2
+N = 2000
+L = 80.0
+epsilon = 0.1
+[particles]
+equilibration = 2.0
+[coupling]
+tau_0 = 3.0
+[continuum]
+grid = 16
+[observables]
+series_dtau = 1.0
+fields_tau = [8.0]
+)";
+    const auto scene = write_scene(dir, text);
+    const auto r = run("run " + scene.string() + " --out " + (dir / "out").string(), dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    for (const char* p : {"particles/particles.h5", "continuum/continuum.h5", "compare/report.md",
+                          "compare/frames.csv", "summary.json"})
+        EXPECT_TRUE(fs::exists(dir / "out" / p)) << p;
+    const auto s = summary(dir / "out");
+    EXPECT_EQ(s["kind"], "coupled");
+    EXPECT_NEAR(s["continuum"]["tau"].get<double>(), 8.0, 1e-9);
+    EXPECT_NEAR(s["particles"]["tau"].get<double>(), 8.0, 0.01);
+    // Both wrote the hand-over frame and the last; at tau_0 the energies agree exactly.
+    std::ifstream in(dir / "out" / "compare" / "frames.csv");
+    std::string header, first, second;
+    std::getline(in, header);
+    std::getline(in, first);
+    std::getline(in, second);
+    double tau, ep, ec;
+    ASSERT_EQ(std::sscanf(first.c_str(), "%lf,%lf,%lf", &tau, &ep, &ec), 3) << first;
+    EXPECT_NEAR(tau, 3.0, 1e-12);
+    EXPECT_NEAR(ec / ep, 1.0, 1e-10);
+    ASSERT_EQ(std::sscanf(second.c_str(), "%lf,%lf,%lf", &tau, &ep, &ec), 3) << second;
+    EXPECT_NEAR(tau, 8.0, 1e-12);
+    const auto kind = run("run " + scene.string() + " --out " + (dir / "bad").string() +
+                              " --set continuum.initial.kind=\"noise\"",
+                          dir);
+    EXPECT_EQ(kind.code, 2);
+    EXPECT_NE(kind.err.find("continuum.initial.kind"), std::string::npos) << kind.err;
+    const auto grid = run("run " + scene.string() + " --out " + (dir / "bad").string() +
+                              " --set observables.fields_grid=32",
+                          dir);
+    EXPECT_EQ(grid.code, 2);
+    EXPECT_NE(grid.err.find("observables.fields_grid"), std::string::npos) << grid.err;
+    const auto late = run("run " + scene.string() + " --out " + (dir / "bad").string() +
+                              " --set coupling.tau_0=9",
+                          dir);
+    EXPECT_EQ(late.code, 2);
+    EXPECT_NE(late.err.find("coupling.tau_0"), std::string::npos) << late.err;
+}
+
 TEST(Cli, EveryShippedSceneIsValid) {
     // Each scene in cases/ parses, passes validation and starts (run very briefly).
     const auto dir = scratch("cases");
@@ -442,11 +504,12 @@ TEST(Cli, EveryShippedSceneIsValid) {
         std::stringstream ss;
         ss << in.rdbuf();
         const bool continuum = ss.str().find("\"continuum\"") != std::string::npos;
+        const bool coupled = ss.str().find("\"coupled\"") != std::string::npos;
         std::string sets = " --set run.tau_end=0.2 --set observables.fields_tau=[] --set "
                            "observables.series_dtau=0.1";
-        if (continuum)
-            sets += " --set continuum.grid=16";
-        else
+        if (continuum || coupled) sets += " --set continuum.grid=16";
+        if (coupled) sets += " --set coupling.tau_0=0.1";
+        if (!continuum)
             sets += " --set observables.histogram_tau=[] --set observables.snapshot_tau=[] "
                     "--set particles.equilibration=0.2";
         const auto r =

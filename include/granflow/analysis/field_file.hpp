@@ -17,6 +17,7 @@ struct FieldFile {
     std::string kind; // "particles" or "continuum"
     int d = 2, M = 0;
     double L = 0.0, alpha = 1.0, phi = 0.0;
+    long long N = 0; // particles (0 if the scene gave none)
     std::vector<double> tau, ln_energy_ratio;
     std::size_t frames() const { return tau.size(); }
     GridFields frame(std::size_t k) const;
