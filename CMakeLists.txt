@@ -74,7 +74,7 @@ add_library(granflow_particle STATIC
 target_include_directories(granflow_particle PUBLIC particle)
 target_link_libraries(granflow_particle PUBLIC granflow_core PRIVATE nlohmann_json::nlohmann_json)
 
-add_executable(granflow src/main.cpp src/coupled_run.cpp)
+add_executable(granflow src/main.cpp src/coupled_run.cpp src/ensemble_run.cpp)
 target_link_libraries(granflow PRIVATE granflow_particle CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 enable_testing()

@@ -12,10 +12,14 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
 
 namespace granflow {
 
-std::string run_coupled(const Scene& scene, const std::filesystem::path& out, bool progress) {
+std::string run_coupled(const Scene& scene, const std::filesystem::path& out, bool progress,
+                        bool validate_only) {
     auto pc = particle::read_particle_config(scene);
     auto cc = continuum::read_continuum_config(scene);
     if (scene.has("continuum.initial.kind"))
@@ -44,6 +48,7 @@ std::string run_coupled(const Scene& scene, const std::filesystem::path& out, bo
         std::find_if(ft.begin(), ft.end(), [&](double t) { return std::abs(t - tau0) < 1e-9; }) -
         ft.begin();
     scene.finish();
+    if (validate_only) return {};
 
     prepare_output_directory(out);
     if (progress)
@@ -69,22 +74,42 @@ std::string run_coupled(const Scene& scene, const std::filesystem::path& out, bo
     cc.initial.path = (out / "particles" / "particles.h5").string();
     cc.initial.frame = static_cast<std::int64_t>(frame);
     cc.initial.smoothing = smoothing;
-    const auto c_summary = continuum::run_continuum(scene, cc, out / "continuum", progress);
+    // A continuum that stops early (its message says where and why) keeps its frames; the
+    // comparison is made on those, and the run then fails with the continuum's message.
+    std::string c_summary, continuum_error;
+    try {
+        c_summary = continuum::run_continuum(scene, cc, out / "continuum", progress);
+    } catch (const InputError&) {
+        throw;
+    } catch (const std::runtime_error& e) {
+        continuum_error = e.what();
+        std::ifstream in(out / "continuum" / "summary.json");
+        std::stringstream ss;
+        ss << in.rdbuf();
+        c_summary = ss.str();
+    }
 
     CompareOptions co;
     co.particles = cc.initial.path;
     co.continuum = (out / "continuum" / "continuum.h5").string();
     co.out_dir = (out / "compare").string();
     co.quiet = !progress;
-    run_compare(co);
+    try {
+        run_compare(co);
+    } catch (const InputError& e) {
+        if (continuum_error.empty()) throw;
+        continuum_error += std::string("; no comparison: ") + e.what();
+    }
     nlohmann::json s = {{"kind", "coupled"},
                         {"tau_0", tau0},
                         {"smoothing", smoothing},
                         {"particles", nlohmann::json::parse(p_summary)},
                         {"continuum", nlohmann::json::parse(c_summary)},
                         {"report", (out / "compare" / "report.md").string()}};
+    if (!continuum_error.empty()) s["error"] = continuum_error;
     const std::string text = s.dump(2) + "\n";
     write_text_file(out / "summary.json", text);
+    if (!continuum_error.empty()) throw std::runtime_error(continuum_error);
     return text;
 }
 

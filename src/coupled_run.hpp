@@ -13,6 +13,8 @@
 namespace granflow {
 
 // Reads the whole scene (and calls finish), runs both, compares; returns the summary text.
-std::string run_coupled(const Scene& scene, const std::filesystem::path& out, bool progress);
+// validate_only: stop after reading (bad input throws InputError as usual).
+std::string run_coupled(const Scene& scene, const std::filesystem::path& out, bool progress,
+                        bool validate_only = false);
 
 } // namespace granflow

@@ -11,6 +11,7 @@
 #include "granflow/continuum/continuum_run.hpp"
 
 #include "coupled_run.hpp"
+#include "ensemble_run.hpp"
 #include "particle_run.hpp"
 
 #include <CLI/CLI.hpp>
@@ -18,6 +19,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <thread>
 
 namespace {
 
@@ -28,6 +30,36 @@ int run_scene(const std::string& scene_path, const std::string& out_dir,
     std::filesystem::path out =
         out_dir.empty() ? std::filesystem::path("out") / std::filesystem::path(scene_path).stem()
                         : std::filesystem::path(out_dir);
+    const auto realisations = scene.get_int("run.realisations", 1);
+    if (realisations < 1 || realisations > 10000)
+        scene.fail("run.realisations", "must lie in [1, 10000]");
+    const auto cores = static_cast<std::int64_t>(std::max(1u, std::thread::hardware_concurrency()));
+    const auto parallel = scene.get_int("run.parallel", cores);
+    if (parallel < 1) scene.fail("run.parallel", "must be >= 1");
+    if (realisations > 1) {
+        // Check the whole scene here once, then run the members as separate processes.
+        if (kind == "particles")
+            (void)granflow::particle::read_particle_config(scene);
+        else if (kind == "continuum")
+            (void)granflow::continuum::read_continuum_config(scene);
+        else if (kind == "coupled")
+            (void)granflow::run_coupled(scene, out, false, true);
+        else
+            scene.fail("run.kind", "unknown kind of run (known: particles, continuum, coupled)");
+        scene.finish();
+        granflow::EnsembleRequest q;
+        q.scene_path = scene_path;
+        q.overrides = overrides;
+        q.out = out;
+        q.kind = kind;
+        q.realisations = realisations;
+        q.parallel = parallel;
+        q.seed = static_cast<std::uint64_t>(scene.get_int("system.seed", 1));
+        q.progress = !quiet;
+        const std::string summary = granflow::run_ensemble(q);
+        if (!quiet) std::cout << summary;
+        return 0;
+    }
     if (kind == "particles") {
         const auto config = granflow::particle::read_particle_config(scene);
         scene.finish();

@@ -493,6 +493,53 @@ fields_tau = [8.0]
     EXPECT_NE(late.err.find("coupling.tau_0"), std::string::npos) << late.err;
 }
 
+// run.realisations: members with consecutive seeds as separate processes, then the ensemble
+// average with standard errors.
+TEST(Cli, EnsembleRunsMembersWithTheirOwnSeedsAndAverages) {
+    const auto dir = scratch("ensemble");
+    const auto scene = write_scene(dir, R"([run]
+tau_end = 10.0
+realisations = 3
+parallel = 2
+[system]
+dimension = 2
+N = 1000
+L = 60.0
+epsilon = 0.1
+seed = 7
+[particles]
+equilibration = 1.0
+[observables]
+fields_tau = [0.0, 10.0]
+fields_grid = 16
+)");
+    const auto r = run("run " + scene.string() + " --out " + (dir / "out").string(), dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    std::vector<double> energies;
+    for (const char* m : {"r000", "r001", "r002"}) {
+        const auto s = summary(dir / "out" / m);
+        energies.push_back(s["energy_ratio"].get<double>());
+        auto f = granflow::h5::File::open((dir / "out" / m / "particles.h5").string());
+        EXPECT_NE(f.root().group("parameters").read_string("scene_effective").find("seed = "),
+                  std::string::npos);
+    }
+    EXPECT_NE(energies[0], energies[1]); // different seeds, different histories
+    EXPECT_NE(energies[1], energies[2]);
+    const auto s = summary(dir / "out");
+    EXPECT_EQ(s["realisations"], 3);
+    const auto& last = s["particles"].back();
+    EXPECT_EQ(last["members"], 3);
+    const double mean = (energies[0] + energies[1] + energies[2]) / 3;
+    EXPECT_NEAR(last["energy_ratio"].get<double>(), mean, 1e-6 * mean);
+    EXPECT_GT(last["energy_ratio_err"].get<double>(), 0.0);
+    EXPECT_TRUE(fs::exists(dir / "out" / "ensemble_particles_spectra.csv"));
+    const auto bad = run("run " + scene.string() + " --out " + (dir / "bad").string() +
+                             " --set run.realisations=0",
+                         dir);
+    EXPECT_EQ(bad.code, 2);
+    EXPECT_NE(bad.err.find("run.realisations"), std::string::npos) << bad.err;
+}
+
 TEST(Cli, EveryShippedSceneIsValid) {
     // Each scene in cases/ parses, passes validation and starts (run very briefly).
     const auto dir = scratch("cases");
