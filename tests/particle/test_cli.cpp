@@ -2,16 +2,21 @@
 // keys that arrive where they are used.
 
 #include "granflow/io/hdf5.hpp"
+#include "granflow/linear_theory.hpp"
 #include "granflow/physics/gas_model.hpp"
 
 #include <nlohmann/json.hpp>
 
 #include <gtest/gtest.h>
 
+#include <array>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <numbers>
 #include <sstream>
 
 namespace fs = std::filesystem;
@@ -538,6 +543,72 @@ fields_grid = 16
                          dir);
     EXPECT_EQ(bad.code, 2);
     EXPECT_NE(bad.err.find("run.realisations"), std::string::npos) << bad.err;
+}
+
+// The ensemble-averaged S_perp(k, tau) of linearised continuum runs started from equilibrium
+// noise follows the linear theory: each transverse mode grows as exp(z_perp(k) tau), so the
+// shell mean is S_perp(k, 0) times the mean of exp(2 z_perp tau) over the shell's modes
+// (white initial noise weights them equally), within four standard errors of the ensemble.
+TEST(Cli, EnsembleTransverseSpectrumFollowsTheLinearTheory) {
+    const auto dir = scratch("ensemble_sperp");
+    const double L = 100.0, phi = 0.25, alpha = 0.9, tau = 20.0;
+    const int M = 32;
+    const auto scene = write_scene(dir, R"([run]
+kind = "continuum"
+tau_end = 20.0
+realisations = 8
+[system]
+dimension = 2
+L = 100.0
+phi = 0.25
+alpha = 0.9
+seed = 11
+[continuum]
+grid = 32
+equations = "linearised"
+rtol = 1e-8
+[continuum.initial]
+kind = "noise"
+amplitude = 0.1
+[observables]
+fields_tau = [0.0, 20.0]
+)");
+    const auto r = run("run " + scene.string() + " --out " + (dir / "out").string(), dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    // tau,k,S_perp,S_perp_err,S_nn,S_nn_err
+    std::ifstream in(dir / "out" / "ensemble_continuum_spectra.csv");
+    std::string line;
+    std::getline(in, line);
+    std::map<double, std::vector<std::array<double, 3>>> rows; // tau -> (k, S, err)
+    while (std::getline(in, line)) {
+        double t, k, S, e, a, b;
+        if (std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf,%lf", &t, &k, &S, &e, &a, &b) == 6)
+            rows[std::round(t)].push_back({k, S, e});
+    }
+    ASSERT_EQ(rows.size(), 2u);
+    const granflow::LinearTheory lt(
+        granflow::physics::GasModel{2, alpha, granflow::physics::TransportModel::elastic_enskog},
+        phi);
+    const double k1 = 2 * std::numbers::pi / L;
+    int checked = 0;
+    for (std::size_t m = 1; m <= static_cast<std::size_t>(M / 4); ++m) {
+        double growth = 0, modes = 0;
+        for (int kx = -M / 2 + 1; kx < M / 2; ++kx)
+            for (int ky = -M / 2 + 1; ky < M / 2; ++ky) {
+                const double kk = std::hypot(kx, ky);
+                if (std::lround(kk) != static_cast<long>(m)) continue;
+                growth += std::exp(2 * lt.shear_rate(kk * k1) * tau);
+                modes += 1;
+            }
+        const auto& s0 = rows[0.0][m - 1];
+        const auto& s1 = rows[20.0][m - 1];
+        const double predicted = s0[1] * growth / modes;
+        const double sigma = std::hypot(s1[2], s0[2] * growth / modes);
+        EXPECT_LT(std::abs(s1[1] - predicted), 4 * sigma)
+            << "m = " << m << ": " << s1[1] << " vs " << predicted << " +- " << sigma;
+        ++checked;
+    }
+    EXPECT_EQ(checked, M / 4);
 }
 
 TEST(Cli, EveryShippedSceneIsValid) {
