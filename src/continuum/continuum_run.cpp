@@ -629,9 +629,17 @@ std::string ContinuumRun::extremes() const {
         std::snprintf(buf, sizeof buf, "(x, y) = (%.4g, %.4g) [cell %zu, %zu]", x * h, y * h, x, y);
         return std::string(buf);
     };
-    char text[320];
-    std::snprintf(text, sizeof text, "max n/n0 = %.4g at %s, min T/T_H = %.4g at %s",
-                  std::exp(a[amax]), where(amax).c_str(), std::exp(b[bmin]), where(bmin).c_str());
+    // Past random close packing (2D 0.82, 3D 0.64) the Enskog equation of state no longer
+    // holds: its contact value diverges only at phi = 1, so nothing stops a cluster from
+    // being squeezed further, and the step size collapses on the stiffening pressure.
+    const double phi = c_.system.phi * std::exp(a[amax]), rcp = d == 2 ? 0.82 : 0.64;
+    char text[480];
+    std::snprintf(text, sizeof text, "max n/n0 = %.4g (phi = %.3g) at %s, min T/T_H = %.4g at %s%s",
+                  std::exp(a[amax]), phi, where(amax).c_str(), std::exp(b[bmin]),
+                  where(bmin).c_str(),
+                  phi > rcp ? " (a cluster packed beyond random close packing, where the "
+                              "equation of state has no divergence to stop it)"
+                            : "");
     return text;
 }
 
