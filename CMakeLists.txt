@@ -34,6 +34,7 @@ pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 find_library(FFTW3_THREADS_LIBRARY NAMES fftw3_threads REQUIRED)
 find_package(SUNDIALS REQUIRED CONFIG)
 find_package(GTest REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX) # GCC's libgomp: threads the continuum's pointwise terms
 find_package(benchmark QUIET)
 
 # Core: scenes, I/O, physics functions shared by every module.
@@ -61,7 +62,7 @@ target_include_directories(granflow_core SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(granflow_core PUBLIC granflow_warnings granflow_optimise
                       PRIVATE toml11::toml11 ${HDF5_C_LIBRARIES} Eigen3::Eigen
                               ${FFTW3_THREADS_LIBRARY} PkgConfig::FFTW3
-                              SUNDIALS::arkode SUNDIALS::nvecserial
+                              SUNDIALS::arkode SUNDIALS::nvecserial OpenMP::OpenMP_CXX
                               nlohmann_json::nlohmann_json)
 target_compile_definitions(granflow_core PRIVATE GRANFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

@@ -1,5 +1,9 @@
 #include "granflow/continuum/hydrodynamics.hpp"
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -35,7 +39,8 @@ Hydrodynamics::Hydrodynamics(const HydroOptions& options) : o_(options), d_(opti
                 std::exp(-36.0 * std::pow(std::sqrt(grid_->k_squared(s)) / kmax, o_.filter_order));
     }
     constants_ = m.transport_constants();
-    block_.assign(11, std::vector<double>(kBlock));
+    block_.assign(kScratch * static_cast<std::size_t>(std::max(1, o_.threads)),
+                  std::vector<double>(kBlock));
     const std::size_t nfields = field_count();
     flux_hat_ = grid_->spectral_field();
     pad_.assign(nfields * (1 + d_), spectral::RealField(grid_->padded_fft().real_size()));
@@ -199,7 +204,8 @@ void Hydrodynamics::linear_rhs(const double* y, double* ydot) const {
 // model's coefficients (GasModel::local_block), then the arithmetic, which with D fixed and
 // the clock and loss written per point instead of summed is a loop the compiler vectorises.
 template <int D>
-void Hydrodynamics::pointwise(std::size_t p0, std::size_t nb, double& clock, double& loss) const {
+bool Hydrodynamics::pointwise(std::size_t p0, std::size_t nb, std::size_t worker, double& clock,
+                              double& loss) const {
     constexpr std::size_t NF = D + 2, B = D + 1, NFlux = D * (D + 1) / 2;
     const double* val[NF];
     const double* grd[NF][D];
@@ -215,17 +221,17 @@ void Hydrodynamics::pointwise(std::size_t p0, std::size_t nb, double& clock, dou
     for (std::size_t f = 0; f < NF; ++f) ten[f] = pad_[f].data() + p0;
     for (std::size_t c = 0; c < NFlux; ++c) Fo[c] = pad_[NF + c].data() + p0;
     for (std::size_t j = 0; j < D; ++j) Go[j] = pad_[NF + NFlux + j].data() + p0;
-    double* rho = block_[0].data();
-    double* sq = block_[1].data();
-    double* phi = block_[2].data();
-    double* chi = block_[3].data();
-    double* p_star = block_[4].data();
-    double* eta_c = block_[5].data();
-    double* eta_b_c = block_[6].data();
-    double* kappa_c = block_[7].data();
-    double* mu_c = block_[8].data();
-    double* clock_p = block_[9].data();
-    double* loss_p = block_[10].data();
+    double* rho = block_[worker * kScratch + 0].data();
+    double* sq = block_[worker * kScratch + 1].data();
+    double* phi = block_[worker * kScratch + 2].data();
+    double* chi = block_[worker * kScratch + 3].data();
+    double* p_star = block_[worker * kScratch + 4].data();
+    double* eta_c = block_[worker * kScratch + 5].data();
+    double* eta_b_c = block_[worker * kScratch + 6].data();
+    double* kappa_c = block_[worker * kScratch + 7].data();
+    double* mu_c = block_[worker * kScratch + 8].data();
+    double* clock_p = block_[worker * kScratch + 9].data();
+    double* loss_p = block_[worker * kScratch + 10].data();
 
     bool finite = true;
     for (std::size_t i = 0; i < nb; ++i) {
@@ -309,6 +315,7 @@ void Hydrodynamics::pointwise(std::size_t p0, std::size_t nb, double& clock, dou
         clock += clock_p[i];
         loss += loss_p[i];
     }
+    return true;
 }
 
 void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
@@ -325,13 +332,31 @@ void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
     // 2. Pointwise terms on the padded grid, a cache-sized block at a time.
     // Results in pad_: [0..nf) tendencies, then F_ij (i <= j), then G_j.
     const std::size_t np = pad_[0].size();
-    double clock = 0.0, loss = 0.0;
-    for (std::size_t p0 = 0; p0 < np; p0 += kBlock) {
+    // Blocks are independent: with continuum.threads > 1 they are shared out (OpenMP), and
+    // the clock and loss are summed afterwards in block order, so the result is the same
+    // bit for bit for any number of threads.
+    const auto blocks = static_cast<long>((np + kBlock - 1) / kBlock);
+    partial_.assign(2 * static_cast<std::size_t>(blocks), 0.0);
+    int bad = 0;
+#pragma omp parallel for num_threads(o_.threads) schedule(static) reduction(| : bad)
+    for (long b = 0; b < blocks; ++b) {
+#ifdef _OPENMP
+        const auto worker = static_cast<std::size_t>(omp_get_thread_num());
+#else
+        const std::size_t worker = 0;
+#endif
+        const std::size_t p0 = static_cast<std::size_t>(b) * kBlock;
         const std::size_t nb = std::min(kBlock, np - p0);
-        if (d_ == 2)
-            pointwise<2>(p0, nb, clock, loss);
-        else
-            pointwise<3>(p0, nb, clock, loss);
+        double* sums = partial_.data() + 2 * static_cast<std::size_t>(b);
+        const bool finite = d_ == 2 ? pointwise<2>(p0, nb, worker, sums[0], sums[1])
+                                    : pointwise<3>(p0, nb, worker, sums[0], sums[1]);
+        bad |= finite ? 0 : 1;
+    }
+    if (bad) throw std::runtime_error("non-finite density or temperature in the right-hand side");
+    double clock = 0.0, loss = 0.0;
+    for (long b = 0; b < blocks; ++b) {
+        clock += partial_[2 * static_cast<std::size_t>(b)];
+        loss += partial_[2 * static_cast<std::size_t>(b) + 1];
     }
 
     const std::size_t F0 = nf, G0 = nf + d * (d + 1) / 2;

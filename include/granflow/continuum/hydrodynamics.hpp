@@ -92,9 +92,12 @@ class Hydrodynamics {
 
   private:
     void nonlinear_rhs(const double* y, double* ydot) const;
+    // False when a density or temperature is not finite.
     template <int D>
-    void pointwise(std::size_t p0, std::size_t nb, double& clock, double& loss) const;
-    static constexpr std::size_t kBlock = 512; // padded points per pass of the pointwise terms
+    bool pointwise(std::size_t p0, std::size_t nb, std::size_t worker, double& clock,
+                   double& loss) const;
+    static constexpr std::size_t kBlock = 512;  // padded points per pass of the pointwise terms
+    static constexpr std::size_t kScratch = 11; // block arrays per worker
     spectral::RealField density(const double* state) const; // e^a on the n-grid
     std::vector<double> scaled_momentum(const double* state, const spectral::RealField& rho) const;
     void linear_rhs(const double* y, double* ydot) const;
@@ -112,7 +115,8 @@ class Hydrodynamics {
     mutable spectral::SpectralField flux_hat_;
     mutable std::vector<spectral::RealField> pad_; // fields and gradients in, results out
     physics::GasModel::TransportConstants constants_;
-    mutable std::vector<std::vector<double>> block_; // per-block pointwise scratch
+    mutable std::vector<std::vector<double>> block_; // per-worker block scratch
+    mutable std::vector<double> partial_;            // clock and loss per block
 };
 
 } // namespace granflow::continuum
