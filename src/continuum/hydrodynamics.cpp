@@ -240,8 +240,7 @@ bool Hydrodynamics::pointwise(std::size_t p0, std::size_t nb, std::size_t worker
         finite = finite && rho[i] <= 1e300 && sq[i] <= 1e150; // false for inf and NaN
         phi[i] = o_.phi0 * rho[i];
     }
-    if (!finite)
-        throw std::runtime_error("non-finite density or temperature in the right-hand side");
+    if (!finite) return false; // the caller throws, outside the parallel region
     o_.model.local_block(constants_, phi, nb, {chi, p_star, eta_c, eta_b_c, kappa_c, mu_c});
 
     const double zeta = zeta_star_, inv_chi0 = 1.0 / chi0_, two_over_d = 2.0 / D;
