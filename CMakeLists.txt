@@ -53,6 +53,7 @@ add_library(granflow_core STATIC
   src/analyze_command.cpp
   src/compare_command.cpp
   src/continuum/time_integrator.cpp
+  src/continuum/stochastic_integrator.cpp
   src/continuum/hydrodynamics.cpp
   src/continuum/continuum_run.cpp
   src/dispersion_command.cpp

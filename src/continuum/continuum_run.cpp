@@ -1,4 +1,5 @@
 #include "granflow/continuum/continuum_run.hpp"
+#include "granflow/continuum/stochastic_integrator.hpp"
 
 #include "granflow/analysis/structure_factors.hpp"
 #include "granflow/interrupt.hpp"
@@ -29,8 +30,7 @@ ContinuumConfig read_continuum_config(const Scene& scene) {
     auto& h = c.hydro;
     h.model.d = c.system.dimension;
     h.model.alpha = c.system.alpha;
-    if (!(c.system.alpha < 1))
-        scene.fail("system.alpha", "the continuum runs in HCS units: alpha must be below 1");
+    // alpha = 1 is allowed: the HCS units are then fixed (T_H = T(0)), the elastic limit.
     try {
         h.model.model = physics::parse_transport_model(
             scene.get_string("continuum.transport", "elastic_enskog"));
@@ -55,11 +55,21 @@ ContinuumConfig read_continuum_config(const Scene& scene) {
     h.threads = static_cast<int>(scene.get_int("continuum.threads", 1));
     if (h.threads < 1) scene.fail("continuum.threads", "must be >= 1");
     auto& in = c.integrator;
-    in.method = scene.get_string("continuum.integrator", "imex4");
-    try {
-        (void)nominal_order(in.method);
-    } catch (const std::invalid_argument& e) {
-        scene.fail("continuum.integrator", e.what());
+    h.fluctuating = scene.get_bool("continuum.fluctuating", false);
+    in.method = scene.get_string("continuum.integrator", h.fluctuating ? "srk3" : "imex4");
+    if (h.fluctuating) {
+        if (in.method != "srk3")
+            scene.fail("continuum.integrator",
+                       "fluctuating hydrodynamics is integrated by \"srk3\" (fixed steps)");
+        if (h.linearised) scene.fail("continuum.fluctuating", "is for the nonlinear equations");
+    } else if (in.method == "srk3") {
+        scene.fail("continuum.integrator", "\"srk3\" is for continuum.fluctuating = true");
+    } else {
+        try {
+            (void)nominal_order(in.method);
+        } catch (const std::invalid_argument& e) {
+            scene.fail("continuum.integrator", e.what());
+        }
     }
     in.rtol = scene.get_double("continuum.rtol", 1e-6);
     in.atol = scene.get_double("continuum.atol", 1e-9);
@@ -67,6 +77,8 @@ ContinuumConfig read_continuum_config(const Scene& scene) {
     if (!(in.atol > 0)) scene.fail("continuum.atol", "must be positive");
     in.fixed_step = scene.get_double("continuum.fixed_step", 0.0);
     if (!(in.fixed_step >= 0)) scene.fail("continuum.fixed_step", "must be >= 0 (0: adaptive)");
+    if (h.fluctuating && !(in.fixed_step > 0))
+        scene.fail("continuum.fixed_step", "fluctuating runs need a fixed step (tau_H units)");
     in.min_step = 1e-12;
     auto& ic = c.initial;
     ic.kind = scene.get_string("continuum.initial.kind", "noise");
@@ -560,13 +572,17 @@ nlohmann::json ContinuumRun::dynamics() const {
             {"continuum.integrator", in.method},
             {"continuum.rtol", in.rtol},
             {"continuum.atol", in.atol},
-            {"continuum.fixed_step", in.fixed_step}};
+            {"continuum.fixed_step", in.fixed_step},
+            {"continuum.fluctuating", h.fluctuating}};
 }
 
 // Continues from frame `continuum.initial.frame` (default: the last) of an earlier
 // continuum.h5, provided the scene fixes the same dynamics (checked key by key).
 void ContinuumRun::load_restart() {
     const auto& ic = c_.initial;
+    if (c_.hydro.fluctuating)
+        scene_.fail("continuum.initial.kind", "restarts of fluctuating runs are not supported "
+                                              "(their random numbers are not stored)");
     try {
         auto file = h5::File::open(ic.path);
         auto rs = file.root().group("restart");
@@ -709,28 +725,42 @@ std::string ContinuumRun::run() {
         momentum_target_ = hydro_.scaled_momentum(state_.data());
     }
 
-    const bool imex = is_imex(c_.integrator.method);
-    TimeIntegrator integ(
-        hydro_.size(), c_.integrator,
-        [&](double, const double* y, double* f) {
-            imex ? hydro_.explicit_rhs(y, f) : hydro_.rhs(y, f);
-        },
-        imex ? TimeIntegrator::Rhs(
-                   [&](double, const double* y, double* f) { hydro_.implicit_rhs(y, f); })
-             : TimeIntegrator::Rhs{},
-        imex ? TimeIntegrator::LinearSolve(
-                   [&](double gm, const double* b, double* x) { hydro_.solve_implicit(gm, b, x); })
-             : TimeIntegrator::LinearSolve{});
-    integ.reset(start_tau_h_, state_.data(), start_h_);
-    integ.add_counts(start_steps_, start_rhs_);
+    // Deterministic runs: ARKODE (adaptive or fixed steps). Fluctuating runs: the stochastic
+    // RK3 at the fixed step, its random numbers from the scene's seed.
+    const bool fluctuating = c_.hydro.fluctuating;
+    const bool imex = !fluctuating && is_imex(c_.integrator.method);
+    std::optional<TimeIntegrator> integ;
+    std::optional<StochasticRk3> srk;
+    if (fluctuating) {
+        srk.emplace(hydro_, c_.integrator.fixed_step, c_.system.seed * 0x9E3779B97F4A7C15ull + 17);
+    } else {
+        integ.emplace(
+            hydro_.size(), c_.integrator,
+            [&](double, const double* y, double* f) {
+                imex ? hydro_.explicit_rhs(y, f) : hydro_.rhs(y, f);
+            },
+            imex ? TimeIntegrator::Rhs(
+                       [&](double, const double* y, double* f) { hydro_.implicit_rhs(y, f); })
+                 : TimeIntegrator::Rhs{},
+            imex ? TimeIntegrator::LinearSolve([&](double gm, const double* b, double* x) {
+                hydro_.solve_implicit(gm, b, x);
+            })
+                 : TimeIntegrator::LinearSolve{});
+        integ->reset(start_tau_h_, state_.data(), start_h_);
+        integ->add_counts(start_steps_, start_rhs_);
+        // Exact mass and momentum after every step (see Hydrodynamics::project).
+        if (!c_.hydro.linearised)
+            integ->set_post_step(
+                [&](double t, double* y) { conserve(y, t, mass_target_, momentum_target_); });
+    }
+    auto steps = [&] { return fluctuating ? srk->steps() : integ->steps(); };
+    auto rhs_count = [&] {
+        return fluctuating ? srk->rhs_evaluations() : integ->rhs_evaluations();
+    };
     // The first step after the latest reset, and the step count then: a frame written before
     // any step has been taken passes that step on unchanged.
     double reset_h = start_h_;
-    long reset_steps = integ.steps();
-    // Exact mass and momentum after every step (see Hydrodynamics::project).
-    if (!c_.hydro.linearised)
-        integ.set_post_step(
-            [&](double t, double* y) { conserve(y, t, mass_target_, momentum_target_); });
+    long reset_steps = steps();
 
     const std::size_t clock = hydro_.clock_index();
     double tau_h = start_tau_h_;
@@ -751,14 +781,16 @@ std::string ContinuumRun::run() {
         if (next_field < c_.fields_tau.size() && c_.fields_tau[next_field] <= tau + 1e-9) {
             // Restart the integrator at every frame so that a run continued from this frame
             // takes exactly the steps this one takes (bitwise the same outputs).
-            const double h = integ.steps() == reset_steps ? reset_h : integ.next_step();
+            const double h = fluctuating              ? c_.integrator.fixed_step
+                             : steps() == reset_steps ? reset_h
+                                                      : integ->next_step();
             while (next_field < c_.fields_tau.size() && c_.fields_tau[next_field] <= tau + 1e-9) {
-                write_frame(root, tau_h, h, integ.steps(), integ.rhs_evaluations());
+                write_frame(root, tau_h, h, steps(), rhs_count());
                 ++next_field;
             }
-            integ.reset(tau_h, state_.data(), h);
+            if (!fluctuating) integ->reset(tau_h, state_.data(), h);
             reset_h = h;
-            reset_steps = integ.steps();
+            reset_steps = steps();
         }
         if (tau >= c_.tau_end - 1e-9) break;
         if (interrupted()) {
@@ -770,12 +802,28 @@ std::string ContinuumRun::run() {
         try {
             // Stop exactly where the collision clock reaches the target (root finding); the
             // bound on tau_H only guards against a clock that has stopped.
-            tau_h = integ.advance_until(clock, target, tau_h + 10.0 * (target - tau) + 10.0,
-                                        state_.data());
-            // The state at the root is ARKODE's interpolant between projected steps: project it
-            // too.
-            if (!c_.hydro.linearised)
-                conserve(state_.data(), tau_h, mass_target_, momentum_target_);
+            if (fluctuating) {
+                // Fixed steps until the clock passes the target (no root finding: the frame
+                // and series points fall within one step after their tau).
+                const double dt = srk->dt();
+                const double t_max = tau_h + 10.0 * (target - tau) + 10.0;
+                while (hydro_.collision_clock(state_.data()) < target - 1e-12 && tau_h < t_max &&
+                       !interrupted()) {
+                    const double t_new = tau_h + dt;
+                    srk->step(state_.data(), [&](double* y) {
+                        if (!c_.hydro.linearised)
+                            conserve(y, t_new, mass_target_, momentum_target_);
+                    });
+                    tau_h = t_new;
+                }
+            } else {
+                tau_h = integ->advance_until(clock, target, tau_h + 10.0 * (target - tau) + 10.0,
+                                             state_.data());
+                // The state at the root is ARKODE's interpolant between projected steps:
+                // project it too.
+                if (!c_.hydro.linearised)
+                    conserve(state_.data(), tau_h, mass_target_, momentum_target_);
+            }
         } catch (const std::exception& e) {
             status = "failed";
             failure = std::string("continuum: stopped at tau = ") + std::to_string(tau) + ": " +
@@ -786,7 +834,7 @@ std::string ContinuumRun::run() {
             std::chrono::duration<double>(std::chrono::steady_clock::now() - run_begin).count();
         char rate[64];
         std::snprintf(rate, sizeof rate, "%.1f steps/s",
-                      seconds > 0 ? integ.steps() / seconds : 0.0);
+                      seconds > 0 ? static_cast<double>(steps() - start_steps_) / seconds : 0.0);
         bar.update(hydro_.collision_clock(state_.data()), rate);
     }
     bar.finish();
@@ -822,8 +870,8 @@ std::string ContinuumRun::run() {
         {"tau_H", tau_h},
         {"t", s_t_.empty() ? 0.0 : s_t_.back()},
         {"ln_energy_ratio", s_lnE_.empty() ? 0.0 : s_lnE_.back()},
-        {"steps", integ.steps()},
-        {"rhs_evaluations", integ.rhs_evaluations()},
+        {"steps", steps()},
+        {"rhs_evaluations", rhs_count()},
         {"wall_seconds", wall},
         {"mass_drift", mass_drift},
         {"momentum_drift", momentum_drift},

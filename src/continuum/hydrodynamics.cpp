@@ -39,11 +39,32 @@ Hydrodynamics::Hydrodynamics(const HydroOptions& options) : o_(options), d_(opti
                 std::exp(-36.0 * std::pow(std::sqrt(grid_->k_squared(s)) / kmax, o_.filter_order));
     }
     constants_ = m.transport_constants();
+    a_eta_ = 2.0 * omega0_ / (n0_ * n0_ * std::pow(l0_, d_));
+    a_kappa_ = 2.0 / (n0_ * n0_ * omega0_ * std::pow(l0_, d_ + 2));
+    // (1/V) sum over the resolved modes of k^2 f(k)^2: the point variance rate of the
+    // divergence of unit white noise after truncation and filtering (the Ito terms below).
+    {
+        const double V = std::pow(grid_->side(), d_);
+        const int hx = o_.grid / 2 + 1;
+        double sum = 0.0;
+        for (std::size_t s2 = 0; s2 < spec_; ++s2) {
+            if (grid_->nyquist(s2)) continue;
+            const int ix = static_cast<int>(s2 % static_cast<std::size_t>(hx));
+            const double w = (ix == 0) ? 1.0 : 2.0;
+            sum += w * grid_->k_squared(s2) * filter_[s2] * filter_[s2];
+        }
+        divergence_variance_ = sum / V;
+    }
     block_.assign(kScratch * static_cast<std::size_t>(std::max(1, o_.threads)),
                   std::vector<double>(kBlock));
     const std::size_t nfields = field_count();
     flux_hat_ = grid_->spectral_field();
     pad_.assign(nfields * (1 + d_), spectral::RealField(grid_->padded_fft().real_size()));
+}
+
+double Hydrodynamics::padded_cell_volume() const {
+    const auto m = static_cast<double>(grid_->points_per_side()) * 1.5;
+    return std::pow(grid_->side() / m, d_);
 }
 
 Complex* Hydrodynamics::field(double* state, std::size_t f) const {
@@ -243,6 +264,12 @@ bool Hydrodynamics::pointwise(std::size_t p0, std::size_t nb, std::size_t worker
     if (!finite) return false; // the caller throws, outside the parallel region
     o_.model.local_block(constants_, phi, nb, {chi, p_star, eta_c, eta_b_c, kappa_c, mu_c});
 
+    // Noise fields (fluctuating hydrodynamics): diagonal, off-diagonal, bulk, heat flux.
+    const bool noisy = o_.fluctuating && noise_ != nullptr;
+    const double* wn[D + D * (D - 1) / 2 + 1 + D] = {};
+    if (noisy)
+        for (std::size_t q = 0; q < noise_count(); ++q) wn[q] = (*noise_)[q].data() + p0;
+    const double a_eta = a_eta_, a_kappa = a_kappa_;
     const double zeta = zeta_star_, inv_chi0 = 1.0 / chi0_, two_over_d = 2.0 / D;
     const double es = eta_scale_, ks = kappa_scale_, ms = o_.mu_term ? mu_scale_ : 0.0;
     // Switches as factors (zeta* is already 0 without cooling): branch-free, so vectorisable.
@@ -277,12 +304,42 @@ bool Hydrodynamics::pointwise(std::size_t p0, std::size_t nb, std::size_t worker
             adv_b += u[a] * gb[a];
         }
         // Traceless strain S, stress over density F = Pi/rho (physics.md section 4).
+        // The random stress (zero without noise): S~ = s_eta (N - tr N/d) + s_b w, with N
+        // symmetric, N_aa = sqrt(2) w_aa and N_aj = w_aj, so that <N N> = d d + d d.
+        double noise_stress[D][D] = {}, noise_work = 0.0, ito_b = 0.0;
+        if (noisy) {
+            const double s_eta = std::sqrt(a_eta * theta * s * eta_c[i]);
+            const double s_b = std::sqrt(a_eta * theta * s * eta_b_c[i]);
+            double N[D][D], trace = 0.0;
+            std::size_t q = D;
+            for (std::size_t a = 0; a < D; ++a) {
+                N[a][a] = std::sqrt(2.0) * wn[a][i];
+                trace += N[a][a];
+                for (std::size_t j = a + 1; j < D; ++j, ++q) N[a][j] = N[j][a] = wn[q][i];
+            }
+            const double bulk = s_b * wn[D + D * (D - 1) / 2][i];
+            for (std::size_t a = 0; a < D; ++a)
+                for (std::size_t j = 0; j < D; ++j)
+                    noise_stress[a][j] =
+                        s_eta * (N[a][j] - (a == j ? trace / D : 0.0)) + (a == j ? bulk : 0.0);
+            // Ito terms (energy kept as the conservative equations keep it): the random stress
+            // feeds the flow energy at the mean rate (1/4 rho) sum_i var(d_j S~_ij) = A_eta
+            // theta^{3/2} [eta (d + 1 - 2/d) + eta_b] c/(4 rho), which the heat gives up (in
+            // place of S~ : grad u, whose mean it is); and b = ln theta driven by the random
+            // heat flux drifts by half its variance rate, (4/d^2) A_kappa sqrt(theta) kappa
+            // c/rho^2, which is taken off so that <rho theta> and not <ln theta> is conserved.
+            const double c = divergence_variance_;
+            noise_work =
+                a_eta * theta * s * (eta_c[i] * (D + 1.0 - 2.0 / D) + eta_b_c[i]) * c / (4.0 * r);
+            ito_b = 0.5 * (4.0 / (D * D)) * a_kappa * s * kappa_c[i] * c / (r * r);
+        }
         double F[D][D], SS = 0.0;
         for (std::size_t a = 0; a < D; ++a)
             for (std::size_t j = 0; j < D; ++j) {
                 const double S = G[a][j] + G[j][a] - (a == j ? two_over_d * div : 0.0);
                 SS += S * S;
-                const double Pi = (a == j ? r * theta * p_star[i] - eta_b * div : 0.0) - eta * S;
+                const double Pi = (a == j ? r * theta * p_star[i] - eta_b * div : 0.0) - eta * S +
+                                  noise_stress[a][j];
                 F[a][j] = Pi * inv_rho;
             }
         for (std::size_t c = 0; c < NFlux; ++c) Fo[c][i] = F[pairs[c][0]][pairs[c][1]];
@@ -299,14 +356,18 @@ bool Hydrodynamics::pointwise(std::size_t p0, std::size_t nb, std::size_t worker
         // Energy, pointwise part, and the heat flux over (rho theta).
         const double collide = r * chi[i] * inv_chi0 * s; // local collision rate / omega_H
         double rb = -adv_b - two_over_d * p_star[i] * div + zeta * (1.0 - collide) +
-                    heating * two_over_d * (0.5 * eta * SS + eta_b * div * div) * inv_rho_theta;
+                    heating * two_over_d * (0.5 * eta * SS + eta_b * div * div - noise_work) *
+                        inv_rho_theta;
+        const double s_q = noisy ? std::sqrt(a_kappa * theta * theta * s * kappa_c[i]) : 0.0;
         double gdot = 0.0;
         for (std::size_t j = 0; j < D; ++j) {
-            const double Gj = energy * (kappa * inv_rho * gb[j] + mu / theta * ga[j]);
+            const double xi = noisy ? s_q * wn[D + D * (D - 1) / 2 + 1 + j][i] : 0.0;
+            const double Gj =
+                energy * (kappa * inv_rho * gb[j] + mu / theta * ga[j] - xi * inv_rho_theta);
             Go[j][i] = Gj;
             gdot += Gj * (ga[j] + gb[j]);
         }
-        ten[B][i] = energy * rb + two_over_d * gdot;
+        ten[B][i] = energy * (rb - ito_b) + two_over_d * gdot;
         clock_p[i] = collide;
         loss_p[i] = collide * r * theta;
     }

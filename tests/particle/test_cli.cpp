@@ -611,6 +611,109 @@ fields_tau = [0.0, 20.0]
     EXPECT_EQ(checked, M / 4);
 }
 
+namespace {
+// Ensemble spectra of a run: tau -> rows of (k, S_perp, err, S_nn, err); `file` is
+// ensemble_continuum_spectra.csv.
+std::map<long, std::vector<std::array<double, 5>>> ensemble_spectra(const fs::path& file) {
+    std::ifstream in(file);
+    std::string line;
+    std::getline(in, line);
+    std::map<long, std::vector<std::array<double, 5>>> rows;
+    while (std::getline(in, line)) {
+        double t, k, S, e, a, b;
+        if (std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf,%lf", &t, &k, &S, &e, &a, &b) == 6)
+            rows[std::lround(t)].push_back({k, S, e, a, b});
+    }
+    return rows;
+}
+
+std::string fluctuating_scene(double alpha, double tau_end, const std::string& fields) {
+    return R"([run]
+kind = "continuum"
+tau_end = )" +
+           std::to_string(tau_end) +
+           R"(
+realisations = 8
+[system]
+dimension = 2
+L = 400.0
+phi = 0.25
+alpha = )" +
+           std::to_string(alpha) +
+           R"(
+seed = 21
+[continuum]
+grid = 32
+fluctuating = true
+fixed_step = 0.025
+[continuum.initial]
+kind = "noise"
+[observables]
+fields_tau = )" +
+           fields + "\n";
+}
+} // namespace
+
+// Fluctuating hydrodynamics at alpha = 1 keeps the equilibrium statistics (physics.md section
+// 3): S_nn = 1/C_n and S_par = S_perp = 1 (in units of T) at every resolved shell the filter
+// leaves alone, within four standard errors of an 8-member ensemble averaged over two frames.
+TEST(Cli, FluctuatingHydrodynamicsKeepsEquilibriumStatistics) {
+    const auto dir = scratch("fluct_eq");
+    const auto scene = write_scene(dir, fluctuating_scene(1.0, 20.0, "[0.0, 10.0, 20.0]"));
+    const auto r = run("run " + scene.string() + " --out " + (dir / "out").string(), dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto rows = ensemble_spectra(dir / "out" / "ensemble_continuum_spectra.csv");
+    const granflow::physics::GasModel elastic{2, 1.0,
+                                              granflow::physics::TransportModel::elastic_enskog};
+    const double s0 = 1.0 / elastic.compressibility(0.25);
+    // Shells 2-12 (k below 3/4 of k_max: filter factor above 0.998), frames tau = 10 and 20.
+    double nn = 0, perp = 0, var_nn = 0, var_perp = 0, count = 0;
+    for (long t : {10L, 20L})
+        for (std::size_t m = 1; m < 12; ++m) {
+            const auto& row = rows.at(t)[m];
+            perp += row[1];
+            var_perp += row[2] * row[2];
+            nn += row[3];
+            var_nn += row[4] * row[4];
+            count += 1;
+        }
+    EXPECT_NEAR(perp / count, 1.0, 4 * std::sqrt(var_perp) / count);
+    EXPECT_NEAR(nn / count, s0, 4 * std::sqrt(var_nn) / count) << "1/C_n = " << s0;
+}
+
+// In the cooling gas (alpha = 0.975, where the shear threshold k_perp = 0.130 lies at shell
+// 8.2 of this box) the noise keeps S_perp above threshold at the noisy linear theory's
+// S_eq [k^2 - k_perp^2 e^{2 z_perp tau}]/(k^2 - k_perp^2) (physics.md section 5), which
+// saturates above S_eq, where the deterministic solver decays as e^{2 z_perp tau}.
+TEST(Cli, FluctuatingTransverseSpectrumSaturatesAsTheNoisyLinearTheory) {
+    const auto dir = scratch("fluct_cool");
+    const auto scene = write_scene(dir, fluctuating_scene(0.975, 60.0, "[0.0, 60.0]"));
+    ASSERT_EQ(run("run " + scene.string() + " --out " + (dir / "noisy").string(), dir).code, 0);
+    ASSERT_EQ(run("run " + scene.string() + " --out " + (dir / "det").string() +
+                      " --set continuum.fluctuating=false --set continuum.integrator=\"erk3\"" +
+                      " --set continuum.fixed_step=0.0 --set run.realisations=2",
+                  dir)
+                  .code,
+              0);
+    const auto noisy = ensemble_spectra(dir / "noisy" / "ensemble_continuum_spectra.csv");
+    const auto det = ensemble_spectra(dir / "det" / "ensemble_continuum_spectra.csv");
+    const granflow::LinearTheory lt(
+        granflow::physics::GasModel{2, 0.975, granflow::physics::TransportModel::elastic_enskog},
+        0.25);
+    const double kp = lt.q_perp_star() * std::sqrt(lt.gamma0()), tau = 60.0;
+    for (std::size_t m = 9; m <= 12; ++m) {
+        const double k = 2 * std::numbers::pi * m / 400.0;
+        const double decay = std::exp(2 * lt.shear_rate(k) * tau);
+        const double theory = (k * k - kp * kp * decay) / (k * k - kp * kp);
+        const auto& n = noisy.at(60)[m - 1];
+        const auto& d0 = det.at(0)[m - 1];
+        const auto& d1 = det.at(60)[m - 1];
+        EXPECT_NEAR(n[1], theory, 4 * n[2]) << "shell " << m;
+        EXPECT_GT(n[1], 1.0) << "shell " << m;                   // saturates above S_eq
+        EXPECT_LT(d1[1] / d0[1], 0.5 * theory) << "shell " << m; // deterministic: decays
+    }
+}
+
 TEST(Cli, EveryShippedSceneIsValid) {
     // Each scene in cases/ parses, passes validation and starts (run very briefly).
     const auto dir = scratch("cases");

@@ -42,6 +42,9 @@ struct HydroOptions {
     bool cooling = true;
     bool energy_equation = true;
     bool linearised = false; // integrate M(k) of the linear theory instead
+    // Landau-Lifshitz fluctuating hydrodynamics: a random stress and heat flux with the
+    // amplitudes of the local eta, eta_b, kappa and T (set_noise supplies the random numbers).
+    bool fluctuating = false;
     int threads = 1;
 };
 
@@ -79,6 +82,26 @@ class Hydrodynamics {
 
     long rhs_evaluations() const { return evaluations_; }
 
+    // Fluctuating hydrodynamics (physics.md section 4, Landau-Lifshitz form). In HCS-scaled
+    // variables the noise amplitudes do not depend on T_H:
+    //   <S~_ij S~_kl> = A_eta theta^{3/2} [eta (d_ik d_jl + d_il d_jk - (2/d) d_ij d_kl)
+    //                    + eta_b d_ij d_kl] delta(r~) delta(tau_H),  A_eta = 2 omega0/(n0^2 l0^d)
+    //   <X~_i X~_j> = A_kappa theta^{5/2} kappa d_ij delta delta,   A_kappa = 2/(n0^2 omega0
+    //   l0^(d+2))
+    // with eta, eta_b, kappa at (n, T = 1); S~ is added to the stress Pi/(n0 T_H), X~ to the heat
+    // flux q/(n0 T_H omega_H l0); the heat gives up the mean rate at which S~ feeds the flow
+    // energy, and ln theta loses its Ito drift (see the kernel). noise_count() standard normal
+    // fields on the padded grid, already divided by sqrt(cell volume x time step), per RHS:
+    // d diagonal and d(d-1)/2 off-diagonal stress components, one bulk, d heat-flux ones.
+    std::size_t noise_count() const {
+        return static_cast<std::size_t>(d_ + d_ * (d_ - 1) / 2 + 1 + d_);
+    }
+    std::size_t padded_size() const { return grid_->padded_fft().real_size(); }
+    double padded_cell_volume() const; // in l0^d
+    // Noise for the following right-hand sides (nullptr: none); must hold noise_count()
+    // fields of padded_size() values.
+    void set_noise(const std::vector<spectral::RealField>* w) const { noise_ = w; }
+
     // Invariants on the n-grid: mass <e^a> and scaled momentum <e^a u~> (which grows as
     // exp(zeta*/2 tau_H) because v_H decays while the physical momentum is constant).
     double mass(const double* state) const;
@@ -115,6 +138,8 @@ class Hydrodynamics {
     mutable spectral::SpectralField flux_hat_;
     mutable std::vector<spectral::RealField> pad_; // fields and gradients in, results out
     physics::GasModel::TransportConstants constants_;
+    mutable const std::vector<spectral::RealField>* noise_ = nullptr;
+    double a_eta_ = 0.0, a_kappa_ = 0.0, divergence_variance_ = 0.0;
     mutable std::vector<std::vector<double>> block_; // per-worker block scratch
     mutable std::vector<double> partial_;            // clock and loss per block
 };
