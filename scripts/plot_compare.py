@@ -122,7 +122,7 @@ def main(out):
     fig.savefig(os.path.join(out, "spectra.png"), dpi=110)
     plt.close(fig)
 
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11, 4))
     ax.plot(fr["tau"], fr["E_continuum"] / fr["E_particles"], "o-", label=r"$E_c/E_p$")
     with np.errstate(invalid="ignore", divide="ignore"):
         ax.plot(fr["tau"], fr["xi_continuum"] / fr["xi_particles"], "s-", label=r"$\xi_c/\xi_p$")
@@ -130,6 +130,20 @@ def main(out):
     ax.set_xlabel(r"$\tau$")
     ax.set_ylabel("continuum / particles")
     ax.legend()
+    # G_perp: continuum over particles where the particles' value is clearly non-zero.
+    for t0 in taus:
+        mp = (co["tau"] == t0) & (co["source"] == "particles")
+        mc = (co["tau"] == t0) & (co["source"] == "continuum")
+        gp, gc, r = co["G_perp"][mp], co["G_perp"][mc], co["r"][mp]
+        n = min(len(gp), len(gc))
+        ok = np.abs(gp[:n]) > 0.1 * np.abs(gp[:n]).max()
+        with np.errstate(invalid="ignore", divide="ignore"):
+            ax2.plot(r[:n][ok], (gc[:n] / gp[:n])[ok], ".-", label=r"$\tau = %g$" % t0)
+    ax2.axhline(1, color="grey", lw=0.5)
+    ax2.set_xlabel(r"$r/\sigma$")
+    ax2.set_ylabel(r"$G_\perp$ continuum / particles")
+    ax2.set_ylim(0, 3)
+    ax2.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(os.path.join(out, "ratios.png"), dpi=120)
     plt.close(fig)
