@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include <spawn.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -173,12 +174,15 @@ std::string run_ensemble(const EnsembleRequest& q) {
         live.push_back(pid);
     };
     bool interrupted = false;
+    long peak_kb = 0; // the largest member's peak resident memory
     while (done < q.realisations) {
         while (!interrupted && next < q.realisations && static_cast<long>(live.size()) < q.parallel)
             start(next++);
         if (live.empty()) break;
         int status = 0;
-        const pid_t pid = waitpid(-1, &status, 0);
+        rusage ru{};
+        const pid_t pid = wait4(-1, &status, 0, &ru);
+        peak_kb = std::max(peak_kb, static_cast<long>(ru.ru_maxrss));
         if (pid < 0) break;
         auto it = std::find(live.begin(), live.end(), pid);
         if (it == live.end()) continue;

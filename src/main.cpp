@@ -13,6 +13,7 @@
 #include "coupled_run.hpp"
 #include "ensemble_run.hpp"
 #include "particle_run.hpp"
+#include "tradeoff_command.hpp"
 
 #include <CLI/CLI.hpp>
 
@@ -152,6 +153,25 @@ int main(int argc, char** argv) {
     compare->add_flag("--no-plot", cmp_no_plot, "skip the PNGs");
     compare->add_flag("--quiet", cmp.quiet, "print nothing but errors");
 
+    auto* tradeoff = app.add_subcommand(
+        "tradeoff", "the speed-accuracy trade of a scene: runs, costs, errors, Pareto front");
+    granflow::TradeoffOptions tr;
+    bool tr_no_plot = false;
+    tradeoff->add_option("scene", tr.scene, "scene file")->required();
+    tradeoff->add_option("--out", tr.out_dir, "output directory (default out/tradeoff_<scene>)");
+    tradeoff->add_option("--set", tr.overrides, "override a scene key for every setting")
+        ->take_all()
+        ->allow_extra_args(false);
+    tradeoff->add_option("--grids", tr.grids, "continuum.grid values")->delimiter(',');
+    tradeoff->add_option("--rtols", tr.rtols, "continuum.rtol values")->delimiter(',');
+    tradeoff->add_option("--integrators", tr.integrators, "continuum.integrator values")
+        ->delimiter(',');
+    tradeoff->add_option("--filters", tr.filters, "continuum.filter_order values")->delimiter(',');
+    tradeoff->add_option("--realisations", tr.realisations, "particle ensemble sizes")
+        ->delimiter(',');
+    tradeoff->add_flag("--no-plot", tr_no_plot, "skip the PNG");
+    tradeoff->add_flag("--quiet", tr.quiet, "no progress lines");
+
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -170,6 +190,12 @@ int main(int argc, char** argv) {
             return code;
         }
         if (*analyze) return granflow::run_analyze(an);
+        if (*tradeoff) {
+            tr.plot = !tr_no_plot;
+            const std::string table = granflow::run_tradeoff(tr);
+            std::cout << table;
+            return 0;
+        }
         if (*compare) {
             cmp.plot = !cmp_no_plot;
             const std::string report = granflow::run_compare(cmp);

@@ -714,6 +714,50 @@ TEST(Cli, FluctuatingTransverseSpectrumSaturatesAsTheNoisyLinearTheory) {
     }
 }
 
+// granflow tradeoff: one run per setting, cost and error against the finest one, the Pareto
+// front; the reference's own error is zero and a coarser grid's is not.
+TEST(Cli, TradeoffMeasuresCostAndErrorPerSetting) {
+    const auto dir = scratch("tradeoff");
+    const auto scene = write_scene(dir, R"([run]
+kind = "continuum"
+tau_end = 20.0
+[system]
+dimension = 2
+L = 120.0
+phi = 0.25
+epsilon = 0.1
+seed = 5
+[continuum]
+grid = 32
+[continuum.initial]
+kind = "noise"
+smoothing = 6.0
+[observables]
+fields_tau = [0.0, 10.0, 20.0]
+)");
+    const auto r = run("tradeoff " + scene.string() + " --out " + (dir / "out").string() +
+                           " --grids 16,32 --rtols 1e-5 --no-plot",
+                       dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    std::ifstream in(dir / "out" / "tradeoff.csv");
+    std::string header, coarse, fine;
+    std::getline(in, header);
+    std::getline(in, coarse);
+    std::getline(in, fine);
+    auto field = [](const std::string& line, int k) {
+        std::stringstream ss(line.substr(line.find("\",") + 2));
+        std::string tok;
+        for (int i = 0; i <= k; ++i) std::getline(ss, tok, ',');
+        return std::stod(tok);
+    };
+    EXPECT_GT(field(coarse, 0), 0.0); // wall seconds
+    EXPECT_GT(field(coarse, 1), 1.0); // peak MB
+    EXPECT_GT(field(coarse, 3), 0.0); // error of E against the 32^2 run
+    EXPECT_LT(field(coarse, 3), 0.5);
+    EXPECT_EQ(field(fine, 3), 0.0); // the reference itself
+    EXPECT_TRUE(fs::exists(dir / "out" / "tradeoff.md"));
+}
+
 TEST(Cli, EveryShippedSceneIsValid) {
     // Each scene in cases/ parses, passes validation and starts (run very briefly).
     const auto dir = scratch("cases");
