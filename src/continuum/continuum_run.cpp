@@ -37,6 +37,11 @@ ContinuumConfig read_continuum_config(const Scene& scene) {
     } catch (const std::invalid_argument& e) {
         scene.fail("continuum.transport", e.what());
     }
+    const std::string chi = scene.get_string("continuum.contact_value", "henderson");
+    if (chi != "henderson" && chi != "torquato")
+        scene.fail("continuum.contact_value", "must be \"henderson\" (the fluid's, physics.md) or "
+                                              "\"torquato\" (with a pole at random close packing)");
+    h.model.close_packing = chi == "torquato";
     h.phi0 = c.system.phi;
     h.L = c.system.L;
     h.grid = static_cast<int>(scene.get_int("continuum.grid", 64));
@@ -573,7 +578,8 @@ nlohmann::json ContinuumRun::dynamics() const {
             {"continuum.rtol", in.rtol},
             {"continuum.atol", in.atol},
             {"continuum.fixed_step", in.fixed_step},
-            {"continuum.fluctuating", h.fluctuating}};
+            {"continuum.fluctuating", h.fluctuating},
+            {"continuum.contact_value", h.model.close_packing ? "torquato" : "henderson"}};
 }
 
 // Continues from frame `continuum.initial.frame` (default: the last) of an earlier
@@ -655,7 +661,10 @@ std::string ContinuumRun::extremes() const {
                   where(bmin).c_str(),
                   phi > rcp ? " (a cluster packed beyond random close packing, where the "
                               "equation of state has no divergence to stop it)"
-                            : "");
+                  : phi > 0.9 * rcp && std::exp(b[bmin]) < 1e-2
+                      ? " (a cluster near close packing froze: its cooling rate grows with chi, "
+                        "the continuum's analogue of inelastic collapse)"
+                      : "");
     return text;
 }
 

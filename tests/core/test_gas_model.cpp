@@ -168,3 +168,25 @@ TEST(GasModel, GarzoDuftyCoefficientsStayPositiveForEveryAlpha) {
                 EXPECT_TRUE(std::isfinite(tc.mu));
             }
 }
+
+// Torquato's contact value: the fluid branch below freezing, continuous at phi_f, a pole at
+// random close packing; g_n and the compressibility follow it (finite differences).
+TEST(GasModel, TorquatoContactValueHasItsPoleAtRandomClosePacking) {
+    for (int d : {2, 3}) {
+        GasModel m{d, 0.9, TransportModel::elastic_enskog};
+        m.close_packing = true;
+        const double pf = torquato_freezing(d), pc = torquato_close_packing(d);
+        EXPECT_DOUBLE_EQ(m.chi(0.5 * pf), contact_value(d, 0.5 * pf));
+        EXPECT_NEAR(m.chi(pf + 1e-12) / m.chi(pf - 1e-12), 1.0, 1e-9);
+        EXPECT_NEAR(m.chi(pc - 1e-4) * 1e-4, contact_value(d, pf) * (pc - pf), 1e-12);
+        for (double phi : {0.3 * pc, 0.5 * (pf + pc)}) {
+            const double h = 1e-7;
+            const double fd = (std::log(m.chi(phi + h)) - std::log(m.chi(phi - h))) / (2 * h);
+            EXPECT_NEAR(m.g_n(phi), 1 + phi * fd, 1e-6);
+            const double cn = ((phi + h) * m.reduced_pressure(phi + h) -
+                               (phi - h) * m.reduced_pressure(phi - h)) /
+                              (2 * h);
+            EXPECT_NEAR(m.compressibility(phi) / cn, 1.0, 1e-6);
+        }
+    }
+}

@@ -10,6 +10,7 @@
 
 #include "granflow/physics/kinetic_theory.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -54,19 +55,28 @@ struct GasModel {
     int d = 2;
     double alpha = 1.0;
     TransportModel model = TransportModel::elastic_enskog;
+    // Contact value: the fluid one of physics.md (Henderson, Carnahan-Starling), or Torquato's
+    // with its pole at random close packing (kinetic_theory.hpp), for clusters that pack.
+    bool close_packing = false;
 
     bool dense() const { return model != TransportModel::dilute; }
 
     // chi(phi), and g_n = 1 + phi d ln chi / d phi.
-    double chi(double phi) const { return dense() ? contact_value(d, phi) : 1.0; }
-    double g_n(double phi) const {
-        return dense() ? 1.0 + phi * contact_value_log_derivative(d, phi) : 1.0;
+    double chi(double phi) const {
+        if (!dense()) return 1.0;
+        return close_packing ? contact_value_torquato(d, phi) : contact_value(d, phi);
     }
+    double dlnchi(double phi) const {
+        if (!dense()) return 0.0;
+        return close_packing ? contact_value_torquato_log_derivative(d, phi)
+                             : contact_value_log_derivative(d, phi);
+    }
+    double g_n(double phi) const { return 1.0 + phi * dlnchi(phi); }
 
     // p* = p/(nT) = 1 + 2^{d-2} (1 + alpha) phi chi.
     double reduced_pressure(double phi) const {
         if (!dense()) return 1.0;
-        return physics::reduced_pressure(d, phi, alpha);
+        return 1.0 + collisional_pressure_coefficient(d, alpha) * phi * chi(phi);
     }
     // C_n = d(n p*)/dn = p* + phi dp*/dphi = 1 + 2^{d-2}(1 + alpha) phi chi (1 + g_n).
     double compressibility(double phi) const {
@@ -183,8 +193,7 @@ struct GasModel {
 
     TransportCoefficients transport(double n, double T) const {
         const double phi = volume_fraction(d, n), x = chi(phi);
-        const auto tc = transport_at(transport_constants(), phi, x, 1.0 / x,
-                                     dense() ? contact_value_log_derivative(d, phi) : 0.0);
+        const auto tc = transport_at(transport_constants(), phi, x, 1.0 / x, dlnchi(phi));
         const double s = std::sqrt(T);
         return {tc.eta * s, tc.eta_bulk * s, tc.kappa * s, tc.mu * T * s};
     }
@@ -203,15 +212,24 @@ struct GasModel {
         const double c1 = d == 2 ? 7.0 / 16.0 : 0.5, c3 = d == 2 ? 0.0 : 1.0;
         const double q1 = d == 2 ? 7.0 : 0.5, q0 = d == 2 ? 16.0 : 1.0, r1 = d == 2 ? 2.0 : 3.0;
         const bool is_dense = dense(), want_mu = t.mu;
+        const bool packing = is_dense && close_packing;
+        const double pf = torquato_freezing(d), pcp = torquato_close_packing(d);
+        const double chi_f = contact_value(d, pf);
 #pragma GCC ivdep
         for (std::size_t i = 0; i < n; ++i) {
             const double f = phi[i];
             const double q = 1.0 - c1 * f, r = (1.0 - f) * (1.0 - f) * (1.0 - c3 * f);
             const double inv_qr = 1.0 / (q * r);
-            const double x = is_dense ? q * q * inv_qr : 1.0;
-            const double inv_x = is_dense ? r * r * inv_qr : 1.0;
+            double x = is_dense ? q * q * inv_qr : 1.0;
+            double inv_x = is_dense ? r * r * inv_qr : 1.0;
             // d ln chi/d phi = -q1/(q0 - q1 phi) + r1/(1 - phi), only where mu needs it.
-            const double dlnchi = want_mu ? -q1 / (q0 - q1 * f) + r1 / (1.0 - f) : 0.0;
+            double dlnchi = want_mu ? -q1 / (q0 - q1 * f) + r1 / (1.0 - f) : 0.0;
+            if (packing && f > pf) { // Torquato's branch: chi_f (pc - pf)/(pc - phi)
+                const double gap = std::max(pcp - f, 1e-6 * pcp);
+                x = chi_f * (pcp - pf) / gap;
+                inv_x = gap / (chi_f * (pcp - pf));
+                dlnchi = want_mu ? 1.0 / gap : 0.0;
+            }
             const auto tc = transport_at(t, f, x, inv_x, dlnchi);
             out.chi[i] = x;
             out.p_star[i] = is_dense ? 1.0 + pc * f * x : 1.0;

@@ -4,6 +4,7 @@
 // ../shared/physics.md it implements. These functions are the single source of truth used by the
 // particle engine's checks, the continuum solver, the linear theory and the tests.
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -33,6 +34,27 @@ inline double contact_value(int d, double phi) {
 inline double contact_value_log_derivative(int d, double phi) {
     if (d == 2) return -7.0 / (16.0 - 7.0 * phi) + 2.0 / (1.0 - phi);
     return -0.5 / (1.0 - 0.5 * phi) + 3.0 / (1.0 - phi);
+}
+
+// Torquato's contact value (PRE 51, 3170, 1995): the fluid branch (Henderson, Carnahan-Starling)
+// up to freezing phi_f, then chi_f (phi_c - phi_f)/(phi_c - phi) with its pole at random close
+// packing phi_c: 2D phi_f = 0.69, phi_c = 0.82; 3D phi_f = 0.49, phi_c = 0.64. Beyond
+// 1 - 1e-6 of phi_c the pole is held at that value (a state there is already unphysical).
+inline double torquato_freezing(int d) {
+    return d == 2 ? 0.69 : 0.49;
+}
+inline double torquato_close_packing(int d) {
+    return d == 2 ? 0.82 : 0.64;
+}
+inline double contact_value_torquato(int d, double phi) {
+    const double pf = torquato_freezing(d), pc = torquato_close_packing(d);
+    if (phi <= pf) return contact_value(d, phi);
+    return contact_value(d, pf) * (pc - pf) / std::max(pc - phi, 1e-6 * pc);
+}
+inline double contact_value_torquato_log_derivative(int d, double phi) {
+    const double pf = torquato_freezing(d), pc = torquato_close_packing(d);
+    if (phi <= pf) return contact_value_log_derivative(d, phi);
+    return 1.0 / std::max(pc - phi, 1e-6 * pc);
 }
 
 // 2^{d-2} (1 + alpha): the collisional part of p* per unit phi chi.
