@@ -41,6 +41,13 @@ add_test(NAME h5md_layout_python
           ${CMAKE_CURRENT_BINARY_DIR}/h5md_layout_out)
 set_tests_properties(h5md_layout_python PROPERTIES LABELS unit)
 
+# The stability envelope's corners, short versions: each finishes with its invariants or
+# stops with its clear message (scripts/envelope.py --quick, about a minute).
+add_test(NAME envelope_corners
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/envelope.py --quick
+          --out ${CMAKE_CURRENT_BINARY_DIR}/envelope_out)
+set_tests_properties(envelope_corners PROPERTIES LABELS validation TIMEOUT 600)
+
 # Benchmarks are programs that print figures; they are built, never run as tests.
 add_executable(particle_bench bench/particle_bench.cpp)
 target_link_libraries(particle_bench PRIVATE granflow_particle)

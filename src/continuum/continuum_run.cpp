@@ -117,6 +117,9 @@ ContinuumConfig read_continuum_config(const Scene& scene) {
     std::sort(taus.begin(), taus.end());
     c.fields_tau = taus;
     c.series_dtau = scene.get_double("observables.series_dtau", std::max(c.tau_end / 200.0, 1e-3));
+    c.max_energy_error = scene.get_double("continuum.max_energy_error", 0.1);
+    if (!(c.max_energy_error > 0))
+        scene.fail("continuum.max_energy_error", "must be positive (a relative energy error)");
     if (!(c.series_dtau > 0)) scene.fail("observables.series_dtau", "must be positive");
     return c;
 }
@@ -786,6 +789,21 @@ std::string ContinuumRun::run() {
         if (tau >= series_index * c_.series_dtau - 1e-9) {
             record_series(tau_h);
             while (series_index * c_.series_dtau <= tau + 1e-9) ++series_index;
+            // The energy balance of physics.md section 8 holds to the integrator's tolerance;
+            // a large residual means the filter is removing the energy of unresolved
+            // gradients (or the noise of a fluctuating run is feeding it): say so and stop.
+            if (!fluctuating && !c_.hydro.linearised &&
+                std::abs(s_balance_.back()) > c_.max_energy_error) {
+                status = "failed";
+                char msg[320];
+                std::snprintf(msg, sizeof msg,
+                              "continuum: stopped at tau = %.6g: energy balance broken by %.3g "
+                              "(continuum.max_energy_error = %.3g): the fields are not resolved "
+                              "on this grid (refine it, or smooth the initial fields)",
+                              tau, s_balance_.back(), c_.max_energy_error);
+                failure = msg;
+                break;
+            }
         }
         if (next_field < c_.fields_tau.size() && c_.fields_tau[next_field] <= tau + 1e-9) {
             // Restart the integrator at every frame so that a run continued from this frame

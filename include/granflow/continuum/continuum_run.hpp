@@ -33,6 +33,7 @@ struct ContinuumConfig {
     InitialCondition initial;
     std::vector<double> fields_tau;
     double series_dtau = 1.0;
+    double max_energy_error = 0.1; // stop when the energy balance is broken by more
 };
 
 ContinuumConfig read_continuum_config(const Scene& scene);
