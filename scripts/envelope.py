@@ -117,14 +117,14 @@ def main():
                 outcome = "ran: mass drift %.1e, energy balance %.1e" % (
                     s.get("mass_drift", float("nan")), s.get("energy_balance_residual", float("nan")))
             else:
-                outcome = "stopped (exit %d): %s" % (code, err[0].replace("granflow: error: ", "")[:160])
+                outcome = "stopped (exit %d): %s" % (code, err[0].replace("granflow: error: ", "")[:400])
         else:
             what = "eps=%g phi=%g N=%d tc=%g tau_end=%g" % (p["eps"], p["phi"], p["N"], p["tc"], p["tau"])
             if code == 0:
                 outcome = "ran: overlaps %s, TC collisions %s, %.3g coll/s" % (
                     s.get("overlaps"), s.get("tc_collisions"), s.get("collisions_per_second", 0))
             else:
-                outcome = "stopped (exit %d): %s" % (code, err[0].replace("granflow: error: ", "")[:160])
+                outcome = "stopped (exit %d): %s" % (code, err[0].replace("granflow: error: ", "")[:400])
         # The contract: a run either finishes with its invariants intact or stops with a
         # one-line message saying where and why.
         if code == 0 and kind == "continuum":

@@ -295,8 +295,10 @@ std::string run_tradeoff(const TradeoffOptions& o) {
         if (!std::isfinite(errors[i].E)) continue;
         bool dominated = false;
         for (std::size_t j = 0; j < settings.size() && !dominated; ++j)
+            // Errors within 0.1% of each other count as equal (the same physics at another
+            // cost): a dearer run is then dominated.
             if (j != i && std::isfinite(errors[j].E) && results[j].wall <= results[i].wall &&
-                errors[j].E <= errors[i].E &&
+                errors[j].E <= errors[i].E * (1 + 1e-3) + 1e-15 &&
                 (results[j].wall < results[i].wall || errors[j].E < errors[i].E))
                 dominated = true;
         pareto[i] = !dominated;
