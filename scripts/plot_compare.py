@@ -64,6 +64,21 @@ def main(out):
     fig.savefig(os.path.join(out, "energy.png"), dpi=120)
     plt.close(fig)
 
+    # The same at equal real time t: Haff's law is E/E0 = (1 + rate omega0 t/2)^-2.
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for src in ("particles", "continuum"):
+        m = e["source"] == src
+        ax.plot(e["t"][m], e["ln_energy_ratio"][m], color=COLOURS[src], label=src)
+    t = np.linspace(0, e["t"].max(), 400)
+    ax.plot(t, -2 * np.log1p(rate * omega0 * t / 2), "k--", lw=1, label="Haff")
+    ax.set_xscale("symlog", linthresh=1.0)
+    ax.set_xlabel(r"$t$ ($\sigma/\sqrt{T_0/m}$)")
+    ax.set_ylabel(r"$\ln E/E(0)$")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "energy_t.png"), dpi=120)
+    plt.close(fig)
+
     fig, ax = plt.subplots(figsize=(6, 4))
     for src in ("particles", "continuum"):
         m = e["source"] == src

@@ -229,7 +229,8 @@ std::string run_compare(const CompareOptions& o) {
             std::fprintf(stderr, "granflow: warning: plots not made (%s failed)\n", script.c_str());
     }
     if (plotted)
-        md << "\nPlots: fields.png (density and flow side by side), energy.png, tau_t.png, "
+        md << "\nPlots: fields.png (density and flow side by side), energy.png (at equal tau), "
+              "energy_t.png (at equal t), tau_t.png, "
               "correlations.png, xi.png, spectra.png, ratios.png.\n";
     write_text_file(out / "report.md", md.str());
     return md.str();
