@@ -53,7 +53,12 @@ Series continuum_series(const std::string& path) {
 // Linear interpolation of y(x) at x0 (x increasing); nullopt outside the range.
 std::optional<double> interpolate(const std::vector<double>& x, const std::vector<double>& y,
                                   double x0) {
-    if (x.empty() || x0 < x.front() || x0 > x.back()) return std::nullopt;
+    // A point within a series step past either end takes the end value (frames and series
+    // are written within one collision of their tau).
+    const double slack = x.size() > 1 ? std::abs(x.back() - x.front()) / (x.size() - 1) : 0.0;
+    if (x.empty() || x0 < x.front() - slack || x0 > x.back() + slack) return std::nullopt;
+    if (x0 <= x.front()) return y.front();
+    if (x0 >= x.back()) return y.back();
     std::size_t i = 1;
     while (i < x.size() && x[i] < x0) ++i;
     if (i == x.size()) return y.back();
@@ -127,6 +132,7 @@ std::string run_compare(const CompareOptions& o) {
     const LinearTheory theory(model, P.phi);
     struct Row {
         double tau, Ep, Ec, xip, xic, shp, shc, cp, cc;
+        double Ec_t = NAN; // the continuum's E at the particles' real time of this frame
     };
     std::vector<Row> rows;
     std::optional<analysis::ShellSpectra> first_c;
@@ -180,10 +186,16 @@ std::string run_compare(const CompareOptions& o) {
     write_text_file(out / "correlations.csv", corr.str());
     write_text_file(out / "spectra.csv", spec.str());
 
+    // At equal real time: the particles' t at each frame, the continuum's E there.
+    for (auto& r : rows)
+        if (const auto tp = interpolate(sp.tau, sp.t, r.tau))
+            if (const auto lc = interpolate(sc.t, sc.lnE, *tp)) r.Ec_t = std::exp(*lc);
     // Where the two part.
-    std::optional<double> part_E, part_xi;
+    std::optional<double> part_E, part_xi, part_Et;
     for (const auto& r : rows) {
         if (!part_E && std::abs(r.Ec / r.Ep - 1) > o.energy_tolerance) part_E = r.tau;
+        if (!part_Et && std::isfinite(r.Ec_t) && std::abs(r.Ec_t / r.Ep - 1) > o.energy_tolerance)
+            part_Et = r.tau;
         if (!part_xi && std::isfinite(r.xip) && std::isfinite(r.xic) &&
             std::abs(r.xic / r.xip - 1) > o.xi_tolerance)
             part_xi = r.tau;
@@ -205,20 +217,25 @@ std::string run_compare(const CompareOptions& o) {
        << " cells\n"
        << "- compared at equal collision count tau; Haff: ln E/E(0) = -" << fmt(rate, "%.6g")
        << " tau\n\n"
-       << "| tau | E/E0 particles | E/E0 continuum | ratio | xi particles | xi continuum | "
-          "shear p | shear c | contrast p | contrast c |\n"
-       << "|---|---|---|---|---|---|---|---|---|---|\n";
+       << "| tau | E/E0 particles | E/E0 continuum | ratio | ratio at equal t | xi particles | "
+          "xi continuum | shear p | shear c | contrast p | contrast c |\n"
+       << "|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& r : rows)
         md << "| " << fmt(r.tau) << " | " << fmt(r.Ep) << " | " << fmt(r.Ec) << " | "
-           << fmt(r.Ec / r.Ep, "%.4f") << " | " << fmt(r.xip) << " | " << fmt(r.xic) << " | "
-           << fmt(r.shp, "%.3f") << " | " << fmt(r.shc, "%.3f") << " | " << fmt(r.cp, "%.3f")
-           << " | " << fmt(r.cc, "%.3f") << " |\n";
+           << fmt(r.Ec / r.Ep, "%.4f") << " | " << fmt(r.Ec_t / r.Ep, "%.4f") << " | " << fmt(r.xip)
+           << " | " << fmt(r.xic) << " | " << fmt(r.shp, "%.3f") << " | " << fmt(r.shc, "%.3f")
+           << " | " << fmt(r.cp, "%.3f") << " | " << fmt(r.cc, "%.3f") << " |\n";
     md << "\nLargest difference of ln E(tau) over the continuum's series: " << fmt(worst)
        << " (at tau = " << fmt(worst_tau) << ").\n\n";
     md << "Where they part (first common frame beyond " << fmt(100 * o.energy_tolerance)
        << "% in E or " << fmt(100 * o.xi_tolerance) << "% in xi): E "
        << (part_E ? "at tau = " + fmt(*part_E) : std::string("never")) << ", xi "
-       << (part_xi ? "at tau = " + fmt(*part_xi) : std::string("never")) << ".\n";
+       << (part_xi ? "at tau = " + fmt(*part_xi) : std::string("never"))
+       << "; E at equal real time t "
+       << (part_Et ? "from the frame at tau = " + fmt(*part_Et) : std::string("never")) << ".\n"
+       << "(The continuum's tau counts Enskog collisions of its coarse fields, (1/N) int dt int "
+          "dV n omega(n, T); in clustered states it can run at another pace than the particles' "
+          "collision count, which is why E is also compared at equal t.)\n";
     bool plotted = false;
     if (o.plot) {
         const std::string script = std::string(GRANFLOW_SOURCE_DIR) + "/scripts/plot_compare.py";
