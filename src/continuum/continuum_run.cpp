@@ -22,6 +22,13 @@
 
 namespace granflow::continuum {
 
+namespace {
+// Thrown from the integrator's post-step hook when SIGINT/SIGTERM arrived.
+struct Interruption : std::exception {
+    const char* what() const noexcept override { return "interrupted"; }
+};
+} // namespace
+
 ContinuumConfig read_continuum_config(const Scene& scene) {
     ContinuumConfig c;
     c.system = read_system(scene, false);
@@ -760,10 +767,12 @@ std::string ContinuumRun::run() {
                  : TimeIntegrator::LinearSolve{});
         integ->reset(start_tau_h_, state_.data(), start_h_);
         integ->add_counts(start_steps_, start_rhs_);
-        // Exact mass and momentum after every step (see Hydrodynamics::project).
-        if (!c_.hydro.linearised)
-            integ->set_post_step(
-                [&](double t, double* y) { conserve(y, t, mass_target_, momentum_target_); });
+        // Exact mass and momentum after every step (see Hydrodynamics::project); a signal
+        // ends the integration after the step it arrives in, however far the next output.
+        integ->set_post_step([&](double t, double* y) {
+            if (!c_.hydro.linearised) conserve(y, t, mass_target_, momentum_target_);
+            if (interrupted()) throw Interruption{};
+        });
     }
     auto steps = [&] { return fluctuating ? srk->steps() : integ->steps(); };
     auto rhs_count = [&] {
@@ -851,6 +860,9 @@ std::string ContinuumRun::run() {
                 if (!c_.hydro.linearised)
                     conserve(state_.data(), tau_h, mass_target_, momentum_target_);
             }
+        } catch (const Interruption&) {
+            status = "interrupted by a signal"; // the state is that of the last output
+            break;
         } catch (const std::exception& e) {
             status = "failed";
             failure = std::string("continuum: stopped at tau = ") + std::to_string(tau) + ": " +

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -801,6 +802,43 @@ TEST(Cli, InterruptWritesCompleteOutputsAndExits130) {
     EXPECT_LT(s["tau"].get<double>(), 100000.0);
     auto f = granflow::h5::File::open((dir / "out" / "particles.h5").string());
     EXPECT_TRUE(f.root().exists("observables/tau/value"));
+    expect_no_temporaries(dir / "out");
+}
+
+// The continuum stops on a signal after the step it arrives in, even when the next output is
+// far away, and writes complete outputs up to its last output.
+TEST(Cli, ContinuumInterruptStopsPromptly) {
+    const auto dir = scratch("interrupt_continuum");
+    const auto scene = write_scene(dir, R"([run]
+kind = "continuum"
+tau_end = 100000.0
+[system]
+dimension = 2
+L = 200.0
+phi = 0.25
+epsilon = 0.1
+[continuum]
+grid = 64
+[continuum.initial]
+kind = "noise"
+smoothing = 8.0
+[observables]
+series_dtau = 50000.0
+fields_tau = [0.0]
+)");
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::string cmd = "sh -c '" + std::string(GRANFLOW_EXE) + " run " + scene.string() +
+                            " --out " + (dir / "out").string() +
+                            " --quiet > /dev/null 2>&1 & pid=$!; sleep 1.5; kill -INT $pid; "
+                            "wait $pid'";
+    const int status = std::system(cmd.c_str());
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    EXPECT_EQ(WEXITSTATUS(status), 130);
+    EXPECT_LT(wall, 10.0); // not the hours to the next series point
+    const auto s = summary(dir / "out");
+    EXPECT_EQ(s["status"].get<std::string>(), "interrupted by a signal");
+    EXPECT_TRUE(fs::exists(dir / "out" / "continuum.h5"));
     expect_no_temporaries(dir / "out");
 }
 
