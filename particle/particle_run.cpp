@@ -410,8 +410,13 @@ std::string ParticleRun<D>::run() {
             if (static_cast<double>(now - guard_time) < 1e-6 * free_time)
                 throw std::runtime_error(
                     "inelastic collapse at tau = " + std::to_string(tau()) +
-                    ": real time stopped advancing (collisions pile up in a finite time); "
-                    "switch on the TC model with particles.tc > 0");
+                    ": real time stopped advancing (collisions pile up in a finite time); " +
+                    (config_.engine.tc > 0
+                         ? "the TC model's duration particles.tc = " +
+                               std::to_string(config_.engine.tc) +
+                               " is too short for the gas by now (it is a real time, and the "
+                               "gas has cooled): raise it"
+                         : std::string("switch on the TC model with particles.tc > 0")));
             guard_time = now;
             guard_at = engine_->collisions() + static_cast<std::uint64_t>(N);
         }
