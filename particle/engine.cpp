@@ -1,5 +1,7 @@
 #include "engine.hpp"
 
+#include "granflow/physics/kinetic_theory.hpp"
+
 #include "collision_rule.hpp"
 
 #include <algorithm>
@@ -49,8 +51,8 @@ double widest_cell_width(double n) {
 template <int D>
 Engine<D>::Engine(double L, const std::vector<Vec<D>>& positions,
                   const std::vector<Vec<D>>& velocities, const EngineOptions& options)
-    : alpha_(options.alpha), tc_real_(options.tc), rescale_factor_(options.rescale_factor),
-      sort_interval_(options.sort_interval) {
+    : alpha_(options.alpha), tc_real_(options.tc), tc_relative_(options.tc_relative),
+      rescale_factor_(options.rescale_factor), sort_interval_(options.sort_interval) {
     const std::size_t n = positions.size();
     if (n < 2 || velocities.size() != n)
         throw std::invalid_argument("engine needs at least 2 particles with one velocity each");
@@ -58,6 +60,7 @@ Engine<D>::Engine(double L, const std::vector<Vec<D>>& positions,
         throw std::invalid_argument("alpha = " + std::to_string(alpha_) + " outside (0, 1]");
     if (!(rescale_factor_ > 1.0)) throw std::invalid_argument("rescale_factor must exceed 1");
     double density = static_cast<double>(n) / std::pow(L, D);
+    omega_unit_ = physics::collision_frequency(D, density, 1.0);
     double width = options.cell_width;
     adaptive_cells_ = width <= 0.0;
     if (adaptive_cells_)
@@ -308,7 +311,13 @@ void Engine<D>::collide(std::int32_t i, std::int32_t j) {
     const Vec<D> sep = box_.separation(a.r, b.r);
     double alpha = alpha_;
     if (!last_collision_.empty()) {
-        const double tc_scaled = tc_real_ / static_cast<double>(velocity_scale_);
+        // A fixed real duration shrinks in the scaled clock as the gas cools; a relative one
+        // is tc mean free times at the current temperature (both clocks see the same ratio).
+        const double tc_scaled =
+            tc_relative_
+                ? tc_real_ / (omega_unit_ * std::sqrt(2.0 * kinetic_energy_scaled_ /
+                                                      (D * static_cast<double>(particles_.size()))))
+                : tc_real_ / static_cast<double>(velocity_scale_);
         if (tc_model_makes_elastic(now_, last_collision_[i], last_collision_[j], tc_scaled)) {
             alpha = 1.0;
             ++stats_.tc_collisions;

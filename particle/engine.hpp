@@ -30,6 +30,8 @@ namespace granflow::particle {
 struct EngineOptions {
     double alpha = 1.0;           // restitution coefficient
     double tc = 0.0;              // TC model duration in real time (0: off)
+    bool tc_relative = false;     // tc in units of the current mean free time instead
+                                  // (stays effective however far the gas has cooled)
     double rescale_factor = 16.0; // rescale velocities when E fell by this factor
     double cell_width = 0.0;      // 0: automatic (see engine.cpp)
     double sort_interval = 0.0;   // spatial re-sort every this many collisions per particle
@@ -139,6 +141,8 @@ class Engine {
     PeriodicBox<D> box_;
     double alpha_;
     double tc_real_;
+    bool tc_relative_ = false;
+    double omega_unit_ = 0.0; // Enskog collision frequency at T = 1 (mean free time = 1/omega)
     double rescale_factor_;
     double sort_interval_;
 

@@ -45,6 +45,7 @@ ParticleConfig read_particle_config(const Scene& scene) {
     c.engine.alpha = c.system.alpha;
     c.engine.tc = scene.get_double("particles.tc", 0.0);
     if (!(c.engine.tc >= 0)) scene.fail("particles.tc", "TC duration must be >= 0 (0: off)");
+    c.engine.tc_relative = scene.get_bool("particles.tc_relative", false);
     c.engine.rescale_factor = scene.get_double("particles.rescale_factor", 16.0);
     if (!(c.engine.rescale_factor > 1 && c.engine.rescale_factor < 1e100))
         scene.fail("particles.rescale_factor", "must lie in (1, 1e100)");
@@ -321,6 +322,7 @@ void ParticleRun<D>::write_metadata(h5::Group& root) {
     par.attribute("alpha", config_.system.alpha);
     par.attribute("seed", static_cast<std::int64_t>(config_.system.seed));
     par.attribute("tc", config_.engine.tc);
+    par.attribute("tc_relative", static_cast<std::int64_t>(config_.engine.tc_relative));
     par.attribute("equilibration", config_.equilibration);
 }
 
@@ -415,7 +417,8 @@ std::string ParticleRun<D>::run() {
                          ? "the TC model's duration particles.tc = " +
                                std::to_string(config_.engine.tc) +
                                " is too short for the gas by now (it is a real time, and the "
-                               "gas has cooled): raise it"
+                               "gas has cooled): raise it, or set particles.tc_relative = true "
+                               "(tc in mean free times)"
                          : std::string("switch on the TC model with particles.tc > 0")));
             guard_time = now;
             guard_at = engine_->collisions() + static_cast<std::uint64_t>(N);

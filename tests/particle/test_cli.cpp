@@ -842,6 +842,42 @@ fields_tau = [0.0]
     expect_no_temporaries(dir / "out");
 }
 
+// particles.tc_relative: the TC duration in mean free times keeps acting as the gas cools,
+// where a fixed real duration fades (ε = 0.5, φ = 0.4: E falls by e^-15 in 40 collisions).
+TEST(Cli, RelativeTcKeepsActingAsTheGasCools) {
+    const auto dir = scratch("tc_relative");
+    const auto scene = write_scene(dir, R"([run]
+tau_end = 40.0
+[system]
+dimension = 2
+N = 2000
+phi = 0.4
+epsilon = 0.5
+seed = 1
+[particles]
+equilibration = 2.0
+tc = 0.05
+[observables]
+series_dtau = 20.0
+)");
+    auto counts = [&](const std::string& relative) {
+        const auto out = dir / ("out_" + relative);
+        EXPECT_EQ(run("run " + scene.string() + " --out " + out.string() +
+                          " --set particles.tc_relative=" + relative,
+                      dir)
+                      .code,
+                  0);
+        auto f = granflow::h5::File::open((out / "particles.h5").string());
+        const auto v = f.root().group("observables/tc_collisions").read_doubles("value");
+        return std::make_pair(v.at(1) - v.at(0), v.at(2) - v.at(1)); // tau 0-20, 20-40
+    };
+    const auto [rel_first, rel_second] = counts("true");
+    const auto [abs_first, abs_second] = counts("false");
+    EXPECT_GT(rel_first, 0.0);
+    EXPECT_GT(rel_second, rel_first); // relative: as effective later as earlier
+    EXPECT_LT(abs_second, abs_first); // fixed real time: fades as the collision time grows
+}
+
 TEST(Cli, ContinuumStartsFromTheParticlesCoarseGrainedFields) {
     const auto dir = scratch("coupled");
     const auto particles = write_scene(dir, R"([run]
