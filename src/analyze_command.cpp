@@ -135,6 +135,7 @@ int run_analyze(const AnalyzeOptions& o) {
                            {"density_contrast", a.density_contrast},
                            {"dense_mass_fraction", a.dense_mass_fraction},
                            {"flow_fraction", a.flow_fraction},
+                           {"clock_ratio", a.clock_ratio},
                            {"temperature", a.temperature}});
     }
     const auto nf = static_cast<std::uint64_t>(s_tau.size());

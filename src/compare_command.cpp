@@ -133,6 +133,9 @@ std::string run_compare(const CompareOptions& o) {
     struct Row {
         double tau, Ep, Ec, xip, xic, shp, shc, cp, cc;
         double Ec_t = NAN; // the continuum's E at the particles' real time of this frame
+        // Collision clock rates over the mean-field Enskog rate: the particles' measured
+        // dtau/dt, the Enskog count of their coarse-grained fields, and of the continuum's.
+        double clock_measured = NAN, clock_p = NAN, clock_c = NAN, flow_p = 0;
     };
     std::vector<Row> rows;
     std::optional<analysis::ShellSpectra> first_c;
@@ -157,6 +160,9 @@ std::string run_compare(const CompareOptions& o) {
                     ap.density_contrast,
                     ac.density_contrast};
         rows.push_back(r);
+        rows.back().clock_p = ap.clock_ratio;
+        rows.back().clock_c = ac.clock_ratio;
+        rows.back().flow_p = ap.flow_fraction;
         frames << tau << "," << r.Ep << "," << r.Ec << "," << r.Ep * std::exp(rate * tau) << ","
                << r.Ec * std::exp(rate * tau) << "," << r.xip << "," << r.xic << "," << r.shp << ","
                << r.shc << "," << r.cp << "," << r.cc << "\n";
@@ -186,6 +192,17 @@ std::string run_compare(const CompareOptions& o) {
     write_text_file(out / "correlations.csv", corr.str());
     write_text_file(out / "spectra.csv", spec.str());
 
+    // The particles' measured clock rate dtau/dt at each frame (central difference of their
+    // series) over omega(<n>, <T>) at their real mean thermal temperature (1 - flow) E/E(0)
+    // (T0 = 1, so E(0)/N = d/2).
+    for (auto& r : rows) {
+        std::size_t i = 1;
+        while (i + 1 < sp.tau.size() && sp.tau[i] < r.tau) ++i;
+        if (i + 1 >= sp.tau.size() || i == 0) continue;
+        const double clock_rate = (sp.tau[i + 1] - sp.tau[i - 1]) / (sp.t[i + 1] - sp.t[i - 1]);
+        const double T = (1 - r.flow_p) * r.Ep;
+        r.clock_measured = clock_rate / physics::collision_frequency(d, n, T);
+    }
     // At equal real time: the particles' t at each frame, the continuum's E there.
     for (auto& r : rows)
         if (const auto tp = interpolate(sp.tau, sp.t, r.tau))
@@ -225,6 +242,14 @@ std::string run_compare(const CompareOptions& o) {
            << fmt(r.Ec / r.Ep, "%.4f") << " | " << fmt(r.Ec_t / r.Ep, "%.4f") << " | " << fmt(r.xip)
            << " | " << fmt(r.xic) << " | " << fmt(r.shp, "%.3f") << " | " << fmt(r.shc, "%.3f")
            << " | " << fmt(r.cp, "%.3f") << " | " << fmt(r.cc, "%.3f") << " |\n";
+    md << "\nThe collision clock, dtau/dt over the mean-field Enskog rate omega(<n>, <T>): "
+          "measured "
+          "for the particles, and the Enskog count of the coarse-grained fields of each:\n\n"
+       << "| tau | particles measured | particles' fields | continuum fields "
+          "|\n|---|---|---|---|\n";
+    for (const auto& r : rows)
+        md << "| " << fmt(r.tau) << " | " << fmt(r.clock_measured, "%.3f") << " | "
+           << fmt(r.clock_p, "%.3f") << " | " << fmt(r.clock_c, "%.3f") << " |\n";
     md << "\nLargest difference of ln E(tau) over the continuum's series: " << fmt(worst)
        << " (at tau = " << fmt(worst_tau) << ").\n\n";
     md << "Where they part (first common frame beyond " << fmt(100 * o.energy_tolerance)

@@ -1,5 +1,6 @@
 #include "granflow/analysis/frame_analysis.hpp"
 
+#include "granflow/physics/kinetic_theory.hpp"
 #include "granflow/spectral/fft.hpp"
 
 #include <cmath>
@@ -190,6 +191,18 @@ FrameAnalysis analyse_frame(const GridFields& f, const AnalysisOptions& o) {
         throw std::invalid_argument("analysis: a frame without particles or thermal energy");
     const double n_mean = mass / static_cast<double>(np);
     a.temperature = 2.0 / d * (energy - flow) / mass;
+    {
+        double local = 0.0;
+        for (std::size_t p = 0; p < np; ++p) {
+            if (!(f.n[p] > 0)) continue;
+            double g2 = 0;
+            for (std::size_t i = 0; i < dd; ++i) g2 += f.g[p * dd + i] * f.g[p * dd + i];
+            const double T = 2.0 / d * (f.energy[p] - 0.5 * g2 / f.n[p]) / f.n[p];
+            if (T > 0) local += f.n[p] * physics::collision_frequency(d, f.n[p], T);
+        }
+        a.clock_ratio = local / (static_cast<double>(np) * n_mean *
+                                 physics::collision_frequency(d, n_mean, a.temperature));
+    }
     a.flow_fraction = flow / energy;
     double var = 0; // two passes: no cancellation for nearly uniform frames
     for (std::size_t p = 0; p < np; ++p) var += (f.n[p] - n_mean) * (f.n[p] - n_mean);

@@ -3,6 +3,7 @@
 // its Bessel-function form, the shear indicator.
 
 #include "granflow/analysis/frame_analysis.hpp"
+#include "granflow/physics/kinetic_theory.hpp"
 #include "granflow/random.hpp"
 
 #include <gtest/gtest.h>
@@ -170,4 +171,26 @@ TEST(FrameAnalysis, DensityPdfAndDenseMassFraction) {
     EXPECT_NEAR(area, 1.0, 1e-12);
     const double var = (16 * 16.0 + 48 * 1.0) / 64 - mean * mean;
     EXPECT_NEAR(a.density_contrast, std::sqrt(var) / mean, 1e-12);
+}
+
+// The collision-clock ratio: 1 for a uniform gas; for half the cells at density n1 and half
+// at n2 (same T) it is [n1 omega(n1) + n2 omega(n2)] / [2 <n> omega(<n>)].
+TEST(FrameAnalysis, ClockRatioOfUniformAndTwoDensityFields) {
+    GridFields f;
+    f.d = 2;
+    f.M = 8;
+    f.L = 16.0;
+    f.g.assign(128, 0.0);
+    f.n.assign(64, 0.3);
+    f.energy.assign(64, 0.3 * 1.5); // T = 1.5
+    EXPECT_NEAR(analyse_frame(f, AnalysisOptions{}).clock_ratio, 1.0, 1e-12);
+    for (std::size_t p = 0; p < 64; ++p) {
+        f.n[p] = p < 32 ? 0.1 : 0.5;
+        f.energy[p] = f.n[p] * 1.5;
+    }
+    using granflow::physics::collision_frequency;
+    const double expected =
+        (0.1 * collision_frequency(2, 0.1, 1.5) + 0.5 * collision_frequency(2, 0.5, 1.5)) /
+        (2 * 0.3 * collision_frequency(2, 0.3, 1.5));
+    EXPECT_NEAR(analyse_frame(f, AnalysisOptions{}).clock_ratio, expected, 1e-12);
 }

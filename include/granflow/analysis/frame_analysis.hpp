@@ -36,6 +36,10 @@ struct FrameAnalysis {
     double dense_mass_fraction = 0; // mass in cells with n > threshold * mean(n)
     double shear_fraction = 0;      // flow energy in transverse modes with |k| = 2 pi/L
     double xi = 0;
+    // The frame's Enskog collision count rate, sum over cells of n omega(n, T) (physics.md
+    // section 2, Henderson/Carnahan-Starling chi), over the mean-field rate N omega(<n>, <T>):
+    // how much the resolved clustering speeds up the collision clock tau.
+    double clock_ratio = 0;
     Correlations G;
     ShellSpectra S;
     std::vector<double> pdf_edges, pdf; // density PDF of n/mean(n), normalised to unit area
