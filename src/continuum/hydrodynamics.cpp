@@ -224,7 +224,7 @@ void Hydrodynamics::linear_rhs(const double* y, double* ydot) const {
 // padded points [p0, p0 + nb). Three passes: the exponentials (scalar library calls), the gas
 // model's coefficients (GasModel::local_block), then the arithmetic, which with D fixed and
 // the clock and loss written per point instead of summed is a loop the compiler vectorises.
-template <int D>
+template <int D, bool Noisy>
 bool Hydrodynamics::pointwise(std::size_t p0, std::size_t nb, std::size_t worker, double& clock,
                               double& loss) const {
     constexpr std::size_t NF = D + 2, B = D + 1, NFlux = D * (D + 1) / 2;
@@ -265,9 +265,9 @@ bool Hydrodynamics::pointwise(std::size_t p0, std::size_t nb, std::size_t worker
     o_.model.local_block(constants_, phi, nb, {chi, p_star, eta_c, eta_b_c, kappa_c, mu_c});
 
     // Noise fields (fluctuating hydrodynamics): diagonal, off-diagonal, bulk, heat flux.
-    const bool noisy = o_.fluctuating && noise_ != nullptr;
+    constexpr bool noisy = Noisy;
     const double* wn[D + D * (D - 1) / 2 + 1 + D] = {};
-    if (noisy)
+    if constexpr (noisy)
         for (std::size_t q = 0; q < noise_count(); ++q) wn[q] = (*noise_)[q].data() + p0;
     const double a_eta = a_eta_, a_kappa = a_kappa_;
     const double zeta = zeta_star_, inv_chi0 = 1.0 / chi0_, two_over_d = 2.0 / D;
@@ -307,7 +307,7 @@ bool Hydrodynamics::pointwise(std::size_t p0, std::size_t nb, std::size_t worker
         // The random stress (zero without noise): S~ = s_eta (N - tr N/d) + s_b w, with N
         // symmetric, N_aa = sqrt(2) w_aa and N_aj = w_aj, so that <N N> = d d + d d.
         double noise_stress[D][D] = {}, noise_work = 0.0, ito_b = 0.0;
-        if (noisy) {
+        if constexpr (noisy) {
             const double s_eta = std::sqrt(a_eta * theta * s * eta_c[i]);
             const double s_b = std::sqrt(a_eta * theta * s * eta_b_c[i]);
             double N[D][D], trace = 0.0;
@@ -396,6 +396,7 @@ void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
     // the clock and loss are summed afterwards in block order, so the result is the same
     // bit for bit for any number of threads.
     const auto blocks = static_cast<long>((np + kBlock - 1) / kBlock);
+    const bool noisy = o_.fluctuating && noise_ != nullptr;
     partial_.assign(2 * static_cast<std::size_t>(blocks), 0.0);
     int bad = 0;
 #pragma omp parallel for num_threads(o_.threads) schedule(static) reduction(| : bad)
@@ -408,8 +409,13 @@ void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
         const std::size_t p0 = static_cast<std::size_t>(b) * kBlock;
         const std::size_t nb = std::min(kBlock, np - p0);
         double* sums = partial_.data() + 2 * static_cast<std::size_t>(b);
-        const bool finite = d_ == 2 ? pointwise<2>(p0, nb, worker, sums[0], sums[1])
-                                    : pointwise<3>(p0, nb, worker, sums[0], sums[1]);
+        // Noise-free runs get a kernel without the noise terms (it vectorises; the noisy one
+        // need not).
+        const bool finite = noisy
+                                ? (d_ == 2 ? pointwise<2, true>(p0, nb, worker, sums[0], sums[1])
+                                           : pointwise<3, true>(p0, nb, worker, sums[0], sums[1]))
+                                : (d_ == 2 ? pointwise<2, false>(p0, nb, worker, sums[0], sums[1])
+                                           : pointwise<3, false>(p0, nb, worker, sums[0], sums[1]));
         bad |= finite ? 0 : 1;
     }
     if (bad) throw std::runtime_error("non-finite density or temperature in the right-hand side");

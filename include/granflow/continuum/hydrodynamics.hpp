@@ -116,7 +116,7 @@ class Hydrodynamics {
   private:
     void nonlinear_rhs(const double* y, double* ydot) const;
     // False when a density or temperature is not finite.
-    template <int D>
+    template <int D, bool Noisy>
     bool pointwise(std::size_t p0, std::size_t nb, std::size_t worker, double& clock,
                    double& loss) const;
     static constexpr std::size_t kBlock = 512;  // padded points per pass of the pointwise terms
