@@ -52,7 +52,8 @@ template <int D>
 Engine<D>::Engine(double L, const std::vector<Vec<D>>& positions,
                   const std::vector<Vec<D>>& velocities, const EngineOptions& options)
     : alpha_(options.alpha), tc_real_(options.tc), tc_relative_(options.tc_relative),
-      rescale_factor_(options.rescale_factor), sort_interval_(options.sort_interval) {
+      closed_box_(options.closed_box), rescale_factor_(options.rescale_factor),
+      sort_interval_(options.sort_interval) {
     const std::size_t n = positions.size();
     if (n < 2 || velocities.size() != n)
         throw std::invalid_argument("engine needs at least 2 particles with one velocity each");
@@ -294,6 +295,17 @@ void Engine<D>::predict_crossing(std::int32_t i, const std::array<int, D>& home)
         best.dim = earlier ? k : best.dim;
         best.dir = earlier ? (up ? 1 : -1) : best.dir;
     }
+    if (closed_box_) {
+        // Walls at 0.5 and L - 1.5 (centres); dir = +-2 marks a wall, not a cell boundary.
+        for (int k = 0; k < D; ++k) {
+            if (p.v[k] == 0.0) continue;
+            const bool up = p.v[k] > 0.0;
+            const double at = up ? box_.L - 1.5 : 0.5;
+            double dt = (at - p.r[k]) / p.v[k];
+            dt = dt > 0.0 ? dt : 0.0;
+            if (now_ + dt < best.time) best = Crossing{now_ + dt, k, up ? 2 : -2};
+        }
+    }
     crossings_[static_cast<std::size_t>(i)] = best;
 }
 
@@ -336,9 +348,28 @@ void Engine<D>::collide(std::int32_t i, std::int32_t j) {
     predict_all_neighbours(j);
 }
 
+// Specular reflection: the normal velocity changes sign. Partners' predictions with this
+// particle become stale through its collision count, as after a collision.
+template <int D>
+void Engine<D>::wall(std::int32_t i) {
+    Particle& p = particles_[i];
+    advance(p);
+    const Crossing x = crossings_[i];
+    p.r[x.dim] = x.dir > 0 ? box_.L - 1.5 : 0.5;
+    p.v[x.dim] = -p.v[x.dim];
+    ++p.collisions;
+    ++stats_.wall_hits;
+    predict_all_neighbours(i);
+}
+
 template <int D>
 void Engine<D>::cross(std::int32_t i) {
     Particle& p = particles_[i];
+    const Crossing x0 = crossings_[i];
+    if (x0.dir == 2 || x0.dir == -2) {
+        wall(i);
+        return;
+    }
     advance(p);
     const Crossing x = crossings_[i];
     auto c = box_.coords_of_cell(p.cell);
@@ -487,8 +518,10 @@ void Engine<D>::rescale_velocities() {
         for (int k = 0; k < D; ++k) mean[k] += p.v[k];
     }
     for (int k = 0; k < D; ++k) mean[k] /= static_cast<double>(particles_.size());
-    for (Particle& p : particles_)
-        for (int k = 0; k < D; ++k) p.v[k] -= mean[k];
+    // Walls exchange momentum: there the centre-of-mass velocity is physics, not drift.
+    if (!closed_box_)
+        for (Particle& p : particles_)
+            for (int k = 0; k < D; ++k) p.v[k] -= mean[k];
     for (std::size_t i = 0; i < particles_.size(); ++i)
         predict_crossing(static_cast<std::int32_t>(i), box_.coords_of_cell(particles_[i].cell));
     refresh_energy();

@@ -28,10 +28,14 @@
 namespace granflow::particle {
 
 struct EngineOptions {
-    double alpha = 1.0;           // restitution coefficient
-    double tc = 0.0;              // TC model duration in real time (0: off)
-    bool tc_relative = false;     // tc in units of the current mean free time instead
-                                  // (stays effective however far the gas has cooled)
+    double alpha = 1.0;       // restitution coefficient
+    double tc = 0.0;          // TC model duration in real time (0: off)
+    bool tc_relative = false; // tc in units of the current mean free time instead
+                              // (stays effective however far the gas has cooled)
+    // A closed box with specular walls: centres confined to [0.5, L - 1.5] on every axis of
+    // the periodic box of side L, whose last sigma is an empty gap no pair can reach across
+    // (a physical box of side L - 1). Wall hits are events beside collisions and crossings.
+    bool closed_box = false;
     double rescale_factor = 16.0; // rescale velocities when E fell by this factor
     double cell_width = 0.0;      // 0: automatic (see engine.cpp)
     double sort_interval = 0.0;   // spatial re-sort every this many collisions per particle
@@ -47,6 +51,7 @@ struct EngineStatistics {
     std::uint64_t rescalings = 0;
     std::uint64_t resorts = 0;
     std::uint64_t cell_resizes = 0; // automatic cell-width changes
+    std::uint64_t wall_hits = 0;    // specular reflections at the walls (closed box)
 };
 
 template <int D>
@@ -142,7 +147,9 @@ class Engine {
     double alpha_;
     double tc_real_;
     bool tc_relative_ = false;
-    double omega_unit_ = 0.0; // Enskog collision frequency at T = 1 (mean free time = 1/omega)
+    bool closed_box_ = false;
+    void wall(std::int32_t i); // reflection at the wall the particle's next event is at
+    double omega_unit_ = 0.0;  // Enskog collision frequency at T = 1 (mean free time = 1/omega)
     double rescale_factor_;
     double sort_interval_;
 

@@ -46,6 +46,11 @@ ParticleConfig read_particle_config(const Scene& scene) {
     c.engine.tc = scene.get_double("particles.tc", 0.0);
     if (!(c.engine.tc >= 0)) scene.fail("particles.tc", "TC duration must be >= 0 (0: off)");
     c.engine.tc_relative = scene.get_bool("particles.tc_relative", false);
+    const std::string boundary = scene.get_string("particles.boundary", "periodic");
+    if (boundary != "periodic" && boundary != "elastic_box")
+        scene.fail("particles.boundary", "must be \"periodic\" or \"elastic_box\" (specular "
+                                         "walls at 0 and L on every axis)");
+    c.engine.closed_box = boundary == "elastic_box";
     c.engine.rescale_factor = scene.get_double("particles.rescale_factor", 16.0);
     if (!(c.engine.rescale_factor > 1 && c.engine.rescale_factor < 1e100))
         scene.fail("particles.rescale_factor", "must lie in (1, 1e100)");
@@ -149,7 +154,16 @@ void ParticleRun<D>::prepare() {
     const auto& s = config_.system;
     std::vector<Vec<D>> r;
     try {
-        r = random_positions<D>(static_cast<std::size_t>(s.N), s.L, rng_);
+        // In a closed box the centres fill [0.5, L - 0.5]: drawn in a periodic box of side
+        // L - 1 (no pair closer than sigma there, hence none here) and shifted by 0.5; the
+        // engine's periodic box is L + 1, its last sigma the empty gap behind the walls.
+        if (config_.engine.closed_box) {
+            r = random_positions<D>(static_cast<std::size_t>(s.N), s.L - 1.0, rng_);
+            for (auto& x : r)
+                for (int k = 0; k < D; ++k) x[k] += 0.5;
+        } else {
+            r = random_positions<D>(static_cast<std::size_t>(s.N), s.L, rng_);
+        }
     } catch (const std::invalid_argument& e) {
         scene_.fail(scene_.has("system.phi") ? "system.phi" : "system.L", e.what());
     }
@@ -157,7 +171,7 @@ void ParticleRun<D>::prepare() {
     EngineOptions eq = config_.engine;
     eq.alpha = 1.0; // equilibrate elastically (physics.md section 1)
     try {
-        engine_.emplace(s.L, r, v, eq);
+        engine_.emplace(config_.engine.closed_box ? s.L + 1.0 : s.L, r, v, eq);
     } catch (const std::invalid_argument& e) {
         scene_.fail("system.L", e.what());
     }
@@ -454,6 +468,7 @@ std::string ParticleRun<D>::run() {
         {"overlaps", overlaps},
         {"contact_collisions", st.contact_collisions},
         {"cell_crossings", st.cell_crossings},
+        {"wall_hits", st.wall_hits},
         {"stale_events", st.stale_events},
         {"rescalings", st.rescalings},
         {"cell_resizes", st.cell_resizes},

@@ -878,6 +878,53 @@ series_dtau = 20.0
     EXPECT_LT(abs_second, abs_first); // fixed real time: fades as the collision time grows
 }
 
+// A closed box with specular walls: at alpha = 1 the energy is kept to round-off, no pair
+// overlaps, every centre stays within [0.5, L - 0.5], and the walls are hit.
+TEST(Cli, ElasticWallsKeepEnergyAndConfineTheParticles) {
+    const auto dir = scratch("walls");
+    const auto scene = write_scene(dir, R"([run]
+tau_end = 100.0
+[system]
+dimension = 2
+N = 2000
+L = 80.0
+alpha = 1.0
+seed = 2
+[particles]
+equilibration = 0.0
+boundary = "elastic_box"
+[observables]
+series_dtau = 10.0
+snapshot_tau = [100.0]
+)");
+    ASSERT_EQ(run("run " + scene.string() + " --out " + (dir / "out").string(), dir).code, 0);
+    const auto s = summary(dir / "out");
+    EXPECT_NEAR(s["energy_ratio"].get<double>(), 1.0, 1e-10);
+    EXPECT_EQ(s["overlaps"].get<long>(), 0);
+    EXPECT_GT(s["wall_hits"].get<long>(), 1000);
+    auto f = granflow::h5::File::open((dir / "out" / "particles.h5").string());
+    const auto r = f.root().group("particles/all/position").read_doubles("value");
+    double lo = 1e9, hi = -1e9;
+    for (double x : r) {
+        lo = std::min(lo, x);
+        hi = std::max(hi, x);
+    }
+    EXPECT_GE(lo, 0.5 - 1e-9);
+    EXPECT_LE(hi, 80.0 - 0.5 + 1e-9);
+    // The inelastic gas cools in the box as well.
+    ASSERT_EQ(run("run " + scene.string() + " --out " + (dir / "cool").string() +
+                      " --set system.alpha=0.9 --set particles.tc=1e-6",
+                  dir)
+                  .code,
+              0);
+    EXPECT_LT(summary(dir / "cool")["energy_ratio"].get<double>(), 1e-3);
+    const auto bad = run("run " + scene.string() + " --out " + (dir / "bad").string() +
+                             " --set particles.boundary=\"channel\"",
+                         dir);
+    EXPECT_EQ(bad.code, 2);
+    EXPECT_NE(bad.err.find("particles.boundary"), std::string::npos) << bad.err;
+}
+
 TEST(Cli, ContinuumStartsFromTheParticlesCoarseGrainedFields) {
     const auto dir = scratch("coupled");
     const auto particles = write_scene(dir, R"([run]
