@@ -52,7 +52,8 @@ template <int D>
 Engine<D>::Engine(double L, const std::vector<Vec<D>>& positions,
                   const std::vector<Vec<D>>& velocities, const EngineOptions& options)
     : alpha_(options.alpha), tc_real_(options.tc), tc_relative_(options.tc_relative),
-      closed_box_(options.closed_box), rescale_factor_(options.rescale_factor),
+      closed_box_(options.closed_box), wall_temperature_(options.wall_temperature),
+      wall_rng_(options.wall_seed), rescale_factor_(options.rescale_factor),
       sort_interval_(options.sort_interval) {
     const std::size_t n = positions.size();
     if (n < 2 || velocities.size() != n)
@@ -356,7 +357,28 @@ void Engine<D>::wall(std::int32_t i) {
     advance(p);
     const Crossing x = crossings_[i];
     p.r[x.dim] = x.dir > 0 ? box_.L - 1.5 : 0.5;
-    p.v[x.dim] = -p.v[x.dim];
+    if (wall_temperature_ > 0.0) {
+        // Re-emission from the Maxwell flux at T_w (in the scaled velocities, T_w s^2): the
+        // normal speed is Rayleigh, sqrt(-2 T ln U), pointing inward; tangential ones normal.
+        const double s = static_cast<double>(velocity_scale_);
+        const double sd = std::sqrt(wall_temperature_) * s;
+        double before = 0.0, after = 0.0;
+        for (int k = 0; k < D; ++k) before += p.v[k] * p.v[k];
+        for (int k = 0; k < D; ++k) {
+            if (k == x.dim) {
+                const double u = 1.0 - wall_rng_.uniform(); // (0, 1]
+                const double speed = sd * std::sqrt(-2.0 * std::log(u));
+                p.v[k] = x.dir > 0 ? -speed : speed;
+            } else {
+                p.v[k] = sd * wall_rng_.normal();
+            }
+            after += p.v[k] * p.v[k];
+        }
+        kinetic_energy_scaled_ += 0.5 * (after - before);
+        stats_.wall_heat += 0.5 * (after - before) / (s * s);
+    } else {
+        p.v[x.dim] = -p.v[x.dim];
+    }
     ++p.collisions;
     ++stats_.wall_hits;
     predict_all_neighbours(i);

@@ -22,6 +22,8 @@
 #include "periodic_box.hpp"
 #include "vec.hpp"
 
+#include "granflow/random.hpp"
+
 #include <cstdint>
 #include <vector>
 
@@ -36,6 +38,10 @@ struct EngineOptions {
     // the periodic box of side L, whose last sigma is an empty gap no pair can reach across
     // (a physical box of side L - 1). Wall hits are events beside collisions and crossings.
     bool closed_box = false;
+    // Thermal walls (closed box only, > 0): a particle hitting a wall leaves it with a velocity
+    // drawn from the Maxwell flux distribution at this temperature (units of T0).
+    double wall_temperature = 0.0;
+    std::uint64_t wall_seed = 1;
     double rescale_factor = 16.0; // rescale velocities when E fell by this factor
     double cell_width = 0.0;      // 0: automatic (see engine.cpp)
     double sort_interval = 0.0;   // spatial re-sort every this many collisions per particle
@@ -51,7 +57,8 @@ struct EngineStatistics {
     std::uint64_t rescalings = 0;
     std::uint64_t resorts = 0;
     std::uint64_t cell_resizes = 0; // automatic cell-width changes
-    std::uint64_t wall_hits = 0;    // specular reflections at the walls (closed box)
+    std::uint64_t wall_hits = 0;    // reflections or re-emissions at the walls (closed box)
+    double wall_heat = 0.0;         // energy the thermal walls gave the gas (units of T0)
 };
 
 template <int D>
@@ -148,6 +155,8 @@ class Engine {
     double tc_real_;
     bool tc_relative_ = false;
     bool closed_box_ = false;
+    double wall_temperature_ = 0.0;
+    Random wall_rng_{1};
     void wall(std::int32_t i); // reflection at the wall the particle's next event is at
     double omega_unit_ = 0.0;  // Enskog collision frequency at T = 1 (mean free time = 1/omega)
     double rescale_factor_;

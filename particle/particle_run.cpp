@@ -47,10 +47,17 @@ ParticleConfig read_particle_config(const Scene& scene) {
     if (!(c.engine.tc >= 0)) scene.fail("particles.tc", "TC duration must be >= 0 (0: off)");
     c.engine.tc_relative = scene.get_bool("particles.tc_relative", false);
     const std::string boundary = scene.get_string("particles.boundary", "periodic");
-    if (boundary != "periodic" && boundary != "elastic_box")
-        scene.fail("particles.boundary", "must be \"periodic\" or \"elastic_box\" (specular "
-                                         "walls at 0 and L on every axis)");
-    c.engine.closed_box = boundary == "elastic_box";
+    if (boundary != "periodic" && boundary != "elastic_box" && boundary != "thermal_box")
+        scene.fail("particles.boundary",
+                   "must be \"periodic\", \"elastic_box\" (specular walls at 0 and L on every "
+                   "axis) or \"thermal_box\" (walls at particles.wall_temperature)");
+    c.engine.closed_box = boundary != "periodic";
+    if (boundary == "thermal_box") {
+        c.engine.wall_temperature = scene.get_double("particles.wall_temperature");
+        if (!(c.engine.wall_temperature > 0))
+            scene.fail("particles.wall_temperature", "must be positive (units of T0)");
+        c.engine.wall_seed = c.system.seed * 0x9E3779B97F4A7C15ull + 5;
+    }
     c.engine.rescale_factor = scene.get_double("particles.rescale_factor", 16.0);
     if (!(c.engine.rescale_factor > 1 && c.engine.rescale_factor < 1e100))
         scene.fail("particles.rescale_factor", "must lie in (1, 1e100)");
@@ -469,6 +476,7 @@ std::string ParticleRun<D>::run() {
         {"contact_collisions", st.contact_collisions},
         {"cell_crossings", st.cell_crossings},
         {"wall_hits", st.wall_hits},
+        {"wall_heat_per_particle", st.wall_heat / static_cast<double>(N)},
         {"stale_events", st.stale_events},
         {"rescalings", st.rescalings},
         {"cell_resizes", st.cell_resizes},

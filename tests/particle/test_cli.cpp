@@ -925,6 +925,53 @@ snapshot_tau = [100.0]
     EXPECT_NE(bad.err.find("particles.boundary"), std::string::npos) << bad.err;
 }
 
+// Thermal walls at alpha = 1 relax the gas to T_w with a Maxwellian velocity distribution:
+// time averages after relaxation of E/E0 (T/T0) and of a2, and the heat the walls gave is
+// exactly the energy gained.
+TEST(Cli, ThermalWallsRelaxTheGasToTheirTemperature) {
+    const auto dir = scratch("thermal_walls");
+    const auto scene = write_scene(dir, R"([run]
+tau_end = 600.0
+[system]
+dimension = 2
+N = 500
+L = 40.0
+alpha = 1.0
+seed = 4
+[particles]
+equilibration = 0.0
+boundary = "thermal_box"
+wall_temperature = 2.0
+[observables]
+series_dtau = 10.0
+)");
+    ASSERT_EQ(run("run " + scene.string() + " --out " + (dir / "out").string(), dir).code, 0);
+    const auto s = summary(dir / "out");
+    // 2D, T0 = 1: E0/N = 1, so the heat per particle is E/E0 - 1.
+    EXPECT_NEAR(s["wall_heat_per_particle"].get<double>(), s["energy_ratio"].get<double>() - 1,
+                1e-9);
+    EXPECT_EQ(s["overlaps"].get<long>(), 0);
+    auto f = granflow::h5::File::open((dir / "out" / "particles.h5").string());
+    const auto tau = f.root().group("observables/tau").read_doubles("value");
+    const auto E = f.root().group("observables/energy_ratio").read_doubles("value");
+    const auto a2 = f.root().group("observables/a2").read_doubles("value");
+    double mE = 0, mE2 = 0, ma = 0, n = 0;
+    for (std::size_t i = 0; i < tau.size(); ++i)
+        if (tau[i] >= 150) {
+            mE += E[i];
+            mE2 += E[i] * E[i];
+            ma += a2[i];
+            n += 1;
+        }
+    mE /= n;
+    ma /= n;
+    // Total kinetic energy of N = 500 disks fluctuates by 1/sqrt(N) = 4.5%; successive
+    // points 10 collisions apart are correlated, so allow 4 sigma of single points / sqrt(n/5).
+    const double sd = std::sqrt(mE2 / n - mE * mE);
+    EXPECT_NEAR(mE, 2.0, 4 * sd / std::sqrt(n / 5)) << mE << " +- " << sd;
+    EXPECT_NEAR(ma, 0.0, 0.03) << "a2 of a Maxwellian is 0";
+}
+
 TEST(Cli, ContinuumStartsFromTheParticlesCoarseGrainedFields) {
     const auto dir = scratch("coupled");
     const auto particles = write_scene(dir, R"([run]
