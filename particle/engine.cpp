@@ -357,6 +357,10 @@ void Engine<D>::wall(std::int32_t i) {
     advance(p);
     const Crossing x = crossings_[i];
     p.r[x.dim] = x.dir > 0 ? box_.L - 1.5 : 0.5;
+    const double s_real = static_cast<double>(velocity_scale_);
+    const double vn_before = p.v[x.dim];
+    double e_before = 0.0;
+    for (int k = 0; k < D; ++k) e_before += p.v[k] * p.v[k];
     if (wall_temperature_ > 0.0) {
         // Re-emission from the Maxwell flux at T_w (in the scaled velocities, T_w s^2): the
         // normal speed is Rayleigh, sqrt(-2 T ln U), pointing inward; tangential ones normal.
@@ -379,6 +383,11 @@ void Engine<D>::wall(std::int32_t i) {
     } else {
         p.v[x.dim] = -p.v[x.dim];
     }
+    double e_after = 0.0;
+    for (int k = 0; k < D; ++k) e_after += p.v[k] * p.v[k];
+    const std::size_t w = 2 * static_cast<std::size_t>(x.dim) + (x.dir > 0 ? 1 : 0);
+    stats_.wall_energy[w] += 0.5 * (e_after - e_before) / (s_real * s_real);
+    stats_.wall_impulse[w] += (p.v[x.dim] - vn_before) / s_real;
     ++p.collisions;
     ++stats_.wall_hits;
     predict_all_neighbours(i);

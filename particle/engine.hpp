@@ -24,6 +24,7 @@
 
 #include "granflow/random.hpp"
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -59,6 +60,9 @@ struct EngineStatistics {
     std::uint64_t cell_resizes = 0; // automatic cell-width changes
     std::uint64_t wall_hits = 0;    // reflections or re-emissions at the walls (closed box)
     double wall_heat = 0.0;         // energy the thermal walls gave the gas (units of T0)
+    // Per wall (index 2k for the wall at 0 on axis k, 2k + 1 for the one at L), cumulative,
+    // real units (m = 1): the energy each gave the gas, and the normal momentum each gave it.
+    std::array<double, 6> wall_energy{}, wall_impulse{};
 };
 
 template <int D>

@@ -119,6 +119,7 @@ Schedule make_schedule(const std::vector<double>& taus, std::int64_t N) {
 struct TimeSeries {
     std::vector<std::int64_t> step;
     std::vector<double> time, tau, energy_ratio, ln_energy_ratio, momentum, a2;
+    std::vector<double> wall_energy, wall_impulse; // 2d values per point (closed boxes)
     std::vector<std::int64_t> tc_collisions;
 };
 
@@ -205,6 +206,13 @@ void ParticleRun<D>::record_series() {
     for (int k = 0; k < D; ++k) ts.momentum.push_back(g[k]);
     ts.a2.push_back(sonine_a2_from_moments(D, v2, v4));
     ts.tc_collisions.push_back(static_cast<std::int64_t>(engine_->statistics().tc_collisions));
+    if (config_.engine.closed_box)
+        for (int w = 0; w < 2 * D; ++w) {
+            ts.wall_energy.push_back(
+                engine_->statistics().wall_energy[static_cast<std::size_t>(w)]);
+            ts.wall_impulse.push_back(
+                engine_->statistics().wall_impulse[static_cast<std::size_t>(w)]);
+        }
 }
 
 template <int D>
@@ -369,6 +377,13 @@ void ParticleRun<D>::write_series(h5::Group& root) {
     put("tc_collisions", tc, {frames}, "collisions made elastic by the TC model (cumulative)");
     std::vector<double> coll(ts.step.begin(), ts.step.end());
     put("collisions", coll, {frames}, "binary collisions C since t = 0");
+    if (config_.engine.closed_box) {
+        const h5::Dims walls{frames, static_cast<std::uint64_t>(2 * D)};
+        put("wall_energy", ts.wall_energy, walls,
+            "energy each wall gave the gas, cumulative (walls 2k at 0 and 2k+1 at L on axis k)");
+        put("wall_impulse", ts.wall_impulse, walls,
+            "normal momentum each wall gave the gas, cumulative (same wall order)");
+    }
 }
 
 template <int D>

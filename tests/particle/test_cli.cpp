@@ -911,6 +911,36 @@ snapshot_tau = [100.0]
     }
     EXPECT_GE(lo, 0.5 - 1e-9);
     EXPECT_LE(hi, 80.0 - 0.5 + 1e-9);
+    // The walls' mechanical pressure (normal momentum per time and wall length) is the
+    // equation of state's: between Henderson's n T p*(n) at the two densities that bracket the
+    // bulk, N/L^2 and N/(L - 1)^2 (centres fill (L - 1)^2; the walls' contact layers hold the
+    // rest). Measured +1% above the first and 2% below the second.
+    ASSERT_EQ(run("run " + scene.string() + " --out " + (dir / "pressure").string() +
+                      " --set run.tau_end=400 --set system.N=4000 --set system.L=113.0",
+                  dir)
+                  .code,
+              0);
+    {
+        auto g = granflow::h5::File::open((dir / "pressure" / "particles.h5").string());
+        const auto obs = g.root().group("observables/wall_impulse");
+        granflow::h5::Dims dims;
+        const auto J = obs.read_doubles("value", &dims);
+        const auto t = obs.read_doubles("time");
+        const auto E = g.root().group("observables/wall_energy").read_doubles("value");
+        const std::size_t last = t.size() - 1, first = t.size() / 4;
+        double force = 0;
+        for (std::size_t w = 0; w < 4; ++w) {
+            force += std::abs(J[last * 4 + w] - J[first * 4 + w]) / (t[last] - t[first]) / 4;
+            EXPECT_EQ(E[last * 4 + w], 0.0); // specular walls exchange no energy
+        }
+        const double P = force / 113.0;
+        auto henderson = [](double n) {
+            const double phi = n * std::numbers::pi / 4;
+            return n * (1 + 2 * phi * (1 - 7 * phi / 16) / ((1 - phi) * (1 - phi)));
+        };
+        EXPECT_GT(P, henderson(4000.0 / (113.0 * 113.0)));
+        EXPECT_LT(P, henderson(4000.0 / (112.0 * 112.0)));
+    }
     // The inelastic gas cools in the box as well.
     ASSERT_EQ(run("run " + scene.string() + " --out " + (dir / "cool").string() +
                       " --set system.alpha=0.9 --set particles.tc=1e-6",
@@ -970,6 +1000,12 @@ series_dtau = 10.0
     const double sd = std::sqrt(mE2 / n - mE * mE);
     EXPECT_NEAR(mE, 2.0, 4 * sd / std::sqrt(n / 5)) << mE << " +- " << sd;
     EXPECT_NEAR(ma, 0.0, 0.03) << "a2 of a Maxwellian is 0";
+    // The four walls' energies add up to the heat (per particle in the summary, N = 500).
+    const auto W = f.root().group("observables/wall_energy").read_doubles("value");
+    const std::size_t last = tau.size() - 1;
+    double heat = 0;
+    for (std::size_t w = 0; w < 4; ++w) heat += W[last * 4 + w];
+    EXPECT_NEAR(heat / 500, s["wall_heat_per_particle"].get<double>(), 1e-9);
 }
 
 TEST(Cli, ContinuumStartsFromTheParticlesCoarseGrainedFields) {
