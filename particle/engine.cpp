@@ -361,11 +361,12 @@ void Engine<D>::wall(std::int32_t i) {
     const double vn_before = p.v[x.dim];
     double e_before = 0.0;
     for (int k = 0; k < D; ++k) e_before += p.v[k] * p.v[k];
-    if (wall_temperature_ > 0.0) {
+    const std::size_t w = 2 * static_cast<std::size_t>(x.dim) + (x.dir > 0 ? 1 : 0);
+    if (wall_temperature_[w] > 0.0) {
         // Re-emission from the Maxwell flux at T_w (in the scaled velocities, T_w s^2): the
         // normal speed is Rayleigh, sqrt(-2 T ln U), pointing inward; tangential ones normal.
         const double s = static_cast<double>(velocity_scale_);
-        const double sd = std::sqrt(wall_temperature_) * s;
+        const double sd = std::sqrt(wall_temperature_[w]) * s;
         double before = 0.0, after = 0.0;
         for (int k = 0; k < D; ++k) before += p.v[k] * p.v[k];
         for (int k = 0; k < D; ++k) {
@@ -385,7 +386,6 @@ void Engine<D>::wall(std::int32_t i) {
     }
     double e_after = 0.0;
     for (int k = 0; k < D; ++k) e_after += p.v[k] * p.v[k];
-    const std::size_t w = 2 * static_cast<std::size_t>(x.dim) + (x.dir > 0 ? 1 : 0);
     stats_.wall_energy[w] += 0.5 * (e_after - e_before) / (s_real * s_real);
     stats_.wall_impulse[w] += (p.v[x.dim] - vn_before) / s_real;
     ++p.collisions;

@@ -39,9 +39,10 @@ struct EngineOptions {
     // the periodic box of side L, whose last sigma is an empty gap no pair can reach across
     // (a physical box of side L - 1). Wall hits are events beside collisions and crossings.
     bool closed_box = false;
-    // Thermal walls (closed box only, > 0): a particle hitting a wall leaves it with a velocity
-    // drawn from the Maxwell flux distribution at this temperature (units of T0).
-    double wall_temperature = 0.0;
+    // Thermal walls (closed box only): a particle hitting wall w (2k at 0, 2k + 1 at L on axis
+    // k) leaves it with a velocity from the Maxwell flux at wall_temperature[w] (units of T0);
+    // 0 makes that wall specular.
+    std::array<double, 6> wall_temperature{};
     std::uint64_t wall_seed = 1;
     double rescale_factor = 16.0; // rescale velocities when E fell by this factor
     double cell_width = 0.0;      // 0: automatic (see engine.cpp)
@@ -159,7 +160,7 @@ class Engine {
     double tc_real_;
     bool tc_relative_ = false;
     bool closed_box_ = false;
-    double wall_temperature_ = 0.0;
+    std::array<double, 6> wall_temperature_{};
     Random wall_rng_{1};
     void wall(std::int32_t i); // reflection at the wall the particle's next event is at
     double omega_unit_ = 0.0;  // Enskog collision frequency at T = 1 (mean free time = 1/omega)

@@ -53,9 +53,27 @@ ParticleConfig read_particle_config(const Scene& scene) {
                    "axis) or \"thermal_box\" (walls at particles.wall_temperature)");
     c.engine.closed_box = boundary != "periodic";
     if (boundary == "thermal_box") {
-        c.engine.wall_temperature = scene.get_double("particles.wall_temperature");
-        if (!(c.engine.wall_temperature > 0))
-            scene.fail("particles.wall_temperature", "must be positive (units of T0)");
+        // One temperature for every wall, or one per wall (x = 0, x = L, y = 0, y = L[, z]):
+        // 0 makes a wall specular.
+        const int walls = 2 * c.system.dimension;
+        std::vector<double> tw;
+        try {
+            tw = {scene.get_double("particles.wall_temperature")};
+        } catch (const InputError&) { // an array (or missing: reported below)
+            tw = scene.get_doubles("particles.wall_temperature", {});
+        }
+        if (tw.size() == 1) tw.assign(static_cast<std::size_t>(walls), tw[0]);
+        if (tw.size() != static_cast<std::size_t>(walls))
+            scene.fail("particles.wall_temperature",
+                       "needs one temperature or one per wall (" + std::to_string(walls) + ")");
+        bool any = false;
+        for (std::size_t w = 0; w < tw.size(); ++w) {
+            if (!(tw[w] >= 0))
+                scene.fail("particles.wall_temperature", "must be >= 0 (0: a specular wall)");
+            any = any || tw[w] > 0;
+            c.engine.wall_temperature[w] = tw[w];
+        }
+        if (!any) scene.fail("particles.wall_temperature", "no wall is thermal (use elastic_box)");
         c.engine.wall_seed = c.system.seed * 0x9E3779B97F4A7C15ull + 5;
     }
     c.engine.rescale_factor = scene.get_double("particles.rescale_factor", 16.0);

@@ -1006,6 +1006,17 @@ series_dtau = 10.0
     double heat = 0;
     for (std::size_t w = 0; w < 4; ++w) heat += W[last * 4 + w];
     EXPECT_NEAR(heat / 500, s["wall_heat_per_particle"].get<double>(), 1e-9);
+    // One thermal wall (x = 0) and three specular ones: only that wall exchanges energy.
+    ASSERT_EQ(run("run " + scene.string() + " --out " + (dir / "one").string() +
+                      " --set particles.wall_temperature=[2.0,0.0,0.0,0.0]",
+                  dir)
+                  .code,
+              0);
+    auto g = granflow::h5::File::open((dir / "one" / "particles.h5").string());
+    const auto W1 = g.root().group("observables/wall_energy").read_doubles("value");
+    const std::size_t end = W1.size() / 4 - 1;
+    EXPECT_GT(W1[end * 4 + 0], 0.0);
+    for (std::size_t w = 1; w < 4; ++w) EXPECT_EQ(W1[end * 4 + w], 0.0);
 }
 
 TEST(Cli, ContinuumStartsFromTheParticlesCoarseGrainedFields) {
