@@ -77,7 +77,7 @@ target_include_directories(granflow_particle PUBLIC particle)
 target_link_libraries(granflow_particle PUBLIC granflow_core PRIVATE nlohmann_json::nlohmann_json)
 
 add_executable(granflow src/main.cpp src/coupled_run.cpp src/ensemble_run.cpp
-                        src/tradeoff_command.cpp)
+                        src/tradeoff_command.cpp src/child_run.cpp)
 target_compile_definitions(granflow PRIVATE GRANFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(granflow PRIVATE granflow_particle CLI11::CLI11 nlohmann_json::nlohmann_json)
 

@@ -141,8 +141,7 @@ std::string run_compare(const CompareOptions& o) {
     std::optional<analysis::ShellSpectra> first_c;
     double first_tau = 0;
     for (std::size_t kc = 0; kc < C.frames(); ++kc) {
-        // The particles sample tau in steps of 2/N (one collision): frames match within a few.
-        const double tol = P.N > 0 ? 4.0 / static_cast<double>(P.N) : 1e-6;
+        const double tol = P.tau_resolution();
         std::optional<std::size_t> kp;
         for (std::size_t k = 0; k < P.frames(); ++k)
             if (std::abs(P.tau[k] - C.tau[kc]) <= tol + 1e-9 * std::abs(C.tau[kc])) kp = k;

@@ -1,5 +1,7 @@
 #include "ensemble_run.hpp"
 
+#include "child_run.hpp"
+
 #include "granflow/analysis/field_file.hpp"
 #include "granflow/analysis/frame_analysis.hpp"
 #include "granflow/output.hpp"
@@ -8,11 +10,6 @@
 
 #include <nlohmann/json.hpp>
 
-#include <spawn.h>
-#include <sys/resource.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -20,19 +17,9 @@
 #include <sstream>
 #include <stdexcept>
 
-extern char** environ;
-
 namespace granflow {
 
 namespace {
-
-std::string self_executable() {
-    char buf[4096];
-    const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
-    if (n <= 0) throw std::runtime_error("ensemble: cannot find the granflow executable");
-    buf[n] = 0;
-    return buf;
-}
 
 std::string member_name(long r) {
     char b[32];
@@ -147,54 +134,39 @@ nlohmann::json average(const std::filesystem::path& out, const std::vector<std::
 
 std::string run_ensemble(const EnsembleRequest& q) {
     prepare_output_directory(q.out);
-    const std::string exe = self_executable();
     std::map<pid_t, long> member_of;
     std::vector<std::string> failures;
     long next = 0, done = 0;
     // Keep `parallel` members running until all have finished.
     std::vector<pid_t> live;
     auto start = [&](long r) {
-        std::vector<std::string> args = {
-            exe, "run", q.scene_path, "--out", (q.out / member_name(r)).string(), "--quiet"};
-        for (const auto& o : q.overrides) {
-            args.push_back("--set");
-            args.push_back(o);
-        }
-        args.push_back("--set");
-        args.push_back("run.realisations=1");
-        args.push_back("--set");
-        args.push_back("system.seed=" + std::to_string(q.seed + static_cast<std::uint64_t>(r)));
-        std::vector<char*> argv;
-        for (auto& a : args) argv.push_back(a.data());
-        argv.push_back(nullptr);
-        pid_t pid = 0;
-        if (posix_spawn(&pid, exe.c_str(), nullptr, nullptr, argv.data(), environ) != 0)
-            throw std::runtime_error("ensemble: could not start realisation " + member_name(r));
+        std::vector<std::string> sets = q.overrides;
+        sets.push_back("run.realisations=1");
+        sets.push_back("system.seed=" + std::to_string(q.seed + static_cast<std::uint64_t>(r)));
+        const pid_t pid = start_run(q.scene_path, q.out / member_name(r), sets);
         member_of[pid] = r;
         live.push_back(pid);
     };
     bool interrupted = false;
-    long peak_kb = 0; // the largest member's peak resident memory
+    double peak_mb = 0; // the largest member's peak resident memory
     while (done < q.realisations) {
         while (!interrupted && next < q.realisations && static_cast<long>(live.size()) < q.parallel)
             start(next++);
         if (live.empty()) break;
-        int status = 0;
-        rusage ru{};
-        const pid_t pid = wait4(-1, &status, 0, &ru);
-        peak_kb = std::max(peak_kb, static_cast<long>(ru.ru_maxrss));
-        if (pid < 0) break;
-        auto it = std::find(live.begin(), live.end(), pid);
+        const ChildExit e = wait_child();
+        if (e.pid < 0) break;
+        peak_mb = std::max(peak_mb, e.peak_mb);
+        auto it = std::find(live.begin(), live.end(), e.pid);
         if (it == live.end()) continue;
         live.erase(it);
         ++done;
-        const long r = member_of[pid];
-        const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-        if (code == 130) interrupted = true;
-        if (code != 0) failures.push_back(member_name(r) + " (exit " + std::to_string(code) + ")");
+        const long r = member_of[e.pid];
+        if (e.code == 130) interrupted = true;
+        if (e.code != 0)
+            failures.push_back(member_name(r) + " (exit " + std::to_string(e.code) + ")");
         if (q.progress)
             std::fprintf(stderr, "granflow: ensemble: %ld of %ld realisations done%s\n", done,
-                         q.realisations, code ? " (one failed)" : "");
+                         q.realisations, e.code ? " (one failed)" : "");
     }
     if (!failures.empty()) {
         std::string list;

@@ -1,16 +1,13 @@
 #include "tradeoff_command.hpp"
 
+#include "child_run.hpp"
+
 #include "granflow/analysis/field_file.hpp"
 #include "granflow/analysis/frame_analysis.hpp"
 #include "granflow/output.hpp"
 #include "granflow/scene.hpp"
 
 #include <nlohmann/json.hpp>
-
-#include <spawn.h>
-#include <sys/resource.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -19,8 +16,6 @@
 #include <fstream>
 #include <limits>
 #include <sstream>
-
-extern char** environ;
 
 namespace granflow {
 
@@ -111,14 +106,6 @@ Errors compare(const Measures& a, const Measures& ref, double tol) {
     return e;
 }
 
-std::string self_executable() {
-    char buf[4096];
-    const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
-    if (n <= 0) throw std::runtime_error("tradeoff: cannot find the granflow executable");
-    buf[n] = 0;
-    return buf;
-}
-
 std::string num(double x, const char* f = "%.3g") {
     if (!std::isfinite(x)) return "-";
     char b[32];
@@ -178,7 +165,6 @@ std::string run_tradeoff(const TradeoffOptions& o) {
         scene.fail("run.kind", "unknown kind of run (known: particles, continuum, coupled)");
     }
 
-    const std::string exe = self_executable();
     struct Result {
         double wall = 0, peak_mb = 0;
         int code = 0;
@@ -187,29 +173,14 @@ std::string run_tradeoff(const TradeoffOptions& o) {
     std::vector<Result> results;
     for (std::size_t i = 0; i < settings.size(); ++i) {
         const auto dir = out / ("s" + std::to_string(i));
-        std::vector<std::string> args = {exe, "run", o.scene, "--out", dir.string(), "--quiet"};
-        for (const auto& v : o.overrides) {
-            args.push_back("--set");
-            args.push_back(v);
-        }
-        for (const auto& v : settings[i].sets) {
-            args.push_back("--set");
-            args.push_back(v);
-        }
-        std::vector<char*> argv;
-        for (auto& a : args) argv.push_back(a.data());
-        argv.push_back(nullptr);
+        std::vector<std::string> sets = o.overrides;
+        sets.insert(sets.end(), settings[i].sets.begin(), settings[i].sets.end());
         const auto t0 = std::chrono::steady_clock::now();
-        pid_t pid = 0;
-        if (posix_spawn(&pid, exe.c_str(), nullptr, nullptr, argv.data(), environ) != 0)
-            throw std::runtime_error("tradeoff: could not start " + settings[i].label);
-        int status = 0;
-        rusage ru{};
-        wait4(pid, &status, 0, &ru);
+        const ChildExit e = wait_child(start_run(o.scene, dir, sets));
         Result r;
         r.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        r.peak_mb = static_cast<double>(ru.ru_maxrss) / 1024.0;
-        r.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+        r.peak_mb = e.peak_mb;
+        r.code = e.code;
         r.dir = dir;
         // An ensemble's members are its parent's children: their peak is in its summary.
         std::ifstream in(dir / "summary.json");
@@ -266,15 +237,12 @@ std::string run_tradeoff(const TradeoffOptions& o) {
     if (kind == "coupled") {
         reference = measure(files_of(0, true));
         ref_label = "the particles of the coupled run";
-        const auto pf = analysis::open_field_file(files_of(0, true)[0]);
-        if (pf.N > 0) tol = 4.0 / static_cast<double>(pf.N);
+        tol = analysis::open_field_file(files_of(0, true)[0]).tau_resolution();
     } else if (results[ref].code == 0) {
         reference = measure(files_of(ref, false));
         ref_label = settings[ref].label;
-        if (kind == "particles") {
-            const auto pf = analysis::open_field_file(files_of(ref, false)[0]);
-            if (pf.N > 0) tol = 4.0 / static_cast<double>(pf.N);
-        }
+        if (kind == "particles")
+            tol = analysis::open_field_file(files_of(ref, false)[0]).tau_resolution();
     }
 
     std::vector<Errors> errors(settings.size());

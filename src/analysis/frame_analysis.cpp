@@ -177,7 +177,9 @@ FrameAnalysis analyse_frame(const GridFields& f, const AnalysisOptions& o) {
     const int d = f.d, M = f.M;
     const std::size_t np = points(f), dd = static_cast<std::size_t>(d);
     FrameAnalysis a;
-    double mass = 0, energy = 0, flow = 0;
+    // Mass, energy, flow energy and the cells' Enskog collision rate sum n omega(n, T), in one
+    // pass.
+    double mass = 0, energy = 0, flow = 0, local_rate = 0;
     for (std::size_t p = 0; p < np; ++p) {
         mass += f.n[p];
         energy += f.energy[p];
@@ -185,24 +187,16 @@ FrameAnalysis analyse_frame(const GridFields& f, const AnalysisOptions& o) {
             double g2 = 0;
             for (std::size_t i = 0; i < dd; ++i) g2 += f.g[p * dd + i] * f.g[p * dd + i];
             flow += 0.5 * g2 / f.n[p];
+            const double T = 2.0 / d * (f.energy[p] - 0.5 * g2 / f.n[p]) / f.n[p];
+            if (T > 0) local_rate += f.n[p] * physics::collision_frequency(d, f.n[p], T);
         }
     }
     if (!(mass > 0) || !(energy > flow))
         throw std::invalid_argument("analysis: a frame without particles or thermal energy");
     const double n_mean = mass / static_cast<double>(np);
     a.temperature = 2.0 / d * (energy - flow) / mass;
-    {
-        double local = 0.0;
-        for (std::size_t p = 0; p < np; ++p) {
-            if (!(f.n[p] > 0)) continue;
-            double g2 = 0;
-            for (std::size_t i = 0; i < dd; ++i) g2 += f.g[p * dd + i] * f.g[p * dd + i];
-            const double T = 2.0 / d * (f.energy[p] - 0.5 * g2 / f.n[p]) / f.n[p];
-            if (T > 0) local += f.n[p] * physics::collision_frequency(d, f.n[p], T);
-        }
-        a.clock_ratio = local / (static_cast<double>(np) * n_mean *
-                                 physics::collision_frequency(d, n_mean, a.temperature));
-    }
+    a.clock_ratio = local_rate / (static_cast<double>(np) * n_mean *
+                                  physics::collision_frequency(d, n_mean, a.temperature));
     a.flow_fraction = flow / energy;
     double var = 0; // two passes: no cancellation for nearly uniform frames
     for (std::size_t p = 0; p < np; ++p) var += (f.n[p] - n_mean) * (f.n[p] - n_mean);

@@ -20,6 +20,9 @@ struct FieldFile {
     long long N = 0; // particles (0 if the scene gave none)
     std::vector<double> tau, ln_energy_ratio;
     std::size_t frames() const { return tau.size(); }
+    // How closely frames of equal tau agree: particles reach a tau to within one collision,
+    // 2/N, so frames match within a few of those; continuum frames sit on their tau.
+    double tau_resolution() const { return N > 0 ? 4.0 / static_cast<double>(N) : 1e-6; }
     GridFields frame(std::size_t k) const;
 
     // Raw datasets, kept once read.
