@@ -58,6 +58,28 @@ std::string run_stdout(const std::string& args, const fs::path& dir) {
     return ss.str();
 }
 
+// A run with bad input exits 2 and its one-line error names `key`.
+void expect_refused(const std::string& args, const fs::path& dir, const std::string& key) {
+    const auto r = run(args, dir);
+    EXPECT_EQ(r.code, 2) << args;
+    EXPECT_NE(r.err.find(key), std::string::npos) << r.err;
+}
+
+// Ensemble spectra of a run: tau -> rows of (k, S_perp, err, S_nn, err); `file` is
+// ensemble_continuum_spectra.csv.
+std::map<long, std::vector<std::array<double, 5>>> ensemble_spectra(const fs::path& file) {
+    std::ifstream in(file);
+    std::string line;
+    std::getline(in, line);
+    std::map<long, std::vector<std::array<double, 5>>> rows;
+    while (std::getline(in, line)) {
+        double t, k, S, e, a, b;
+        if (std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf,%lf", &t, &k, &S, &e, &a, &b) == 6)
+            rows[std::lround(t)].push_back({k, S, e, a, b});
+    }
+    return rows;
+}
+
 fs::path write_scene(const fs::path& dir, const std::string& text) {
     const auto p = dir / "scene.toml";
     std::ofstream(p) << text;
@@ -482,21 +504,15 @@ fields_tau = [8.0]
     EXPECT_NEAR(ec / ep, 1.0, 1e-10);
     ASSERT_EQ(std::sscanf(second.c_str(), "%lf,%lf,%lf", &tau, &ep, &ec), 3) << second;
     EXPECT_NEAR(tau, 8.0, 1e-12);
-    const auto kind = run("run " + scene.string() + " --out " + (dir / "bad").string() +
-                              " --set continuum.initial.kind=\"noise\"",
-                          dir);
-    EXPECT_EQ(kind.code, 2);
-    EXPECT_NE(kind.err.find("continuum.initial.kind"), std::string::npos) << kind.err;
-    const auto grid = run("run " + scene.string() + " --out " + (dir / "bad").string() +
-                              " --set observables.fields_grid=32",
-                          dir);
-    EXPECT_EQ(grid.code, 2);
-    EXPECT_NE(grid.err.find("observables.fields_grid"), std::string::npos) << grid.err;
-    const auto late = run("run " + scene.string() + " --out " + (dir / "bad").string() +
-                              " --set coupling.tau_0=9",
-                          dir);
-    EXPECT_EQ(late.code, 2);
-    EXPECT_NE(late.err.find("coupling.tau_0"), std::string::npos) << late.err;
+    expect_refused("run " + scene.string() + " --out " + (dir / "bad").string() +
+                       " --set continuum.initial.kind=\"noise\"",
+                   dir, "continuum.initial.kind");
+    expect_refused("run " + scene.string() + " --out " + (dir / "bad").string() +
+                       " --set observables.fields_grid=32",
+                   dir, "observables.fields_grid");
+    expect_refused("run " + scene.string() + " --out " + (dir / "bad").string() +
+                       " --set coupling.tau_0=9",
+                   dir, "coupling.tau_0");
 }
 
 // run.realisations: members with consecutive seeds as separate processes, then the ensemble
@@ -539,11 +555,9 @@ fields_grid = 16
     EXPECT_NEAR(last["energy_ratio"].get<double>(), mean, 1e-6 * mean);
     EXPECT_GT(last["energy_ratio_err"].get<double>(), 0.0);
     EXPECT_TRUE(fs::exists(dir / "out" / "ensemble_particles_spectra.csv"));
-    const auto bad = run("run " + scene.string() + " --out " + (dir / "bad").string() +
-                             " --set run.realisations=0",
-                         dir);
-    EXPECT_EQ(bad.code, 2);
-    EXPECT_NE(bad.err.find("run.realisations"), std::string::npos) << bad.err;
+    expect_refused("run " + scene.string() + " --out " + (dir / "bad").string() +
+                       " --set run.realisations=0",
+                   dir, "run.realisations");
 }
 
 // The ensemble-averaged S_perp(k, tau) of linearised continuum runs started from equilibrium
@@ -576,16 +590,7 @@ fields_tau = [0.0, 20.0]
 )");
     const auto r = run("run " + scene.string() + " --out " + (dir / "out").string(), dir);
     ASSERT_EQ(r.code, 0) << r.err;
-    // tau,k,S_perp,S_perp_err,S_nn,S_nn_err
-    std::ifstream in(dir / "out" / "ensemble_continuum_spectra.csv");
-    std::string line;
-    std::getline(in, line);
-    std::map<double, std::vector<std::array<double, 3>>> rows; // tau -> (k, S, err)
-    while (std::getline(in, line)) {
-        double t, k, S, e, a, b;
-        if (std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf,%lf", &t, &k, &S, &e, &a, &b) == 6)
-            rows[std::round(t)].push_back({k, S, e});
-    }
+    const auto rows = ensemble_spectra(dir / "out" / "ensemble_continuum_spectra.csv");
     ASSERT_EQ(rows.size(), 2u);
     const granflow::LinearTheory lt(
         granflow::physics::GasModel{2, alpha, granflow::physics::TransportModel::elastic_enskog},
@@ -601,8 +606,8 @@ fields_tau = [0.0, 20.0]
                 growth += std::exp(2 * lt.shear_rate(kk * k1) * tau);
                 modes += 1;
             }
-        const auto& s0 = rows[0.0][m - 1];
-        const auto& s1 = rows[20.0][m - 1];
+        const auto& s0 = rows.at(0)[m - 1];
+        const auto& s1 = rows.at(20)[m - 1];
         const double predicted = s0[1] * growth / modes;
         const double sigma = std::hypot(s1[2], s0[2] * growth / modes);
         EXPECT_LT(std::abs(s1[1] - predicted), 4 * sigma)
@@ -613,21 +618,6 @@ fields_tau = [0.0, 20.0]
 }
 
 namespace {
-// Ensemble spectra of a run: tau -> rows of (k, S_perp, err, S_nn, err); `file` is
-// ensemble_continuum_spectra.csv.
-std::map<long, std::vector<std::array<double, 5>>> ensemble_spectra(const fs::path& file) {
-    std::ifstream in(file);
-    std::string line;
-    std::getline(in, line);
-    std::map<long, std::vector<std::array<double, 5>>> rows;
-    while (std::getline(in, line)) {
-        double t, k, S, e, a, b;
-        if (std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf,%lf", &t, &k, &S, &e, &a, &b) == 6)
-            rows[std::lround(t)].push_back({k, S, e, a, b});
-    }
-    return rows;
-}
-
 std::string fluctuating_scene(double alpha, double tau_end, const std::string& fields) {
     return R"([run]
 kind = "continuum"
@@ -948,11 +938,9 @@ snapshot_tau = [100.0]
                   .code,
               0);
     EXPECT_LT(summary(dir / "cool")["energy_ratio"].get<double>(), 1e-3);
-    const auto bad = run("run " + scene.string() + " --out " + (dir / "bad").string() +
-                             " --set particles.boundary=\"channel\"",
-                         dir);
-    EXPECT_EQ(bad.code, 2);
-    EXPECT_NE(bad.err.find("particles.boundary"), std::string::npos) << bad.err;
+    expect_refused("run " + scene.string() + " --out " + (dir / "bad").string() +
+                       " --set particles.boundary=\"channel\"",
+                   dir, "particles.boundary");
 }
 
 // Thermal walls at alpha = 1 relax the gas to T_w with a Maxwellian velocity distribution:
