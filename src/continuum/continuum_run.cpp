@@ -190,7 +190,6 @@ class ContinuumRun {
     Hydrodynamics hydro_;
     std::vector<double> state_;
     double energy0_ = 1.0, mass0_ = 1.0;
-    std::vector<double> momentum0_;
     // Series.
     std::vector<double> s_balance_;
     std::vector<double> s_tau_, s_tau_h_, s_t_, s_lnE_, s_thermal_, s_flow_, s_mass_, s_momentum_;
@@ -733,7 +732,8 @@ std::string ContinuumRun::run() {
     } else {
         initial_state();
         double mass0, thermal0, flow0;
-        mean_fields(mass0, momentum0_, thermal0, flow0);
+        std::vector<double> momentum0;
+        mean_fields(mass0, momentum0, thermal0, flow0);
         energy0_ = thermal0 + flow0;
         mass0_ = mass0;
         // From particles: the continuum's initial energy per particle, in the particles' units,
