@@ -52,7 +52,7 @@ template <int D>
 Engine<D>::Engine(double L, const std::vector<Vec<D>>& positions,
                   const std::vector<Vec<D>>& velocities, const EngineOptions& options)
     : alpha_(options.alpha), tc_real_(options.tc), tc_relative_(options.tc_relative),
-      closed_box_(options.closed_box), wall_temperature_(options.wall_temperature),
+      walls_(options.walls), wall_temperature_(options.wall_temperature),
       wall_rng_(options.wall_seed), rescale_factor_(options.rescale_factor),
       sort_interval_(options.sort_interval) {
     const std::size_t n = positions.size();
@@ -61,16 +61,22 @@ Engine<D>::Engine(double L, const std::vector<Vec<D>>& positions,
     if (!(alpha_ > 0.0 && alpha_ <= 1.0))
         throw std::invalid_argument("alpha = " + std::to_string(alpha_) + " outside (0, 1]");
     if (!(rescale_factor_ > 1.0)) throw std::invalid_argument("rescale_factor must exceed 1");
+    // Across walls the engine's box is one sigma longer than the gas: the centres stay in
+    // [0.5, L - 0.5] and the last sigma is an empty gap no pair can reach across.
+    std::array<double, D> sides{};
+    for (int k = 0; k < D; ++k) sides[k] = L + (walls_[static_cast<std::size_t>(k)] ? 1.0 : 0.0);
     double density = static_cast<double>(n) / std::pow(L, D);
     omega_unit_ = physics::collision_frequency(D, density, 1.0);
     double width = options.cell_width;
     adaptive_cells_ = width <= 0.0;
+    const double shortest = *std::min_element(sides.begin(), sides.end());
     if (adaptive_cells_)
-        width = std::min(automatic_cell_width<D>(density, L), L / 3.0 / (1.0 + 1e-8));
+        width = std::min(automatic_cell_width<D>(density, shortest),
+                         shortest / 3.0 / (1.0 + 1e-8));
     base_cell_width_ = width;
-    widest_cell_width_ =
-        std::max(width, std::min(widest_cell_width<D>(density), L / 3.0 / (1.0 + 1e-8)));
-    box_ = PeriodicBox<D>(L, width);
+    widest_cell_width_ = std::max(
+        width, std::min(widest_cell_width<D>(density), shortest / 3.0 / (1.0 + 1e-8)));
+    box_ = PeriodicBox<D>(sides, width);
     if (sort_interval_ == 0.0) {
         // Storage order matters only once the particles no longer fit in cache.
         sort_interval_ = n * sizeof(Particle) > (std::size_t{2} << 20) ? 25.0 : -1.0;
@@ -81,7 +87,7 @@ Engine<D>::Engine(double L, const std::vector<Vec<D>>& positions,
     for (std::size_t i = 0; i < n; ++i) {
         Particle& p = particles_[i];
         for (int k = 0; k < D; ++k) {
-            p.r[k] = box_.wrap(positions[i][k]);
+            p.r[k] = box_.wrap(positions[i][k], k);
             p.v[k] = velocities[i][k];
         }
         p.t = 0.0;
@@ -130,11 +136,11 @@ void Engine<D>::advance(Particle& p) const {
 template <int D>
 int Engine<D>::gather(const std::array<int, D>& home, const std::array<int, D>& lo,
                       const std::array<int, D>& hi) {
-    const int nc = box_.cells_per_side;
+    const auto& nc = box_.cells;
     const int stride = cells_.stride();
     std::int32_t* out = candidates_.data();
     int n = 0;
-    auto wrap = [nc](int c) { return c < 0 ? c + nc : (c >= nc ? c - nc : c); };
+    auto wrap = [&nc](int c, int k) { return c < 0 ? c + nc[k] : (c >= nc[k] ? c - nc[k] : c); };
     auto take = [&](std::int32_t cell) {
         const std::int32_t* s = cells_.slots(cell);
         for (int k = 0; k < stride; ++k) out[n + k] = s[k];
@@ -142,15 +148,15 @@ int Engine<D>::gather(const std::array<int, D>& home, const std::array<int, D>& 
     };
     if constexpr (D == 2) {
         for (int oy = lo[1]; oy <= hi[1]; ++oy) {
-            const int row = wrap(home[1] + oy) * nc;
-            for (int ox = lo[0]; ox <= hi[0]; ++ox) take(row + wrap(home[0] + ox));
+            const int row = wrap(home[1] + oy, 1) * nc[0];
+            for (int ox = lo[0]; ox <= hi[0]; ++ox) take(row + wrap(home[0] + ox, 0));
         }
     } else {
         for (int oz = lo[2]; oz <= hi[2]; ++oz) {
-            const int plane = wrap(home[2] + oz) * nc;
+            const int plane = wrap(home[2] + oz, 2) * nc[1];
             for (int oy = lo[1]; oy <= hi[1]; ++oy) {
-                const int row = (plane + wrap(home[1] + oy)) * nc;
-                for (int ox = lo[0]; ox <= hi[0]; ++ox) take(row + wrap(home[0] + ox));
+                const int row = (plane + wrap(home[1] + oy, 1)) * nc[0];
+                for (int ox = lo[0]; ox <= hi[0]; ++ox) take(row + wrap(home[0] + ox, 0));
             }
         }
     }
@@ -168,7 +174,8 @@ template <int D>
 void Engine<D>::earliest_collision(std::int32_t i, int candidates, double& best_time,
                                    std::int32_t& best_partner) {
     const Particle& a = particles_[static_cast<std::size_t>(i)];
-    const double L = box_.L, inv_L = 1.0 / box_.L;
+    std::array<double, D> L = box_.L, inv_L{};
+    for (int k = 0; k < D; ++k) inv_L[k] = 1.0 / L[k];
     const double now = now_;
     const Particle* base = particles_.data();
     const std::int32_t* cand = candidates_.data();
@@ -182,7 +189,7 @@ void Engine<D>::earliest_collision(std::int32_t i, int candidates, double& best_
     constexpr int off_t = static_cast<int>(offsetof(Particle, t) / sizeof(double));
     constexpr int off_c = static_cast<int>(offsetof(Particle, coll_time) / sizeof(double));
     const double* data = reinterpret_cast<const double*>(base);
-    const __m512d vnow = _mm512_set1_pd(now), vL = _mm512_set1_pd(L), vinvL = _mm512_set1_pd(inv_L);
+    const __m512d vnow = _mm512_set1_pd(now);
     const __m512d half = _mm512_set1_pd(0.5), one = _mm512_set1_pd(1.0), zero = _mm512_setzero_pd();
     const __m512d inf = _mm512_set1_pd(kInf);
     for (int c0 = 0; c0 < candidates; c0 += 8) {
@@ -199,9 +206,10 @@ void Engine<D>::earliest_collision(std::int32_t i, int candidates, double& best_
         for (int k = 0; k < D; ++k) {
             const __m512d rb = gather(off_r + k), vb = gather(off_v + k);
             __m512d dr = _mm512_sub_pd(_mm512_set1_pd(a.r[k]), _mm512_fmadd_pd(vb, dtj, rb));
-            const __m512d wraps = _mm512_roundscale_pd(_mm512_fmadd_pd(dr, vinvL, half),
-                                                       _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
-            dr = _mm512_fnmadd_pd(vL, wraps, dr);
+            const __m512d wraps =
+                _mm512_roundscale_pd(_mm512_fmadd_pd(dr, _mm512_set1_pd(inv_L[k]), half),
+                                     _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+            dr = _mm512_fnmadd_pd(_mm512_set1_pd(L[k]), wraps, dr);
             const __m512d dv = _mm512_sub_pd(_mm512_set1_pd(a.v[k]), vb);
             bdot = _mm512_fmadd_pd(dr, dv, bdot);
             r2 = _mm512_fmadd_pd(dr, dr, r2);
@@ -227,7 +235,7 @@ void Engine<D>::earliest_collision(std::int32_t i, int candidates, double& best_
         double bdot = 0.0, r2 = 0.0, v2 = 0.0;
         for (int k = 0; k < D; ++k) {
             double dr = a.r[k] - (b.r[k] + b.v[k] * dtj);
-            dr -= L * std::floor(dr * inv_L + 0.5); // minimum image
+            dr -= L[k] * std::floor(dr * inv_L[k] + 0.5); // minimum image
             const double dv = a.v[k] - b.v[k];
             bdot += dr * dv;
             r2 += dr * dr;
@@ -287,7 +295,7 @@ void Engine<D>::predict_crossing(std::int32_t i, const std::array<int, D>& home)
     Crossing best{kInf, 0, 0};
     for (int k = 0; k < D; ++k) {
         const bool up = p.v[k] > 0.0;
-        const double wall = (home[k] + (up ? 1 : 0)) * box_.cell_width;
+        const double wall = (home[k] + (up ? 1 : 0)) * box_.cell_width[k];
         double dt = (wall - p.r[k]) / p.v[k]; // +-inf or NaN when v = 0: never chosen
         dt = dt > 0.0 ? dt : 0.0;             // already past the wall by round-off: now
         const double t = p.v[k] != 0.0 ? now_ + dt : kInf;
@@ -296,12 +304,13 @@ void Engine<D>::predict_crossing(std::int32_t i, const std::array<int, D>& home)
         best.dim = earlier ? k : best.dim;
         best.dir = earlier ? (up ? 1 : -1) : best.dir;
     }
-    if (closed_box_) {
-        // Walls at 0.5 and L - 1.5 (centres); dir = +-2 marks a wall, not a cell boundary.
+    {
+        // Walls at 0.5 and L - 0.5 (centres; L + 1 the engine's side across walls); dir = +-2
+        // marks a wall, not a cell boundary.
         for (int k = 0; k < D; ++k) {
-            if (p.v[k] == 0.0) continue;
+            if (!walls_[static_cast<std::size_t>(k)] || p.v[k] == 0.0) continue;
             const bool up = p.v[k] > 0.0;
-            const double at = up ? box_.L - 1.5 : 0.5;
+            const double at = up ? box_.L[k] - 1.5 : 0.5;
             double dt = (at - p.r[k]) / p.v[k];
             dt = dt > 0.0 ? dt : 0.0;
             if (now_ + dt < best.time) best = Crossing{now_ + dt, k, up ? 2 : -2};
@@ -356,7 +365,7 @@ void Engine<D>::wall(std::int32_t i) {
     Particle& p = particles_[i];
     advance(p);
     const Crossing x = crossings_[i];
-    p.r[x.dim] = x.dir > 0 ? box_.L - 1.5 : 0.5;
+    p.r[x.dim] = x.dir > 0 ? box_.L[x.dim] - 1.5 : 0.5;
     const double s_real = static_cast<double>(velocity_scale_);
     const double vn_before = p.v[x.dim];
     double e_before = 0.0;
@@ -406,11 +415,11 @@ void Engine<D>::cross(std::int32_t i) {
     auto c = box_.coords_of_cell(p.cell);
     c[x.dim] += x.dir;
     if (c[x.dim] < 0) {
-        c[x.dim] += box_.cells_per_side;
-        p.r[x.dim] += box_.L;
-    } else if (c[x.dim] >= box_.cells_per_side) {
-        c[x.dim] -= box_.cells_per_side;
-        p.r[x.dim] -= box_.L;
+        c[x.dim] += box_.cells[x.dim];
+        p.r[x.dim] += box_.L[x.dim];
+    } else if (c[x.dim] >= box_.cells[x.dim]) {
+        c[x.dim] -= box_.cells[x.dim];
+        p.r[x.dim] -= box_.L[x.dim];
     }
     cells_.remove(p.cell, i);
     p.cell = box_.cell_of_coords(c);
@@ -434,20 +443,20 @@ void Engine<D>::prefetch_for(std::int32_t i) const {
     const Particle& q = particles_[static_cast<std::size_t>(i)];
     if (q.coll_partner >= 0)
         __builtin_prefetch(&particles_[static_cast<std::size_t>(q.coll_partner)]);
-    const int nc = box_.cells_per_side;
+    const auto& nc = box_.cells;
     const auto home = box_.coords_of_cell(q.cell);
-    auto wrap = [nc](int c) { return c < 0 ? c + nc : (c >= nc ? c - nc : c); };
-    const int x0 = wrap(home[0] - 1), x1 = wrap(home[0] + 1);
+    auto wrap = [&nc](int c, int k) { return c < 0 ? c + nc[k] : (c >= nc[k] ? c - nc[k] : c); };
+    const int x0 = wrap(home[0] - 1, 0), x1 = wrap(home[0] + 1, 0);
     auto row = [&](int base) {
         __builtin_prefetch(cells_.slots(base + x0));
         __builtin_prefetch(cells_.slots(base + x1));
     };
     if constexpr (D == 2) {
-        for (int o = -1; o <= 1; ++o) row(wrap(home[1] + o) * nc);
+        for (int o = -1; o <= 1; ++o) row(wrap(home[1] + o, 1) * nc[0]);
     } else {
         for (int oz = -1; oz <= 1; ++oz)
             for (int oy = -1; oy <= 1; ++oy)
-                row((wrap(home[2] + oz) * nc + wrap(home[1] + oy)) * nc);
+                row((wrap(home[2] + oz, 2) * nc[1] + wrap(home[1] + oy, 1)) * nc[0]);
     }
     const auto next = static_cast<std::size_t>(calendar_.runner_up());
     __builtin_prefetch(&particles_[next]);
@@ -500,7 +509,7 @@ void Engine<D>::adapt_cell_width() {
     next_adapt_ = stats_.collisions + particles_.size() / 2;
     if (collisions <= 0) return;
     const double per_collision = crossings / collisions;
-    double width = box_.cell_width;
+    double width = box_.min_width;
     if (per_collision > 3.0 && width < widest_cell_width_ * (1.0 - 1e-9))
         width = std::min(1.5 * width, widest_cell_width_);
     else if (per_collision < 0.5 && width > base_cell_width_ * (1.0 + 1e-9))
@@ -550,7 +559,9 @@ void Engine<D>::rescale_velocities() {
     }
     for (int k = 0; k < D; ++k) mean[k] /= static_cast<double>(particles_.size());
     // Walls exchange momentum: there the centre-of-mass velocity is physics, not drift.
-    if (!closed_box_)
+    bool any_wall = false;
+    for (int k = 0; k < D; ++k) any_wall = any_wall || walls_[static_cast<std::size_t>(k)];
+    if (!any_wall)
         for (Particle& p : particles_)
             for (int k = 0; k < D; ++k) p.v[k] -= mean[k];
     for (std::size_t i = 0; i < particles_.size(); ++i)
@@ -575,7 +586,7 @@ void Engine<D>::rebuild() {
     };
     std::vector<std::pair<std::uint64_t, std::int32_t>> keys(n);
     for (std::size_t i = 0; i < n; ++i) {
-        for (int k = 0; k < D; ++k) particles_[i].r[k] = box_.wrap(particles_[i].r[k]);
+        for (int k = 0; k < D; ++k) particles_[i].r[k] = box_.wrap(particles_[i].r[k], k);
         const auto c = box_.coords_of_cell(box_.cell_of_position(particles_[i].r));
         std::uint64_t key = 0;
         for (int k = 0; k < D; ++k) key |= spread(static_cast<std::uint64_t>(c[k])) << k;
@@ -597,7 +608,9 @@ void Engine<D>::rebuild() {
     id_.swap(sorted_id);
     last_collision_.swap(sorted_last);
 
-    cells_.reset(static_cast<std::size_t>(ncell), CellList::capacity_for(box_.cell_width, D));
+    cells_.reset(static_cast<std::size_t>(ncell),
+                 CellList::capacity_for(
+                     *std::max_element(box_.cell_width.begin(), box_.cell_width.end()), D));
     candidates_.assign(static_cast<std::size_t>(cells_.stride()) * (D == 2 ? 10 : 28), -1);
     candidate_times_.assign(candidates_.size(), kInf);
     for (std::size_t i = 0; i < n; ++i) {
@@ -643,7 +656,7 @@ std::vector<Vec<D>> Engine<D>::positions() const {
     for (std::size_t i = 0; i < particles_.size(); ++i) {
         const Particle& p = particles_[i];
         Vec<D>& r = out[static_cast<std::size_t>(id_[i])];
-        for (int k = 0; k < D; ++k) r[k] = box_.wrap(p.r[k] + p.v[k] * (now_ - p.t));
+        for (int k = 0; k < D; ++k) r[k] = box_.wrap(p.r[k] + p.v[k] * (now_ - p.t), k);
     }
     return out;
 }
@@ -701,7 +714,7 @@ std::size_t Engine<D>::count_overlaps(double tolerance) const {
             std::array<int, D> c{};
             int rem = o;
             for (int k = 0; k < D; ++k) {
-                c[k] = (home[k] + rem % span - 1 + box_.cells_per_side) % box_.cells_per_side;
+                c[k] = (home[k] + rem % span - 1 + box_.cells[k]) % box_.cells[k];
                 rem /= span;
             }
             const std::int32_t cell = box_.cell_of_coords(c);

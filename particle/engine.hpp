@@ -35,13 +35,14 @@ struct EngineOptions {
     double tc = 0.0;          // TC model duration in real time (0: off)
     bool tc_relative = false; // tc in units of the current mean free time instead
                               // (stays effective however far the gas has cooled)
-    // A closed box with specular walls: centres confined to [0.5, L - 1.5] on every axis of
-    // the periodic box of side L, whose last sigma is an empty gap no pair can reach across
-    // (a physical box of side L - 1). Wall hits are events beside collisions and crossings.
-    bool closed_box = false;
-    // Thermal walls (closed box only): a particle hitting wall w (2k at 0, 2k + 1 at L on axis
-    // k) leaves it with a velocity from the Maxwell flux at wall_temperature[w] (units of T0);
-    // 0 makes that wall specular.
+    // Walls at 0 and L across axis k where walls[k] (all axes: a closed box; axis 0 only: a
+    // channel, periodic along the others): centres confined to [0.5, L - 0.5] in an engine box
+    // one sigma longer across the walls, whose last sigma is an empty gap no pair can reach
+    // across. Wall hits are events beside collisions and crossings.
+    std::array<bool, 3> walls{};
+    // Thermal walls: a particle hitting wall w (2k at 0, 2k + 1 at L on axis k) leaves it with
+    // a velocity from the Maxwell flux at wall_temperature[w] (units of T0); 0 makes that wall
+    // specular.
     std::array<double, 6> wall_temperature{};
     std::uint64_t wall_seed = 1;
     double rescale_factor = 16.0; // rescale velocities when E fell by this factor
@@ -83,8 +84,8 @@ class Engine {
     double alpha() const { return alpha_; }
 
     std::size_t size() const { return particles_.size(); }
-    double box_side() const { return box_.L; }
-    double cell_width() const { return box_.cell_width; }
+    double box_side(int k = 0) const { return box_.L[static_cast<std::size_t>(k)]; }
+    double cell_width() const { return box_.cell_width[0]; }
     const EngineStatistics& statistics() const { return stats_; }
     std::uint64_t collisions() const { return stats_.collisions; }
 
@@ -159,7 +160,7 @@ class Engine {
     double alpha_;
     double tc_real_;
     bool tc_relative_ = false;
-    bool closed_box_ = false;
+    std::array<bool, 3> walls_{};
     std::array<double, 6> wall_temperature_{};
     Random wall_rng_{1};
     void wall(std::int32_t i); // reflection at the wall the particle's next event is at

@@ -46,36 +46,10 @@ ParticleConfig read_particle_config(const Scene& scene) {
     c.engine.tc = scene.get_double("particles.tc", 0.0);
     if (!(c.engine.tc >= 0)) scene.fail("particles.tc", "TC duration must be >= 0 (0: off)");
     c.engine.tc_relative = scene.get_bool("particles.tc_relative", false);
-    const std::string boundary = scene.get_string("particles.boundary", "periodic");
-    if (boundary != "periodic" && boundary != "elastic_box" && boundary != "thermal_box")
-        scene.fail("particles.boundary",
-                   "must be \"periodic\", \"elastic_box\" (specular walls at 0 and L on every "
-                   "axis) or \"thermal_box\" (walls at particles.wall_temperature)");
-    c.engine.closed_box = boundary != "periodic";
-    if (boundary == "thermal_box") {
-        // One temperature for every wall, or one per wall (x = 0, x = L, y = 0, y = L[, z]):
-        // 0 makes a wall specular.
-        const int walls = 2 * c.system.dimension;
-        std::vector<double> tw;
-        try {
-            tw = {scene.get_double("particles.wall_temperature")};
-        } catch (const InputError&) { // an array (or missing: reported below)
-            tw = scene.get_doubles("particles.wall_temperature", {});
-        }
-        if (tw.size() == 1) tw.assign(static_cast<std::size_t>(walls), tw[0]);
-        if (tw.size() != static_cast<std::size_t>(walls))
-            scene.fail("particles.wall_temperature",
-                       "needs one temperature or one per wall (" + std::to_string(walls) + ")");
-        bool any = false;
-        for (std::size_t w = 0; w < tw.size(); ++w) {
-            if (!(tw[w] >= 0))
-                scene.fail("particles.wall_temperature", "must be >= 0 (0: a specular wall)");
-            any = any || tw[w] > 0;
-            c.engine.wall_temperature[w] = tw[w];
-        }
-        if (!any) scene.fail("particles.wall_temperature", "no wall is thermal (use elastic_box)");
-        c.engine.wall_seed = c.system.seed * 0x9E3779B97F4A7C15ull + 5;
-    }
+    c.walls = read_walls(scene, c.system.dimension);
+    c.engine.walls = c.walls.axes;
+    c.engine.wall_temperature = c.walls.temperature;
+    c.engine.wall_seed = c.system.seed * 0x9E3779B97F4A7C15ull + 5;
     c.engine.rescale_factor = scene.get_double("particles.rescale_factor", 16.0);
     if (!(c.engine.rescale_factor > 1 && c.engine.rescale_factor < 1e100))
         scene.fail("particles.rescale_factor", "must lie in (1, 1e100)");
@@ -180,10 +154,12 @@ void ParticleRun<D>::prepare() {
     const auto& s = config_.system;
     std::vector<Vec<D>> r;
     try {
-        // In a closed box the centres fill [0.5, L - 0.5]: drawn in a periodic box of side
-        // L - 1 (no pair closer than sigma there, hence none here) and shifted by 0.5; the
-        // engine's periodic box is L + 1, its last sigma the empty gap behind the walls.
-        if (config_.engine.closed_box) {
+        // With walls the centres fill [0.5, L - 0.5]: drawn in a periodic box of side L - 1
+        // (no pair closer than sigma there, hence none here) and shifted by 0.5; the engine's
+        // box is L + 1 across the walls, its last sigma the empty gap behind them. Along a
+        // channel's periodic axes this leaves an empty strip one sigma wide, which the
+        // elastic equilibration fills.
+        if (config_.walls.any()) {
             r = random_positions<D>(static_cast<std::size_t>(s.N), s.L - 1.0, rng_);
             for (auto& x : r)
                 for (int k = 0; k < D; ++k) x[k] += 0.5;
@@ -197,7 +173,7 @@ void ParticleRun<D>::prepare() {
     EngineOptions eq = config_.engine;
     eq.alpha = 1.0; // equilibrate elastically (physics.md section 1)
     try {
-        engine_.emplace(config_.engine.closed_box ? s.L + 1.0 : s.L, r, v, eq);
+        engine_.emplace(s.L, r, v, eq);
     } catch (const std::invalid_argument& e) {
         scene_.fail("system.L", e.what());
     }
@@ -224,13 +200,10 @@ void ParticleRun<D>::record_series() {
     for (int k = 0; k < D; ++k) ts.momentum.push_back(g[k]);
     ts.a2.push_back(sonine_a2_from_moments(D, v2, v4));
     ts.tc_collisions.push_back(static_cast<std::int64_t>(engine_->statistics().tc_collisions));
-    if (config_.engine.closed_box)
-        for (int w = 0; w < 2 * D; ++w) {
-            ts.wall_energy.push_back(
-                engine_->statistics().wall_energy[static_cast<std::size_t>(w)]);
-            ts.wall_impulse.push_back(
-                engine_->statistics().wall_impulse[static_cast<std::size_t>(w)]);
-        }
+    for (int w = 0; w < config_.wall_count(); ++w) {
+        ts.wall_energy.push_back(engine_->statistics().wall_energy[static_cast<std::size_t>(w)]);
+        ts.wall_impulse.push_back(engine_->statistics().wall_impulse[static_cast<std::size_t>(w)]);
+    }
 }
 
 template <int D>
@@ -354,7 +327,10 @@ void ParticleRun<D>::write_metadata(h5::Group& root) {
 
     auto box = root.group("particles/all/box");
     box.attribute("dimension", static_cast<std::int64_t>(D));
-    box.attribute("boundary", std::vector<std::string>(D, "periodic"));
+    std::vector<std::string> kinds(D, "periodic"); // H5MD: "none" across walls
+    for (int k = 0; k < D; ++k)
+        if (config_.walls.axes[static_cast<std::size_t>(k)]) kinds[static_cast<std::size_t>(k)] = "none";
+    box.attribute("boundary", kinds);
     box.write("edges", std::vector<double>(D, config_.system.L), {D});
 
     auto par = root.group("parameters");
@@ -371,6 +347,12 @@ void ParticleRun<D>::write_metadata(h5::Group& root) {
     par.attribute("tc", config_.engine.tc);
     par.attribute("tc_relative", static_cast<std::int64_t>(config_.engine.tc_relative));
     par.attribute("equilibration", config_.equilibration);
+    par.attribute("boundary", config_.walls.kind);
+    if (config_.walls.any())
+        par.write("wall_temperature",
+                  std::vector<double>(config_.walls.temperature.begin(),
+                                      config_.walls.temperature.begin() + config_.wall_count()),
+                  {static_cast<std::uint64_t>(config_.wall_count())});
 }
 
 template <int D>
@@ -395,8 +377,8 @@ void ParticleRun<D>::write_series(h5::Group& root) {
     put("tc_collisions", tc, {frames}, "collisions made elastic by the TC model (cumulative)");
     std::vector<double> coll(ts.step.begin(), ts.step.end());
     put("collisions", coll, {frames}, "binary collisions C since t = 0");
-    if (config_.engine.closed_box) {
-        const h5::Dims walls{frames, static_cast<std::uint64_t>(2 * D)};
+    if (config_.walls.any()) {
+        const h5::Dims walls{frames, static_cast<std::uint64_t>(config_.wall_count())};
         put("wall_energy", ts.wall_energy, walls,
             "energy each wall gave the gas, cumulative (walls 2k at 0 and 2k+1 at L on axis k)");
         put("wall_impulse", ts.wall_impulse, walls,
@@ -499,6 +481,7 @@ std::string ParticleRun<D>::run() {
         {"phi", config_.system.phi},
         {"alpha", config_.system.alpha},
         {"seed", config_.system.seed},
+        {"boundary", config_.walls.kind},
         {"tau", tau()},
         {"t", static_cast<double>(engine_->time())},
         {"collisions", st.collisions},

@@ -29,8 +29,14 @@ struct ParticleConfig {
     SystemConfig system;
     double tau_end = 0.0;
     double equilibration = 10.0; // collisions per particle at alpha = 1 before t = 0
+    WallConfig walls; // [boundary]; engine.walls and engine.wall_temperature follow it
     EngineOptions engine;
     ObservableConfig observables;
+    // Walls 0 .. wall_count() - 1 exist (2k and 2k + 1 on each axis k with walls).
+    int wall_count() const {
+        return 2 * (static_cast<int>(walls.axes[0]) + static_cast<int>(walls.axes[1]) +
+                    static_cast<int>(walls.axes[2]));
+    }
 };
 
 // Reads and validates (InputError naming the key on bad input). Does not call scene.finish().

@@ -61,4 +61,50 @@ SystemConfig read_system(const Scene& scene, bool need_particle_count) {
     return s;
 }
 
+WallConfig read_walls(const Scene& scene, int dimension) {
+    WallConfig w;
+    if (scene.has("particles.boundary") || scene.has("particles.wall_temperature"))
+        scene.fail(scene.has("particles.boundary") ? "particles.boundary"
+                                                   : "particles.wall_temperature",
+                   "moved to [boundary] (kind, wall_temperature), shared with the continuum");
+    w.kind = scene.get_string("boundary.kind", "periodic");
+    if (w.kind == "channel") {
+        w.axes[0] = true;
+    } else if (w.kind == "box") {
+        for (int k = 0; k < dimension; ++k) w.axes[static_cast<std::size_t>(k)] = true;
+    } else if (w.kind != "periodic") {
+        scene.fail("boundary.kind", "must be \"periodic\", \"channel\" (walls at x = 0 and x = L, "
+                                    "periodic along the other axes) or \"box\" (walls on every "
+                                    "axis)");
+    }
+    const int walls = w.kind == "channel" ? 2 : (w.kind == "box" ? 2 * dimension : 0);
+    if (walls == 0) {
+        if (scene.has("boundary.wall_temperature"))
+            scene.fail("boundary.wall_temperature", "a periodic box has no walls");
+        if (scene.has("boundary.slip")) scene.fail("boundary.slip", "a periodic box has no walls");
+        return w;
+    }
+    std::vector<double> tw{0.0};
+    if (scene.has("boundary.wall_temperature")) {
+        try {
+            tw = {scene.get_double("boundary.wall_temperature")};
+        } catch (const InputError&) { // an array
+            tw = scene.get_doubles("boundary.wall_temperature", {});
+        }
+    }
+    if (tw.size() == 1) tw.assign(static_cast<std::size_t>(walls), tw[0]);
+    if (tw.size() != static_cast<std::size_t>(walls))
+        scene.fail("boundary.wall_temperature", "needs one temperature or one per wall (" +
+                                                    std::to_string(walls) + " for a " + w.kind +
+                                                    ")");
+    for (std::size_t i = 0; i < tw.size(); ++i) {
+        if (!(tw[i] >= 0 && tw[i] < 1e100))
+            scene.fail("boundary.wall_temperature",
+                       "must be >= 0 (0: a specular wall), got " + std::to_string(tw[i]));
+        w.temperature[i] = tw[i];
+    }
+    w.slip = scene.get_bool("boundary.slip", false);
+    return w;
+}
+
 } // namespace granflow

@@ -3,7 +3,9 @@
 
 #include "granflow/scene.hpp"
 
+#include <array>
 #include <cstdint>
+#include <string>
 
 namespace granflow {
 
@@ -20,5 +22,27 @@ struct SystemConfig {
 // Reads [system]: dimension (2 or 3), N, one of L / phi, one of alpha / epsilon, seed.
 // need_particle_count: N is required (particle and coupled runs); otherwise two of N, L, phi.
 SystemConfig read_system(const Scene& scene, bool need_particle_count);
+
+// The [boundary] section, shared by particles and continuum: where the walls are and what
+// they do. Walls 2k (at x_k = 0) and 2k + 1 (at x_k = L) on every axis k that has walls.
+struct WallConfig {
+    std::string kind = "periodic"; // periodic, channel (walls across x only) or box (every axis)
+    std::array<bool, 3> axes{};    // axes with walls
+    // Per wall, in units of T0 (the initial temperature): 0 = specular (elastic), > 0 = a
+    // thermal wall at that temperature.
+    std::array<double, 6> temperature{};
+    bool slip = false; // continuum only: thermal walls let the tangential velocity slip
+    bool any() const { return axes[0] || axes[1] || axes[2]; }
+    bool thermal(std::size_t w) const { return temperature[w] > 0.0; }
+    bool any_thermal() const {
+        for (double t : temperature)
+            if (t > 0.0) return true;
+        return false;
+    }
+};
+
+// Reads boundary.kind, boundary.wall_temperature (one value, or one per wall in the order
+// x = 0, x = L, y = 0, y = L[, z = 0, z = L]; 0 = specular) and boundary.slip.
+WallConfig read_walls(const Scene& scene, int dimension);
 
 } // namespace granflow

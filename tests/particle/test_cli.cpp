@@ -882,7 +882,8 @@ alpha = 1.0
 seed = 2
 [particles]
 equilibration = 0.0
-boundary = "elastic_box"
+[boundary]
+kind = "box"
 [observables]
 series_dtau = 10.0
 snapshot_tau = [100.0]
@@ -939,8 +940,85 @@ snapshot_tau = [100.0]
               0);
     EXPECT_LT(summary(dir / "cool")["energy_ratio"].get<double>(), 1e-3);
     expect_refused("run " + scene.string() + " --out " + (dir / "bad").string() +
-                       " --set particles.boundary=\"channel\"",
-                   dir, "particles.boundary");
+                       " --set boundary.kind=\"tube\"",
+                   dir, "boundary.kind");
+    expect_refused("run " + scene.string() + " --out " + (dir / "bad").string() +
+                       " --set boundary.wall_temperature=[1.0,2.0]",
+                   dir, "boundary.wall_temperature");
+    expect_refused("run " + scene.string() + " --out " + (dir / "bad").string() +
+                       " --set boundary.wall_temperature=-1.0",
+                   dir, "boundary.wall_temperature");
+}
+
+// A channel: specular walls at x = 0 and x = L, periodic along y. At alpha = 1 the energy and
+// the tangential (y) momentum are kept to round-off, the centres stay within [0.5, L - 0.5]
+// across the walls and fill the periodic direction; inelastic, the y momentum is still kept.
+TEST(Cli, ChannelWallsKeepEnergyAndTangentialMomentum) {
+    const auto dir = scratch("channel");
+    const auto scene = write_scene(dir, R"([run]
+tau_end = 100.0
+[system]
+dimension = 2
+N = 2000
+L = 80.0
+alpha = 1.0
+seed = 5
+[particles]
+equilibration = 2.0
+[boundary]
+kind = "channel"
+[observables]
+series_dtau = 10.0
+snapshot_tau = [100.0]
+)");
+    for (const std::string alpha : {"1.0", "0.9"}) {
+        const auto out = dir / ("a" + alpha);
+        ASSERT_EQ(run("run " + scene.string() + " --out " + out.string() +
+                          " --set system.alpha=" + alpha + " --set particles.tc=1e-6",
+                      dir)
+                      .code,
+                  0);
+        const auto s = summary(out);
+        EXPECT_EQ(s["overlaps"].get<long>(), 0);
+        EXPECT_GT(s["wall_hits"].get<long>(), 1000);
+        EXPECT_EQ(s["boundary"].get<std::string>(), "channel");
+        if (alpha == "1.0") {
+            EXPECT_NEAR(s["energy_ratio"].get<double>(), 1.0, 1e-10);
+        }
+        auto f = granflow::h5::File::open((out / "particles.h5").string());
+        const auto r = f.root().group("particles/all/position").read_doubles("value");
+        double lo[2] = {1e9, 1e9}, hi[2] = {-1e9, -1e9};
+        for (std::size_t i = 0; i < r.size(); ++i) {
+            lo[i % 2] = std::min(lo[i % 2], r[i]);
+            hi[i % 2] = std::max(hi[i % 2], r[i]);
+        }
+        EXPECT_GE(lo[0], 0.5 - 1e-9);
+        EXPECT_LE(hi[0], 80.0 - 0.5 + 1e-9);
+        EXPECT_LT(lo[1], 0.5); // the periodic direction is filled to its ends
+        EXPECT_GT(hi[1], 79.5);
+        const auto p = f.root().group("observables/momentum").read_doubles("value");
+        const auto W = f.root().group("observables/wall_energy").read_doubles("value");
+        const std::size_t frames = p.size() / 2;
+        EXPECT_EQ(W.size(), 2 * frames); // two walls
+        // sum of |v| ~ N sqrt(2): round-off on the y momentum stays near 1e-16 of that
+        for (std::size_t i = 0; i < frames; ++i) EXPECT_NEAR(p[2 * i + 1], p[1], 1e-9) << i;
+        if (alpha == "1.0") {
+            EXPECT_EQ(W[2 * frames - 1] + W[2 * frames - 2], 0.0);
+        }
+    }
+    // Thermal walls across the channel: at alpha = 1 the gas relaxes towards T_w = 2.
+    const auto hot = dir / "hot";
+    ASSERT_EQ(run("run " + scene.string() + " --out " + hot.string() +
+                      " --set boundary.wall_temperature=2.0 --set run.tau_end=600.0"
+                      " --set system.N=500 --set system.L=40.0 --set particles.equilibration=0.0",
+                  dir)
+                  .code,
+              0);
+    // E0/N = T0 = 1 (no equilibration), so the heat per particle is E/E0 - 1; the final E of
+    // N = 500 disks fluctuates by about 2/sqrt(500) = 9%.
+    EXPECT_NEAR(summary(hot)["energy_ratio"].get<double>(), 2.0, 0.3);
+    EXPECT_NEAR(summary(hot)["wall_heat_per_particle"].get<double>(),
+                summary(hot)["energy_ratio"].get<double>() - 1.0, 1e-9);
 }
 
 // Thermal walls at alpha = 1 relax the gas to T_w with a Maxwellian velocity distribution:
@@ -958,7 +1036,8 @@ alpha = 1.0
 seed = 4
 [particles]
 equilibration = 0.0
-boundary = "thermal_box"
+[boundary]
+kind = "box"
 wall_temperature = 2.0
 [observables]
 series_dtau = 10.0
@@ -996,7 +1075,7 @@ series_dtau = 10.0
     EXPECT_NEAR(heat / 500, s["wall_heat_per_particle"].get<double>(), 1e-9);
     // One thermal wall (x = 0) and three specular ones: only that wall exchanges energy.
     ASSERT_EQ(run("run " + scene.string() + " --out " + (dir / "one").string() +
-                      " --set particles.wall_temperature=[2.0,0.0,0.0,0.0]",
+                      " --set boundary.wall_temperature=[2.0,0.0,0.0,0.0]",
                   dir)
                   .code,
               0);
