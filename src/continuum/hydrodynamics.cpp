@@ -1,5 +1,7 @@
 #include "granflow/continuum/hydrodynamics.hpp"
 
+#include "granflow/continuum/local_terms.hpp"
+
 #ifdef _OPENMP
 #include <omp.h>
 #endif
@@ -55,6 +57,20 @@ Hydrodynamics::Hydrodynamics(const HydroOptions& options) : o_(options), d_(opti
         }
         divergence_variance_ = sum / V;
     }
+    local_.model = m;
+    local_.transport = constants_;
+    local_.phi0 = o_.phi0;
+    local_.chi0 = chi0_;
+    local_.zeta_star = zeta_star_;
+    local_.eta_scale = eta_scale_;
+    local_.kappa_scale = kappa_scale_;
+    local_.mu_scale = o_.mu_term ? mu_scale_ : 0.0;
+    local_.viscous_heating = o_.viscous_heating;
+    local_.energy_equation = o_.energy_equation;
+    local_.hcs = 1.0;
+    local_.a_eta = a_eta_;
+    local_.a_kappa = a_kappa_;
+    local_.divergence_variance = divergence_variance_;
     block_.assign(kScratch * static_cast<std::size_t>(std::max(1, o_.threads)),
                   std::vector<double>(kBlock));
     const std::size_t nfields = field_count();
@@ -220,162 +236,25 @@ void Hydrodynamics::linear_rhs(const double* y, double* ydot) const {
     ydot[n_unknowns_ - 1] = 0.0; // no energy bookkeeping for the linearised equations
 }
 
-// The pointwise part of the nonlinear tendencies (the equations in hydrodynamics.hpp) for
-// padded points [p0, p0 + nb). Three passes: the exponentials (scalar library calls), the gas
-// model's coefficients (GasModel::local_block), then the arithmetic, which with D fixed and
-// the clock and loss written per point instead of summed is a loop the compiler vectorises.
+// The pointwise terms for padded points [p0, p0 + nb): the results overwrite the padded
+// inputs (points do not interact).
 template <int D, bool Noisy>
 bool Hydrodynamics::pointwise(std::size_t p0, std::size_t nb, std::size_t worker, double& clock,
                               double& loss) const {
-    constexpr std::size_t NF = D + 2, B = D + 1, NFlux = D * (D + 1) / 2;
-    const double* val[NF];
-    const double* grd[NF][D];
+    constexpr std::size_t NF = D + 2, NFlux = D * (D + 1) / 2;
+    LocalBlock<D> blk;
     for (std::size_t f = 0; f < NF; ++f) {
-        val[f] = pad_[f * (D + 1)].data() + p0;
-        for (std::size_t j = 0; j < D; ++j) grd[f][j] = pad_[f * (D + 1) + 1 + j].data() + p0;
+        blk.in[f] = pad_[f * (D + 1)].data() + p0;
+        for (std::size_t j = 0; j < D; ++j)
+            blk.grad[f][j] = pad_[f * (D + 1) + 1 + j].data() + p0;
+        blk.out[f] = pad_[f].data() + p0;
     }
-    double* ten[NF];
-    double* Fo[NFlux];
-    double* Go[D];
-    // Results overwrite the padded inputs: every input of point i is read before any result
-    // of point i is written, and points do not interact.
-    for (std::size_t f = 0; f < NF; ++f) ten[f] = pad_[f].data() + p0;
-    for (std::size_t c = 0; c < NFlux; ++c) Fo[c] = pad_[NF + c].data() + p0;
-    for (std::size_t j = 0; j < D; ++j) Go[j] = pad_[NF + NFlux + j].data() + p0;
-    double* rho = block_[worker * kScratch + 0].data();
-    double* sq = block_[worker * kScratch + 1].data();
-    double* phi = block_[worker * kScratch + 2].data();
-    double* chi = block_[worker * kScratch + 3].data();
-    double* p_star = block_[worker * kScratch + 4].data();
-    double* eta_c = block_[worker * kScratch + 5].data();
-    double* eta_b_c = block_[worker * kScratch + 6].data();
-    double* kappa_c = block_[worker * kScratch + 7].data();
-    double* mu_c = block_[worker * kScratch + 8].data();
-    double* clock_p = block_[worker * kScratch + 9].data();
-    double* loss_p = block_[worker * kScratch + 10].data();
-
-    bool finite = true;
-    for (std::size_t i = 0; i < nb; ++i) {
-        rho[i] = std::exp(val[0][i]);
-        sq[i] = std::exp(0.5 * val[B][i]);                    // sqrt(theta)
-        finite = finite && rho[i] <= 1e300 && sq[i] <= 1e150; // false for inf and NaN
-        phi[i] = o_.phi0 * rho[i];
-    }
-    if (!finite) return false; // the caller throws, outside the parallel region
-    o_.model.local_block(constants_, phi, nb, {chi, p_star, eta_c, eta_b_c, kappa_c, mu_c});
-
-    // Noise fields (fluctuating hydrodynamics): diagonal, off-diagonal, bulk, heat flux.
-    constexpr bool noisy = Noisy;
-    const double* wn[D + D * (D - 1) / 2 + 1 + D] = {};
-    if constexpr (noisy)
-        for (std::size_t q = 0; q < noise_count(); ++q) wn[q] = (*noise_)[q].data() + p0;
-    const double a_eta = a_eta_, a_kappa = a_kappa_;
-    const double zeta = zeta_star_, inv_chi0 = 1.0 / chi0_, two_over_d = 2.0 / D;
-    const double es = eta_scale_, ks = kappa_scale_, ms = o_.mu_term ? mu_scale_ : 0.0;
-    // Switches as factors (zeta* is already 0 without cooling): branch-free, so vectorisable.
-    const double heating = o_.viscous_heating ? 1.0 : 0.0;
-    const double energy = o_.energy_equation ? 1.0 : 0.0;
-    // Upper-triangle index pairs of the symmetric flux F_ij.
-    constexpr auto pairs = [] {
-        std::array<std::array<std::size_t, 2>, NFlux> t{};
-        std::size_t c = 0;
-        for (std::size_t a = 0; a < D; ++a)
-            for (std::size_t j = a; j < D; ++j) t[c++] = {a, j};
-        return t;
-    }();
-#pragma GCC ivdep
-    for (std::size_t i = 0; i < nb; ++i) {
-        const double r = rho[i], s = sq[i], theta = s * s;
-        const double inv_rho = 1.0 / r, inv_rho_theta = inv_rho / theta;
-        const double eta = eta_c[i] * s * es, eta_b = eta_b_c[i] * s * es;
-        const double kappa = kappa_c[i] * s * ks, mu = mu_c[i] * theta * s * ms;
-        double u[D], ga[D], gb[D], G[D][D]; // G[j][a] = d_j u_a
-        for (std::size_t a = 0; a < D; ++a) {
-            u[a] = val[1 + a][i];
-            ga[a] = grd[0][a][i];
-            gb[a] = grd[B][a][i];
-        }
-        for (std::size_t a = 0; a < D; ++a)
-            for (std::size_t j = 0; j < D; ++j) G[j][a] = grd[1 + a][j][i];
-        double div = 0.0, adv_a = 0.0, adv_b = 0.0;
-        for (std::size_t a = 0; a < D; ++a) {
-            div += G[a][a];
-            adv_a += u[a] * ga[a];
-            adv_b += u[a] * gb[a];
-        }
-        // Traceless strain S, stress over density F = Pi/rho (physics.md section 4).
-        // The random stress (zero without noise): S~ = s_eta (N - tr N/d) + s_b w, with N
-        // symmetric, N_aa = sqrt(2) w_aa and N_aj = w_aj, so that <N N> = d d + d d.
-        double noise_stress[D][D] = {}, noise_work = 0.0, ito_b = 0.0;
-        if constexpr (noisy) {
-            const double s_eta = std::sqrt(a_eta * theta * s * eta_c[i]);
-            const double s_b = std::sqrt(a_eta * theta * s * eta_b_c[i]);
-            double N[D][D], trace = 0.0;
-            std::size_t q = D;
-            for (std::size_t a = 0; a < D; ++a) {
-                N[a][a] = std::sqrt(2.0) * wn[a][i];
-                trace += N[a][a];
-                for (std::size_t j = a + 1; j < D; ++j, ++q) N[a][j] = N[j][a] = wn[q][i];
-            }
-            const double bulk = s_b * wn[D + D * (D - 1) / 2][i];
-            for (std::size_t a = 0; a < D; ++a)
-                for (std::size_t j = 0; j < D; ++j)
-                    noise_stress[a][j] =
-                        s_eta * (N[a][j] - (a == j ? trace / D : 0.0)) + (a == j ? bulk : 0.0);
-            // Ito terms (energy kept as the conservative equations keep it): the random stress
-            // feeds the flow energy at the mean rate (1/4 rho) sum_i var(d_j S~_ij) = A_eta
-            // theta^{3/2} [eta (d + 1 - 2/d) + eta_b] c/(4 rho), which the heat gives up (in
-            // place of S~ : grad u, whose mean it is); and b = ln theta driven by the random
-            // heat flux drifts by half its variance rate, (4/d^2) A_kappa sqrt(theta) kappa
-            // c/rho^2, which is taken off so that <rho theta> and not <ln theta> is conserved.
-            const double c = divergence_variance_;
-            noise_work =
-                a_eta * theta * s * (eta_c[i] * (D + 1.0 - 2.0 / D) + eta_b_c[i]) * c / (4.0 * r);
-            ito_b = 0.5 * (4.0 / (D * D)) * a_kappa * s * kappa_c[i] * c / (r * r);
-        }
-        double F[D][D], SS = 0.0;
-        for (std::size_t a = 0; a < D; ++a)
-            for (std::size_t j = 0; j < D; ++j) {
-                const double S = G[a][j] + G[j][a] - (a == j ? two_over_d * div : 0.0);
-                SS += S * S;
-                const double Pi = (a == j ? r * theta * p_star[i] - eta_b * div : 0.0) - eta * S +
-                                  noise_stress[a][j];
-                F[a][j] = Pi * inv_rho;
-            }
-        for (std::size_t c = 0; c < NFlux; ++c) Fo[c][i] = F[pairs[c][0]][pairs[c][1]];
-        // Continuity and momentum, pointwise parts.
-        ten[0][i] = -adv_a - div;
-        for (std::size_t a = 0; a < D; ++a) {
-            double adv = 0.0, fa = 0.0;
-            for (std::size_t j = 0; j < D; ++j) {
-                adv += u[j] * G[j][a];
-                fa += F[a][j] * ga[j];
-            }
-            ten[1 + a][i] = -adv + 0.5 * zeta * u[a] - 0.5 * fa;
-        }
-        // Energy, pointwise part, and the heat flux over (rho theta).
-        const double collide = r * chi[i] * inv_chi0 * s; // local collision rate / omega_H
-        double rb = -adv_b - two_over_d * p_star[i] * div + zeta * (1.0 - collide) +
-                    heating * two_over_d * (0.5 * eta * SS + eta_b * div * div - noise_work) *
-                        inv_rho_theta;
-        const double s_q = noisy ? std::sqrt(a_kappa * theta * theta * s * kappa_c[i]) : 0.0;
-        double gdot = 0.0;
-        for (std::size_t j = 0; j < D; ++j) {
-            const double xi = noisy ? s_q * wn[D + D * (D - 1) / 2 + 1 + j][i] : 0.0;
-            const double Gj =
-                energy * (kappa * inv_rho * gb[j] + mu / theta * ga[j] - xi * inv_rho_theta);
-            Go[j][i] = Gj;
-            gdot += Gj * (ga[j] + gb[j]);
-        }
-        ten[B][i] = energy * (rb - ito_b) + two_over_d * gdot;
-        clock_p[i] = collide;
-        loss_p[i] = collide * r * theta;
-    }
-    for (std::size_t i = 0; i < nb; ++i) {
-        clock += clock_p[i];
-        loss += loss_p[i];
-    }
-    return true;
+    for (std::size_t c = 0; c < NFlux; ++c) blk.F[c] = pad_[NF + c].data() + p0;
+    for (std::size_t j = 0; j < D; ++j) blk.G[j] = pad_[NF + NFlux + j].data() + p0;
+    if constexpr (Noisy)
+        for (std::size_t q = 0; q < noise_count(); ++q) blk.noise[q] = (*noise_)[q].data() + p0;
+    for (std::size_t s = 0; s < kScratch; ++s) blk.scratch[s] = block_[worker * kScratch + s].data();
+    return local_terms<D, Noisy>(local_, blk, nb, clock, loss);
 }
 
 void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {

@@ -22,6 +22,7 @@
 // The ImEx split puts the constant-coefficient diffusion (eta~0/2) lap u and (2/d) kappa~0 lap b
 // in the implicit part; the rest (including its variable-coefficient remainder) is explicit.
 
+#include "granflow/continuum/local_terms.hpp"
 #include "granflow/physics/gas_model.hpp"
 #include "granflow/spectral/grid.hpp"
 
@@ -138,6 +139,7 @@ class Hydrodynamics {
     mutable spectral::SpectralField flux_hat_;
     mutable std::vector<spectral::RealField> pad_; // fields and gradients in, results out
     physics::GasModel::TransportConstants constants_;
+    LocalConstants local_;
     mutable const std::vector<spectral::RealField>* noise_ = nullptr;
     double a_eta_ = 0.0, a_kappa_ = 0.0, divergence_variance_ = 0.0;
     mutable std::vector<std::vector<double>> block_; // per-worker block scratch
