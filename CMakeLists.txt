@@ -47,6 +47,7 @@ add_library(granflow_core STATIC
   src/linear_theory.cpp
   src/spectral/fft.cpp
   src/spectral/grid.cpp
+  src/spectral/collocation.cpp
   src/analysis/structure_factors.cpp
   src/analysis/frame_analysis.cpp
   src/analysis/field_file.cpp
@@ -55,6 +56,7 @@ add_library(granflow_core STATIC
   src/continuum/time_integrator.cpp
   src/continuum/stochastic_integrator.cpp
   src/continuum/hydrodynamics.cpp
+  src/continuum/wall_hydrodynamics.cpp
   src/continuum/continuum_run.cpp
   src/dispersion_command.cpp
   src/io/hdf5.cpp)

@@ -71,11 +71,10 @@ Engine<D>::Engine(double L, const std::vector<Vec<D>>& positions,
     adaptive_cells_ = width <= 0.0;
     const double shortest = *std::min_element(sides.begin(), sides.end());
     if (adaptive_cells_)
-        width = std::min(automatic_cell_width<D>(density, shortest),
-                         shortest / 3.0 / (1.0 + 1e-8));
+        width = std::min(automatic_cell_width<D>(density, shortest), shortest / 3.0 / (1.0 + 1e-8));
     base_cell_width_ = width;
-    widest_cell_width_ = std::max(
-        width, std::min(widest_cell_width<D>(density), shortest / 3.0 / (1.0 + 1e-8)));
+    widest_cell_width_ =
+        std::max(width, std::min(widest_cell_width<D>(density), shortest / 3.0 / (1.0 + 1e-8)));
     box_ = PeriodicBox<D>(sides, width);
     if (sort_interval_ == 0.0) {
         // Storage order matters only once the particles no longer fit in cache.

@@ -329,7 +329,8 @@ void ParticleRun<D>::write_metadata(h5::Group& root) {
     box.attribute("dimension", static_cast<std::int64_t>(D));
     std::vector<std::string> kinds(D, "periodic"); // H5MD: "none" across walls
     for (int k = 0; k < D; ++k)
-        if (config_.walls.axes[static_cast<std::size_t>(k)]) kinds[static_cast<std::size_t>(k)] = "none";
+        if (config_.walls.axes[static_cast<std::size_t>(k)])
+            kinds[static_cast<std::size_t>(k)] = "none";
     box.attribute("boundary", kinds);
     box.write("edges", std::vector<double>(D, config_.system.L), {D});
 

@@ -29,7 +29,7 @@ struct ParticleConfig {
     SystemConfig system;
     double tau_end = 0.0;
     double equilibration = 10.0; // collisions per particle at alpha = 1 before t = 0
-    WallConfig walls; // [boundary]; engine.walls and engine.wall_temperature follow it
+    WallConfig walls;            // [boundary]; engine.walls and engine.wall_temperature follow it
     EngineOptions engine;
     ObservableConfig observables;
     // Walls 0 .. wall_count() - 1 exist (2k and 2k + 1 on each axis k with walls).

@@ -43,8 +43,7 @@ struct PeriodicBox {
             cell_width[k] = L[k] / c;
         }
     }
-    PeriodicBox(double side, double min_cell_width)
-        : PeriodicBox(filled(side), min_cell_width) {}
+    PeriodicBox(double side, double min_cell_width) : PeriodicBox(filled(side), min_cell_width) {}
 
     static std::array<double, D> filled(double x) {
         std::array<double, D> a{};

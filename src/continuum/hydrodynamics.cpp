@@ -245,15 +245,15 @@ bool Hydrodynamics::pointwise(std::size_t p0, std::size_t nb, std::size_t worker
     LocalBlock<D> blk;
     for (std::size_t f = 0; f < NF; ++f) {
         blk.in[f] = pad_[f * (D + 1)].data() + p0;
-        for (std::size_t j = 0; j < D; ++j)
-            blk.grad[f][j] = pad_[f * (D + 1) + 1 + j].data() + p0;
+        for (std::size_t j = 0; j < D; ++j) blk.grad[f][j] = pad_[f * (D + 1) + 1 + j].data() + p0;
         blk.out[f] = pad_[f].data() + p0;
     }
     for (std::size_t c = 0; c < NFlux; ++c) blk.F[c] = pad_[NF + c].data() + p0;
     for (std::size_t j = 0; j < D; ++j) blk.G[j] = pad_[NF + NFlux + j].data() + p0;
     if constexpr (Noisy)
         for (std::size_t q = 0; q < noise_count(); ++q) blk.noise[q] = (*noise_)[q].data() + p0;
-    for (std::size_t s = 0; s < kScratch; ++s) blk.scratch[s] = block_[worker * kScratch + s].data();
+    for (std::size_t s = 0; s < kScratch; ++s)
+        blk.scratch[s] = block_[worker * kScratch + s].data();
     return local_terms<D, Noisy>(local_, blk, nb, clock, loss);
 }
 

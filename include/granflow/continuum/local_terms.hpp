@@ -1,0 +1,194 @@
+#pragma once
+// The pointwise part of the nonlinear granular hydrodynamics (the equations are written in
+// hydrodynamics.hpp): from the fields a = ln rho, u~, b = ln theta and their gradients at a
+// block of points, the local tendencies, the stress over density F = Pi/rho and the heat flux
+// G (over rho theta) whose divergences the caller takes. Shared by the periodic solver and the
+// wall-bounded one, so both integrate the same equations with the same gas model.
+
+#include "granflow/physics/gas_model.hpp"
+
+#include <array>
+#include <cmath>
+#include <cstddef>
+
+namespace granflow::continuum {
+
+// Everything the pointwise terms need besides the fields: the gas model's constants and the
+// scales of the nondimensional variables.
+struct LocalConstants {
+    physics::GasModel model;
+    physics::GasModel::TransportConstants transport;
+    double phi0 = 0.25, chi0 = 1.0, zeta_star = 0.0;
+    double eta_scale = 1.0, kappa_scale = 1.0, mu_scale = 0.0; // mu_scale = 0: no mu term
+    bool viscous_heating = true, energy_equation = true;
+    // 1 in HCS-scaled variables (u/v_H, T/T_H: the reference cools at zeta*, which adds
+    // (zeta*/2) u~ to the momentum and zeta* to d ln theta); 0 with a fixed reference T0 (a gas
+    // heated by walls has no homogeneous cooling state to scale by).
+    double hcs = 1.0;
+    // Fluctuating hydrodynamics: noise amplitudes and the Ito correction's variance rate.
+    double a_eta = 0.0, a_kappa = 0.0, divergence_variance = 0.0;
+};
+
+// Pointers into one block of nb points. in[f] / grad[f][j]: field f and d_j of it; out[f] the
+// tendencies, F[c] the upper triangle of F_ij (row by row), G[j]; noise[q] the random fields
+// (fluctuating runs). The outputs may alias the inputs: every input of point i is read before
+// any output of point i is written. scratch: 11 arrays of nb doubles.
+template <int D>
+struct LocalBlock {
+    const double* in[D + 2];
+    const double* grad[D + 2][D];
+    double* out[D + 2];
+    double* F[D * (D + 1) / 2];
+    double* G[D];
+    const double* noise[D + D * (D - 1) / 2 + 1 + D] = {};
+    double* scratch[11];
+};
+
+// Three passes: the exponentials (scalar library calls), the gas
+// model's coefficients (GasModel::local_block), then the arithmetic, which with D fixed and
+// the clock and loss written per point instead of summed is a loop the compiler vectorises.
+// False when a density or temperature is not finite (clock and loss then undefined).
+template <int D, bool Noisy>
+bool local_terms(const LocalConstants& k, const LocalBlock<D>& blk, std::size_t nb, double& clock,
+                 double& loss) {
+    constexpr std::size_t B = D + 1, NFlux = D * (D + 1) / 2;
+    const double* const* val = blk.in;
+    const auto& grd = blk.grad;
+    double* const* ten = blk.out;
+    double* const* Fo = blk.F;
+    double* const* Go = blk.G;
+    double* rho = blk.scratch[0];
+    double* sq = blk.scratch[1];
+    double* phi = blk.scratch[2];
+    double* chi = blk.scratch[3];
+    double* p_star = blk.scratch[4];
+    double* eta_c = blk.scratch[5];
+    double* eta_b_c = blk.scratch[6];
+    double* kappa_c = blk.scratch[7];
+    double* mu_c = blk.scratch[8];
+    double* clock_p = blk.scratch[9];
+    double* loss_p = blk.scratch[10];
+
+    bool finite = true;
+    for (std::size_t i = 0; i < nb; ++i) {
+        rho[i] = std::exp(val[0][i]);
+        sq[i] = std::exp(0.5 * val[B][i]);                    // sqrt(theta)
+        finite = finite && rho[i] <= 1e300 && sq[i] <= 1e150; // false for inf and NaN
+        phi[i] = k.phi0 * rho[i];
+    }
+    if (!finite) return false; // the caller throws, outside the parallel region
+    k.model.local_block(k.transport, phi, nb, {chi, p_star, eta_c, eta_b_c, kappa_c, mu_c});
+
+    // Noise fields (fluctuating hydrodynamics): diagonal, off-diagonal, bulk, heat flux.
+    constexpr bool noisy = Noisy;
+    const double* const* wn = blk.noise;
+    const double a_eta = k.a_eta, a_kappa = k.a_kappa;
+    const double zeta = k.zeta_star, inv_chi0 = 1.0 / k.chi0, two_over_d = 2.0 / D;
+    const double es = k.eta_scale, ks = k.kappa_scale, ms = k.mu_scale, hcs = k.hcs;
+    // Switches as factors (zeta* is already 0 without cooling): branch-free, so vectorisable.
+    const double heating = k.viscous_heating ? 1.0 : 0.0;
+    const double energy = k.energy_equation ? 1.0 : 0.0;
+    // Upper-triangle index pairs of the symmetric flux F_ij.
+    constexpr auto pairs = [] {
+        std::array<std::array<std::size_t, 2>, NFlux> t{};
+        std::size_t c = 0;
+        for (std::size_t a = 0; a < D; ++a)
+            for (std::size_t j = a; j < D; ++j) t[c++] = {a, j};
+        return t;
+    }();
+#pragma GCC ivdep
+    for (std::size_t i = 0; i < nb; ++i) {
+        const double r = rho[i], s = sq[i], theta = s * s;
+        const double inv_rho = 1.0 / r, inv_rho_theta = inv_rho / theta;
+        const double eta = eta_c[i] * s * es, eta_b = eta_b_c[i] * s * es;
+        const double kappa = kappa_c[i] * s * ks, mu = mu_c[i] * theta * s * ms;
+        double u[D], ga[D], gb[D], G[D][D]; // G[j][a] = d_j u_a
+        for (std::size_t a = 0; a < D; ++a) {
+            u[a] = val[1 + a][i];
+            ga[a] = grd[0][a][i];
+            gb[a] = grd[B][a][i];
+        }
+        for (std::size_t a = 0; a < D; ++a)
+            for (std::size_t j = 0; j < D; ++j) G[j][a] = grd[1 + a][j][i];
+        double div = 0.0, adv_a = 0.0, adv_b = 0.0;
+        for (std::size_t a = 0; a < D; ++a) {
+            div += G[a][a];
+            adv_a += u[a] * ga[a];
+            adv_b += u[a] * gb[a];
+        }
+        // Traceless strain S, stress over density F = Pi/rho (physics.md section 4).
+        // The random stress (zero without noise): S~ = s_eta (N - tr N/d) + s_b w, with N
+        // symmetric, N_aa = sqrt(2) w_aa and N_aj = w_aj, so that <N N> = d d + d d.
+        double noise_stress[D][D] = {}, noise_work = 0.0, ito_b = 0.0;
+        if constexpr (noisy) {
+            const double s_eta = std::sqrt(a_eta * theta * s * eta_c[i]);
+            const double s_b = std::sqrt(a_eta * theta * s * eta_b_c[i]);
+            double N[D][D], trace = 0.0;
+            std::size_t q = D;
+            for (std::size_t a = 0; a < D; ++a) {
+                N[a][a] = std::sqrt(2.0) * wn[a][i];
+                trace += N[a][a];
+                for (std::size_t j = a + 1; j < D; ++j, ++q) N[a][j] = N[j][a] = wn[q][i];
+            }
+            const double bulk = s_b * wn[D + D * (D - 1) / 2][i];
+            for (std::size_t a = 0; a < D; ++a)
+                for (std::size_t j = 0; j < D; ++j)
+                    noise_stress[a][j] =
+                        s_eta * (N[a][j] - (a == j ? trace / D : 0.0)) + (a == j ? bulk : 0.0);
+            // Ito terms (energy kept as the conservative equations keep it): the random stress
+            // feeds the flow energy at the mean rate (1/4 rho) sum_i var(d_j S~_ij) = A_eta
+            // theta^{3/2} [eta (d + 1 - 2/d) + eta_b] c/(4 rho), which the heat gives up (in
+            // place of S~ : grad u, whose mean it is); and b = ln theta driven by the random
+            // heat flux drifts by half its variance rate, (4/d^2) A_kappa sqrt(theta) kappa
+            // c/rho^2, which is taken off so that <rho theta> and not <ln theta> is conserved.
+            const double c = k.divergence_variance;
+            noise_work =
+                a_eta * theta * s * (eta_c[i] * (D + 1.0 - 2.0 / D) + eta_b_c[i]) * c / (4.0 * r);
+            ito_b = 0.5 * (4.0 / (D * D)) * a_kappa * s * kappa_c[i] * c / (r * r);
+        }
+        double F[D][D], SS = 0.0;
+        for (std::size_t a = 0; a < D; ++a)
+            for (std::size_t j = 0; j < D; ++j) {
+                const double S = G[a][j] + G[j][a] - (a == j ? two_over_d * div : 0.0);
+                SS += S * S;
+                const double Pi = (a == j ? r * theta * p_star[i] - eta_b * div : 0.0) - eta * S +
+                                  noise_stress[a][j];
+                F[a][j] = Pi * inv_rho;
+            }
+        for (std::size_t c = 0; c < NFlux; ++c) Fo[c][i] = F[pairs[c][0]][pairs[c][1]];
+        // Continuity and momentum, pointwise parts.
+        ten[0][i] = -adv_a - div;
+        for (std::size_t a = 0; a < D; ++a) {
+            double adv = 0.0, fa = 0.0;
+            for (std::size_t j = 0; j < D; ++j) {
+                adv += u[j] * G[j][a];
+                fa += F[a][j] * ga[j];
+            }
+            ten[1 + a][i] = -adv + hcs * 0.5 * zeta * u[a] - 0.5 * fa;
+        }
+        // Energy, pointwise part, and the heat flux over (rho theta).
+        const double collide = r * chi[i] * inv_chi0 * s; // local collision rate / omega_H
+        double rb = -adv_b - two_over_d * p_star[i] * div + zeta * (hcs - collide) +
+                    heating * two_over_d * (0.5 * eta * SS + eta_b * div * div - noise_work) *
+                        inv_rho_theta;
+        const double s_q = noisy ? std::sqrt(a_kappa * theta * theta * s * kappa_c[i]) : 0.0;
+        double gdot = 0.0;
+        for (std::size_t j = 0; j < D; ++j) {
+            const double xi = noisy ? s_q * wn[D + D * (D - 1) / 2 + 1 + j][i] : 0.0;
+            const double Gj =
+                energy * (kappa * inv_rho * gb[j] + mu / theta * ga[j] - xi * inv_rho_theta);
+            Go[j][i] = Gj;
+            gdot += Gj * (ga[j] + gb[j]);
+        }
+        ten[B][i] = energy * (rb - ito_b) + two_over_d * gdot;
+        clock_p[i] = collide;
+        loss_p[i] = collide * r * theta;
+    }
+    for (std::size_t i = 0; i < nb; ++i) {
+        clock += clock_p[i];
+        loss += loss_p[i];
+    }
+    return true;
+}
+
+} // namespace granflow::continuum
