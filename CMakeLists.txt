@@ -57,6 +57,7 @@ add_library(granflow_core STATIC
   src/continuum/stochastic_integrator.cpp
   src/continuum/hydrodynamics.cpp
   src/continuum/wall_hydrodynamics.cpp
+  src/continuum/wall_run.cpp
   src/continuum/continuum_run.cpp
   src/dispersion_command.cpp
   src/io/hdf5.cpp)

@@ -9,6 +9,7 @@
 #include "granflow/version.hpp"
 
 #include "granflow/continuum/continuum_run.hpp"
+#include "granflow/continuum/wall_run.hpp"
 
 #include "coupled_run.hpp"
 #include "ensemble_run.hpp"
@@ -41,6 +42,10 @@ int run_scene(const std::string& scene_path, const std::string& out_dir,
         // Check the whole scene here once, then run the members as separate processes.
         if (kind == "particles")
             (void)granflow::particle::read_particle_config(scene);
+        else if (kind == "continuum" &&
+                 granflow::continuum::has_walls(
+                     scene, static_cast<int>(scene.get_int("system.dimension", 2))))
+            (void)granflow::continuum::read_wall_continuum_config(scene);
         else if (kind == "continuum")
             (void)granflow::continuum::read_continuum_config(scene);
         else if (kind == "coupled")
@@ -72,6 +77,23 @@ int run_scene(const std::string& scene_path, const std::string& out_dir,
                 config.system.phi, config.system.alpha, config.tau_end, out.string().c_str());
         granflow::particle::RunOptions options{out, !quiet};
         const std::string summary = granflow::particle::run_particles(scene, config, options);
+        if (!quiet) std::cout << summary;
+        return 0;
+    }
+    if (kind == "continuum" && granflow::continuum::has_walls(
+                                   scene, static_cast<int>(scene.get_int("system.dimension", 2)))) {
+        const auto config = granflow::continuum::read_wall_continuum_config(scene);
+        scene.finish();
+        if (!quiet)
+            std::fprintf(
+                stderr,
+                "granflow: continuum with walls (%s) L=%.6g phi=%.4g alpha=%.6g grid=%dx%d "
+                "%s to tau=%.6g -> %s\n",
+                config.hydro.walls.kind.c_str(), config.system.L, config.system.phi,
+                config.system.alpha, config.hydro.grid[0], config.hydro.grid[1],
+                config.integrator.method.c_str(), config.tau_end, out.string().c_str());
+        const std::string summary =
+            granflow::continuum::run_wall_continuum(scene, config, out, !quiet);
         if (!quiet) std::cout << summary;
         return 0;
     }

@@ -40,8 +40,10 @@ WallHydrodynamics::WallHydrodynamics(const WallHydroOptions& options) : o_(optio
     for (int k = 0; k < 2; ++k)
         axis_[static_cast<std::size_t>(k)] =
             o_.walls.axes[static_cast<std::size_t>(k)]
-                ? spectral::CollocationAxis::chebyshev(o_.grid, length, o_.filter_order)
-                : spectral::CollocationAxis::fourier(o_.grid, length, o_.filter_order);
+                ? spectral::CollocationAxis::chebyshev(o_.grid[static_cast<std::size_t>(k)], length,
+                                                       o_.filter_order)
+                : spectral::CollocationAxis::fourier(o_.grid[static_cast<std::size_t>(k)], length,
+                                                     o_.filter_order);
     nx_ = static_cast<std::size_t>(axis_[0].n);
     ny_ = static_cast<std::size_t>(axis_[1].n);
     np_ = nx_ * ny_;

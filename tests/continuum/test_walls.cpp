@@ -39,7 +39,7 @@ WallHydroOptions channel(double alpha, double T_wall, bool slip = false) {
     o.model = physics::GasModel{2, alpha, physics::TransportModel::elastic_enskog};
     o.phi0 = 0.25;
     o.L = 60.0;
-    o.grid = 24;
+    o.grid = {24, 8};
     o.walls.kind = "channel";
     o.walls.axes = {true, false, false};
     o.walls.temperature = {T_wall, T_wall, 0, 0, 0, 0};
@@ -156,7 +156,7 @@ TEST(WallContinuum, RestStatesAreFixedPoints) {
 // the wall-normal velocity stays zero at the walls.
 TEST(WallContinuum, SpecularWallsKeepEnergyAndTangentialMomentum) {
     auto o = channel(1.0, 0.0);
-    o.grid = 16;
+    o.grid = {16, 16};
     const WallHydrodynamics h(o);
     auto y = h.rest_state();
     set_profile(h, y, 0, 1, false, 0.05);
@@ -196,7 +196,7 @@ TEST(WallContinuum, SpecularWallsKeepEnergyAndTangentialMomentum) {
 // energy gained (E - Q = E0), and no-slip walls take the flow's momentum.
 TEST(WallContinuum, ThermalWallsRelaxTheGasToTheirTemperature) {
     auto o = channel(1.0, 2.0);
-    o.grid = 16;
+    o.grid = {16, 4};
     o.L = 30.0;
     const WallHydrodynamics h(o);
     auto y = h.rest_state();

@@ -35,7 +35,9 @@ struct WallHydroOptions {
     physics::GasModel model;
     double phi0 = 0.25;
     double L = 100.0; // box side in sigma (walls at 0 and L)
-    int grid = 32;    // intervals across walls (grid + 1 points), points along periodic axes
+    // Per axis: Chebyshev intervals across walls (grid + 1 points), Fourier points along a
+    // periodic axis (a channel's profiles need few).
+    std::array<int, 2> grid{32, 32};
     double filter_order = 36.0;
     bool mu_term = true;
     bool viscous_heating = true;
