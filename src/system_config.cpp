@@ -81,7 +81,8 @@ WallConfig read_walls(const Scene& scene, int dimension) {
     if (walls == 0) {
         if (scene.has("boundary.wall_temperature"))
             scene.fail("boundary.wall_temperature", "a periodic box has no walls");
-        if (scene.has("boundary.slip")) scene.fail("boundary.slip", "a periodic box has no walls");
+        for (const char* key : {"boundary.slip", "boundary.temperature_jump"})
+            if (scene.has(key)) scene.fail(key, "a periodic box has no walls");
         return w;
     }
     std::vector<double> tw{0.0};
@@ -104,6 +105,7 @@ WallConfig read_walls(const Scene& scene, int dimension) {
         w.temperature[i] = tw[i];
     }
     w.slip = scene.get_bool("boundary.slip", false);
+    w.temperature_jump = scene.get_bool("boundary.temperature_jump", false);
     return w;
 }
 

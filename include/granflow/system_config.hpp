@@ -32,6 +32,9 @@ struct WallConfig {
     // thermal wall at that temperature.
     std::array<double, 6> temperature{};
     bool slip = false; // continuum only: thermal walls let the tangential velocity slip
+    // Continuum only: thermal walls with the Maxwell-Smoluchowski temperature jump (full
+    // accommodation) instead of T = T_w at the wall.
+    bool temperature_jump = false;
     bool any() const { return axes[0] || axes[1] || axes[2]; }
     bool thermal(std::size_t w) const { return temperature[w] > 0.0; }
     bool any_thermal() const {
@@ -42,7 +45,8 @@ struct WallConfig {
 };
 
 // Reads boundary.kind, boundary.wall_temperature (one value, or one per wall in the order
-// x = 0, x = L, y = 0, y = L[, z = 0, z = L]; 0 = specular) and boundary.slip.
+// x = 0, x = L, y = 0, y = L[, z = 0, z = L]; 0 = specular), boundary.slip and
+// boundary.temperature_jump.
 WallConfig read_walls(const Scene& scene, int dimension);
 
 } // namespace granflow

@@ -14,6 +14,7 @@
 namespace granflow::continuum {
 
 namespace {
+constexpr double kPi = 3.14159265358979323846;
 using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 using ConstRowMap = Eigen::Map<const RowMatrix>;
 using ConstFieldMap = Eigen::Map<const Eigen::MatrixXd>; // nx x ny, x fastest
@@ -85,11 +86,12 @@ WallHydrodynamics::WallHydrodynamics(const WallHydroOptions& options) : o_(optio
                 fix(normal, p, 0.0);
                 if (o_.walls.thermal(w)) {
                     if (!o_.walls.slip) fix(tangential, p, 0.0);
-                    fix(kB, p, wall_b_[w]);
+                    if (!o_.walls.temperature_jump) fix(kB, p, wall_b_[w]);
                 }
             }
         }
     }
+    build_implicit();
 }
 
 void WallHydrodynamics::dx(const double* in, double* out) const {
@@ -172,6 +174,8 @@ void WallHydrodynamics::rhs(const double* y, double* ydot) const {
             if (!thermal) {
                 zero_normal_gradient(axis, line, kA);
                 zero_normal_gradient(axis, line, kB);
+            } else if (o_.walls.temperature_jump) {
+                jump_gradient(y, axis, side, W(kGrad + 2 * kB + static_cast<std::size_t>(axis)));
             }
             if (!thermal || o_.walls.slip) zero_normal_gradient(axis, line, tangential);
         }
@@ -247,6 +251,34 @@ void WallHydrodynamics::rhs(const double* y, double* ydot) const {
     ydot[4 * np_ + 2] = heat;
 }
 
+// Maxwell-Smoluchowski jump with full accommodation, T - T_w = zeta_T dT/dn (n the inward
+// normal), zeta_T = [2 gamma/(gamma + 1)] kappa sqrt(pi T/(2m))/(c_p p) with gamma = (d+2)/d,
+// c_p = (d+2)/2 (the classical 15/8 mean free paths for dilute hard spheres). With Enskog's
+// kappa(n, T) = kappa(n, 1) sqrt(T) and p = n T p*, zeta_T = 2 sqrt(pi/2) kappa(n, 1)/((d+1) n
+// p*) does not depend on T. Imposed as the normal gradient of b the pointwise terms see.
+double WallHydrodynamics::jump_length(double rho) const {
+    const double n = n0_ * rho, phi = o_.phi0 * rho;
+    return 2.0 * std::sqrt(kPi / 2.0) * o_.model.transport(n, 1.0).kappa /
+           (3.0 * n * o_.model.reduced_pressure(phi)); // d = 2, in sigma
+}
+
+void WallHydrodynamics::jump_gradient(const double* y, int axis, std::size_t side,
+                                      double* grad_b) const {
+    const std::size_t w = 2 * static_cast<std::size_t>(axis) + side;
+    const double* a = field(y, kA);
+    const double* b = field(y, kB);
+    const std::size_t along = axis == 0 ? ny_ : nx_, last = (axis == 0 ? nx_ : ny_) - 1;
+    const std::size_t line = side == 0 ? 0 : last;
+    const double inward = side == 0 ? 1.0 : -1.0;
+    const double tw = o_.walls.temperature[w];
+    for (std::size_t t = 0; t < along; ++t) {
+        const std::size_t p = axis == 0 ? line + nx_ * t : t + nx_ * line;
+        const double theta = std::exp(b[p]);
+        // d b/dx~ = l0 (dT/dx)/T with dT/dn = (T - T_w)/zeta_T.
+        grad_b[p] = inward * l0_ * (theta - tw) / (jump_length(std::exp(a[p])) * theta);
+    }
+}
+
 double WallHydrodynamics::mean(const std::vector<double>& v) const {
     double s = 0.0;
     for (std::size_t p = 0; p < np_; ++p) s += wxy_[p] * v[p];
@@ -290,6 +322,172 @@ void WallHydrodynamics::project(double* y, double mass_target) const {
     const double shift = std::log(mass_target / mass(y));
     double* a = field(y, kA);
     for (std::size_t p = 0; p < np_; ++p) a[p] += shift;
+}
+
+// ---- ImEx: the implicit diffusion and its direct solve -------------------------------------
+
+struct WallHydrodynamics::Implicit {
+    struct Axis {
+        Eigen::MatrixXd A;               // full second-derivative operator with the conditions
+        std::vector<Eigen::Index> free;  // points of this axis in the implicit solve
+        std::vector<Eigen::Index> fixed; // rows of zeros: fixed values, or explicit only
+        Eigen::MatrixXd V, Vinv;         // eigenvectors of A[free, free]
+        Eigen::VectorXd lambda;
+    };
+    std::array<std::array<Axis, 2>, 3> op; // fields ux, uy, b; axes x, y
+    std::array<double, 3> c{};             // coefficients c_u, c_u, c_b
+};
+
+void WallHydrodynamics::build_implicit(const double* y) {
+    if (!implicit_) implicit_ = std::make_shared<Implicit>();
+    for (std::size_t f = 1; f < 4; ++f) {
+        for (int k = 0; k < 2; ++k) {
+            // The b operators of jump walls depend on the state (zeta_T at the wall); the
+            // others are built once.
+            const bool robin =
+                f == kB && o_.walls.temperature_jump && axis_[static_cast<std::size_t>(k)].walls();
+            if (y && !robin) continue;
+            const auto& ax = axis_[static_cast<std::size_t>(k)];
+            const auto n = static_cast<Eigen::Index>(ax.n);
+            const Eigen::MatrixXd D = ConstRowMap(ax.D.data(), n, n);
+            Eigen::VectorXd z = Eigen::VectorXd::Ones(n); // 0: wall gradient zeroed
+            Eigen::VectorXd r = Eigen::VectorXd::Zero(n); // Robin: wall gradient r b
+            auto& op = implicit_->op[f - 1][static_cast<std::size_t>(k)];
+            std::vector<bool> fixed(static_cast<std::size_t>(n), false);
+            if (ax.walls()) {
+                const std::size_t normal = k == 0 ? kUx : kUy;
+                for (std::size_t side = 0; side < 2; ++side) {
+                    const std::size_t w = 2 * static_cast<std::size_t>(k) + side;
+                    const Eigen::Index i = side == 0 ? 0 : n - 1;
+                    const bool thermal = o_.walls.thermal(w);
+                    bool is_fixed = false;
+                    if (f == normal)
+                        is_fixed = true;
+                    else if (f == kB)
+                        is_fixed = thermal && !o_.walls.temperature_jump;
+                    else
+                        is_fixed = thermal && !o_.walls.slip; // tangential
+                    fixed[static_cast<std::size_t>(i)] = is_fixed;
+                    if (!is_fixed) z(i) = 0.0; // Neumann-type (specular, slip, jump)
+                    if (f == kB && thermal && o_.walls.temperature_jump) {
+                        // The jump's gradient inward l0 (1 - e^{b_w - b})/zeta_T, linearised
+                        // about b_w: its linear part (l0/zeta_T) b is implicit, the rest
+                        // explicit. zeta_T at the wall's mean density (n0 before a state).
+                        double zeta = 0.0;
+                        const std::size_t along = k == 0 ? ny_ : nx_;
+                        for (std::size_t t = 0; t < along; ++t) {
+                            const std::size_t p = k == 0 ? static_cast<std::size_t>(i) + nx_ * t
+                                                         : t + nx_ * static_cast<std::size_t>(i);
+                            const double rho = y ? std::exp(field(y, kA)[p]) : 1.0;
+                            zeta += jump_length(rho) / static_cast<double>(along);
+                        }
+                        r(i) = (side == 0 ? 1.0 : -1.0) * l0_ / zeta;
+                    }
+                }
+            }
+            op.A = D * (z.asDiagonal() * D + Eigen::MatrixXd(r.asDiagonal()));
+            op.free.clear();
+            op.fixed.clear();
+            for (Eigen::Index i = 0; i < n; ++i) {
+                if (fixed[static_cast<std::size_t>(i)]) {
+                    op.A.row(i).setZero();
+                    op.fixed.push_back(i);
+                } else {
+                    op.free.push_back(i);
+                }
+            }
+            const auto m = static_cast<Eigen::Index>(op.free.size());
+            Eigen::MatrixXd Aff(m, m);
+            for (Eigen::Index row = 0; row < m; ++row)
+                for (Eigen::Index col = 0; col < m; ++col)
+                    Aff(row, col) = op.A(op.free[static_cast<std::size_t>(row)],
+                                         op.free[static_cast<std::size_t>(col)]);
+            Eigen::EigenSolver<Eigen::MatrixXd> es(Aff);
+            const double scale = std::max(1.0, es.eigenvalues().cwiseAbs().maxCoeff());
+            if (es.eigenvalues().imag().cwiseAbs().maxCoeff() > 1e-8 * scale ||
+                es.eigenvalues().real().maxCoeff() > 1e-8 * scale)
+                throw std::runtime_error(
+                    "wall-bounded diffusion operator is not diagonalisable with real "
+                    "non-positive eigenvalues (grid too coarse?)");
+            op.lambda = es.eigenvalues().real();
+            op.V = es.eigenvectors().real();
+            op.Vinv = op.V.inverse();
+        }
+    }
+    if (!y) implicit_->c = {0.0, 0.0, 0.0};
+}
+
+void WallHydrodynamics::set_implicit_coefficients(const double* y) {
+    const double* a = field(y, kA);
+    const double* b = field(y, kB);
+    double cu = 0.0, cb = 0.0;
+    for (std::size_t p = 0; p < np_; ++p) {
+        const double rho = std::exp(a[p]), s = std::exp(0.5 * b[p]);
+        const auto tc = o_.model.transport(n0_ * rho, 1.0);
+        cu = std::max(cu, 0.5 * tc.eta * s * local_.eta_scale / rho);
+        cb = std::max(cb, tc.kappa * s * local_.kappa_scale / rho); // (2/d) kappa~/rho, d = 2
+    }
+    implicit_->c = {cu, cu, o_.energy_equation ? cb : 0.0};
+    if (o_.walls.temperature_jump && o_.walls.any_thermal()) build_implicit(y);
+}
+
+void WallHydrodynamics::implicit_rhs(const double* y, double* ydot) const {
+    const auto n = static_cast<Eigen::Index>(nx_), m = static_cast<Eigen::Index>(ny_);
+    std::fill(ydot, ydot + size(), 0.0);
+    for (std::size_t f = 1; f < 4; ++f) {
+        const auto& ox = implicit_->op[f - 1][0];
+        const auto& oy = implicit_->op[f - 1][1];
+        const double c = implicit_->c[f - 1];
+        ConstFieldMap X(field(y, f), n, m);
+        FieldMap out(ydot + f * np_, n, m);
+        out.noalias() = c * (ox.A * X + X * oy.A.transpose());
+        for (Eigen::Index i : ox.fixed) out.row(i).setZero(); // fixed rows of A are zero
+        for (Eigen::Index j : oy.fixed) out.col(j).setZero();
+    }
+}
+
+void WallHydrodynamics::explicit_rhs(const double* y, double* ydot) const {
+    rhs(y, ydot);
+    linear_.resize(size());
+    implicit_rhs(y, linear_.data());
+    for (std::size_t q = np_; q < 4 * np_; ++q) ydot[q] -= linear_[q];
+}
+
+void WallHydrodynamics::solve_implicit(double gamma, const double* r, double* x) const {
+    const auto n = static_cast<Eigen::Index>(nx_), m = static_cast<Eigen::Index>(ny_);
+    std::copy(r, r + size(), x); // a, the clocks and every fixed value: x = r
+    for (std::size_t f = 1; f < 4; ++f) {
+        const auto& ox = implicit_->op[f - 1][0];
+        const auto& oy = implicit_->op[f - 1][1];
+        const double gc = gamma * implicit_->c[f - 1];
+        if (gc == 0.0) continue;
+        ConstFieldMap R(r + f * np_, n, m);
+        FieldMap X(x + f * np_, n, m);
+        // Free block: X_FF - gc (A_x X + X A_y^T)_FF = R_FF, with the fixed rows and columns
+        // of X known (= R) moved to the right-hand side.
+        const auto fx = static_cast<Eigen::Index>(ox.free.size());
+        const auto fy = static_cast<Eigen::Index>(oy.free.size());
+        Eigen::MatrixXd known = R; // R with the free block zeroed: its fixed values only
+        for (Eigen::Index i : ox.free)
+            for (Eigen::Index j : oy.free) known(i, j) = 0.0;
+        const Eigen::MatrixXd push = ox.A * known + known * oy.A.transpose();
+        Eigen::MatrixXd rhs(fx, fy);
+        for (Eigen::Index i = 0; i < fx; ++i)
+            for (Eigen::Index j = 0; j < fy; ++j) {
+                const Eigen::Index I = ox.free[static_cast<std::size_t>(i)];
+                const Eigen::Index J = oy.free[static_cast<std::size_t>(j)];
+                rhs(i, j) = R(I, J) + gc * push(I, J);
+            }
+        Eigen::MatrixXd Y = ox.Vinv * rhs * oy.Vinv.transpose();
+        for (Eigen::Index i = 0; i < fx; ++i)
+            for (Eigen::Index j = 0; j < fy; ++j)
+                Y(i, j) /= 1.0 - gc * (ox.lambda(i) + oy.lambda(j));
+        const Eigen::MatrixXd sol = ox.V * Y * oy.V.transpose();
+        for (Eigen::Index i = 0; i < fx; ++i)
+            for (Eigen::Index j = 0; j < fy; ++j)
+                X(ox.free[static_cast<std::size_t>(i)], oy.free[static_cast<std::size_t>(j)]) =
+                    sol(i, j);
+    }
 }
 
 } // namespace granflow::continuum

@@ -77,16 +77,12 @@ WallContinuumConfig read_wall_continuum_config(const Scene& scene) {
     h.cooling = scene.get_bool("continuum.cooling", true);
     h.energy_equation = scene.get_bool("continuum.energy_equation", true);
     auto& in = c.integrator;
-    in.method = scene.get_string("continuum.integrator", "erk5");
+    in.method = scene.get_string("continuum.integrator", "imex4");
     try {
         (void)nominal_order(in.method);
     } catch (const std::exception& e) {
         scene.fail("continuum.integrator", e.what());
     }
-    if (is_imex(in.method))
-        scene.fail("continuum.integrator",
-                   "with walls only the explicit erk2 .. erk5 so far (the ImEx split's direct "
-                   "solve is diagonal in Fourier space only)");
     in.rtol = scene.get_double("continuum.rtol", 1e-6);
     in.atol = scene.get_double("continuum.atol", 1e-9);
     if (!(in.rtol > 0)) scene.fail("continuum.rtol", "must be positive");
@@ -328,8 +324,17 @@ std::string WallRun::run() {
     energy0_ = thermal0 + flow0;
     mass0_ = h_.mass(y_.data());
 
-    TimeIntegrator integ(h_.size(), c_.integrator,
-                         [&](double, const double* s, double* f) { h_.rhs(s, f); });
+    const bool imex = is_imex(c_.integrator.method);
+    h_.set_implicit_coefficients(y_.data());
+    TimeIntegrator integ(
+        h_.size(), c_.integrator,
+        [&](double, const double* s, double* f) { imex ? h_.explicit_rhs(s, f) : h_.rhs(s, f); },
+        imex ? TimeIntegrator::Rhs(
+                   [&](double, const double* s, double* f) { h_.implicit_rhs(s, f); })
+             : TimeIntegrator::Rhs{},
+        imex ? TimeIntegrator::LinearSolve(
+                   [&](double g, const double* b, double* x) { h_.solve_implicit(g, b, x); })
+             : TimeIntegrator::LinearSolve{});
     integ.set_post_step([&](double, double* s) {
         h_.project(s, mass0_);
         if (interrupted()) throw Interruption{};
@@ -361,6 +366,12 @@ std::string WallRun::run() {
         while (next_field < c_.fields_tau.size() && c_.fields_tau[next_field] <= tau + 1e-9) {
             write_frame(root, tau_h);
             ++next_field;
+        }
+        // The implicit diffusion follows the state: its coefficients are renewed at every
+        // series point (the integrator restarts there with the step it would take next).
+        if (imex && integ.steps() > 0) {
+            h_.set_implicit_coefficients(y_.data());
+            integ.reset(tau_h, y_.data(), integ.next_step());
         }
         if (tau >= c_.tau_end - 1e-9) break;
         if (interrupted()) {

@@ -52,13 +52,24 @@ struct Run {
     double mass0;
 };
 
-// Integrates with erk5 to tau_H = T, projecting the mass after every step.
-void integrate(const WallHydrodynamics& h, std::vector<double>& y, double T, double rtol = 1e-10) {
+// Integrates to tau_H = T (erk5, or an ImEx method), projecting the mass after every step.
+void integrate(WallHydrodynamics& h, std::vector<double>& y, double T, double rtol = 1e-10,
+               const std::string& method = "erk5") {
     IntegratorConfig c;
-    c.method = "erk5";
+    c.method = method;
     c.rtol = rtol;
     c.atol = 1e-14;
-    TimeIntegrator integ(h.size(), c, [&](double, const double* s, double* f) { h.rhs(s, f); });
+    const bool imex = is_imex(method);
+    h.set_implicit_coefficients(y.data());
+    TimeIntegrator integ(
+        h.size(), c,
+        [&](double, const double* s, double* f) { imex ? h.explicit_rhs(s, f) : h.rhs(s, f); },
+        imex
+            ? TimeIntegrator::Rhs([&](double, const double* s, double* f) { h.implicit_rhs(s, f); })
+            : TimeIntegrator::Rhs{},
+        imex ? TimeIntegrator::LinearSolve(
+                   [&](double g, const double* b, double* x) { h.solve_implicit(g, b, x); })
+             : TimeIntegrator::LinearSolve{});
     const double m0 = h.mass(y.data());
     integ.set_post_step([&](double, double* s) { h.project(s, m0); });
     integ.reset(0.0, y.data());
@@ -139,7 +150,7 @@ TEST(Collocation, ChebyshevAndFourierOperatorsAreSpectrallyAccurate) {
 // The rest state of elastic walls is a fixed point; thermal walls at T_w fix b = ln T_w.
 TEST(WallContinuum, RestStatesAreFixedPoints) {
     for (double tw : {0.0, 1.0}) {
-        const WallHydrodynamics h(channel(1.0, tw));
+        WallHydrodynamics h(channel(1.0, tw));
         EXPECT_EQ(h.hcs_scaling(), tw == 0.0);
         auto y = h.rest_state();
         std::vector<double> f(h.size());
@@ -157,7 +168,7 @@ TEST(WallContinuum, RestStatesAreFixedPoints) {
 TEST(WallContinuum, SpecularWallsKeepEnergyAndTangentialMomentum) {
     auto o = channel(1.0, 0.0);
     o.grid = {16, 16};
-    const WallHydrodynamics h(o);
+    WallHydrodynamics h(o);
     auto y = h.rest_state();
     set_profile(h, y, 0, 1, false, 0.05);
     set_profile(h, y, 2, 2, false, 0.05);
@@ -198,7 +209,7 @@ TEST(WallContinuum, ThermalWallsRelaxTheGasToTheirTemperature) {
     auto o = channel(1.0, 2.0);
     o.grid = {16, 4};
     o.L = 30.0;
-    const WallHydrodynamics h(o);
+    WallHydrodynamics h(o);
     auto y = h.rest_state();
     // rest_state has b = ln 2 everywhere; start from T0 = 1 inside instead.
     for (int j = 0; j < h.axis(1).n; ++j)
@@ -209,7 +220,7 @@ TEST(WallContinuum, ThermalWallsRelaxTheGasToTheirTemperature) {
         }
     double th0, fl0;
     h.energy(y.data(), th0, fl0);
-    integrate(h, y, 800.0, 1e-8);
+    integrate(h, y, 800.0, 1e-8, "imex4");
     double th, fl;
     h.energy(y.data(), th, fl);
     double worst = 0.0;
@@ -229,19 +240,21 @@ TEST(WallContinuum, ThermalWallsRelaxTheGasToTheirTemperature) {
 TEST(WallContinuum, WallBoundedModesFollowTheLinearTheory) {
     const double L = 60.0;
     {
-        const WallHydrodynamics h(channel(0.9, 0.0));
+        WallHydrodynamics h(channel(0.9, 0.0));
         const LinearTheory lt(channel(0.9, 0.0).model, 0.25);
-        for (int m : {1, 8}) {
-            auto y = h.rest_state();
-            set_profile(h, y, 2, m, false, 1e-6);
-            const double a0 = amplitude(h, y, 2, m, false);
-            const double T = 10.0;
-            integrate(h, y, T);
-            const double rate = std::log(amplitude(h, y, 2, m, false) / a0) / T;
-            const double theory = lt.shear_rate(m * kPi / L);
-            std::printf("specular shear m=%d: %.6f vs linear theory %.6f\n", m, rate, theory);
-            EXPECT_NEAR(rate / theory, 1.0, 1e-3);
-        }
+        for (const std::string method : {"erk5", "imex4"})
+            for (int m : {1, 8}) {
+                auto y = h.rest_state();
+                set_profile(h, y, 2, m, false, 1e-6);
+                const double a0 = amplitude(h, y, 2, m, false);
+                const double T = 10.0;
+                integrate(h, y, T, 1e-10, method);
+                const double rate = std::log(amplitude(h, y, 2, m, false) / a0) / T;
+                const double theory = lt.shear_rate(m * kPi / L);
+                std::printf("specular shear m=%d (%s): %.6f vs linear theory %.6f\n", m,
+                            method.c_str(), rate, theory);
+                EXPECT_NEAR(rate / theory, 1.0, 1e-3);
+            }
         for (int m : {1, 2}) {
             const double k = m * kPi / L;
             for (const auto& mode : lt.longitudinal_modes(k)) {
@@ -268,7 +281,7 @@ TEST(WallContinuum, WallBoundedModesFollowTheLinearTheory) {
         // At alpha = 1 there is no cooling: the shear mode decays at -nu k^2 with the elastic
         // Enskog nu = eta/(n omega) per collision time (sigma = m = T0 = 1).
         const auto o = channel(1.0, 1.0);
-        const WallHydrodynamics h(o);
+        WallHydrodynamics h(o);
         const double n0 = physics::number_density(2, 0.25);
         const double nu =
             o.model.transport(n0, 1.0).eta / (n0 * o.model.collision_frequency(n0, 1.0));
@@ -277,7 +290,7 @@ TEST(WallContinuum, WallBoundedModesFollowTheLinearTheory) {
             set_profile(h, y, 2, m, true, 1e-6);
             h.impose_walls(y.data());
             const double T = 20.0;
-            integrate(h, y, T);
+            integrate(h, y, T, 1e-10, m == 1 ? "erk5" : "imex4");
             const double rate = std::log(amplitude(h, y, 2, m, true) / 1e-6) / T;
             const double theory = -nu * std::pow(m * kPi / L, 2);
             std::printf("no-slip shear m=%d: %.6f vs linear theory %.6f\n", m, rate, theory);

@@ -9,9 +9,11 @@
 //   specular wall:   zero normal gradients of a, b and the tangential velocity (the gradients
 //                    the pointwise terms see are set to 0 there, so the shear stress and heat
 //                    flux through the wall vanish consistently in every term);
-//   thermal wall:    b = ln(T_w/T0) fixed; tangential velocity 0 (no slip) or, with
-//                    boundary.slip, zero normal gradient (no shear stress); the heat flux is
-//                    free and is integrated as the walls' heat.
+//   thermal wall:    b = ln(T_w/T0) fixed, or with boundary.temperature_jump the
+//                    Maxwell-Smoluchowski jump T - T_w = zeta_T dT/dn (a Robin condition,
+//                    imposed like the Neumann ones through the gradient); tangential velocity 0
+//                    (no slip) or, with boundary.slip, zero normal gradient (no shear stress);
+//                    the heat flux is free and is integrated as the walls' heat.
 // Density has no wall condition (the continuity equation's characteristics are tangent there).
 //
 // Scaling: with thermal walls there is no homogeneous cooling state, so the reference is fixed
@@ -27,6 +29,7 @@
 #include "granflow/system_config.hpp"
 
 #include <array>
+#include <memory>
 #include <vector>
 
 namespace granflow::continuum {
@@ -75,6 +78,20 @@ class WallHydrodynamics {
     void rhs(const double* y, double* ydot) const;
     long rhs_evaluations() const { return evaluations_; }
 
+    // ImEx split, as in the periodic solver: the implicit part is constant-coefficient
+    // diffusion, c_u lap u and c_b lap b, with the walls' conditions built into the
+    // second-derivative matrices (fixed values: rows of zeros; Neumann-type walls: D Z D with
+    // the wall gradients zeroed); the explicit part is the rest. (I - gamma L) x = r is solved
+    // directly: the free block of each axis' operator is diagonalised once, so a solve is four
+    // dense products per field. The coefficients are the largest local ones of the state given
+    // to set_implicit_coefficients (an implicit part at least as diffusive as the true one keeps
+    // the explicit remainder from limiting the step); call it before integrating and whenever
+    // the integrator is reset.
+    void set_implicit_coefficients(const double* y);
+    void explicit_rhs(const double* y, double* ydot) const;
+    void implicit_rhs(const double* y, double* ydot) const;
+    void solve_implicit(double gamma, const double* b, double* x) const;
+
     // Volume averages by the axes' quadratures (Clenshaw-Curtis across walls).
     double mean(const std::vector<double>& values) const;
     double mass(const double* y) const;                                // <rho>
@@ -94,10 +111,18 @@ class WallHydrodynamics {
     std::vector<double> wxy_;   // quadrature weight of each point
     std::vector<double> fixed_; // values of ux, uy, b the walls fix (NaN where free)
     mutable long evaluations_ = 0;
+    struct Implicit; // the diagonalised operators (Eigen types, in the .cpp)
+    std::shared_ptr<Implicit> implicit_;
+    // All operators (y = nullptr), or those that depend on the state y (jump walls' b).
+    void build_implicit(const double* y = nullptr);
     mutable std::vector<std::vector<double>> work_; // gradients, outputs, scratch
+    mutable std::vector<double> linear_;            // L y in explicit_rhs
     void dx(const double* in, double* out) const;   // d/dx along the x lines
     void dy(const double* in, double* out) const;   // d/dy along the y lines
     void filter(double* inout, double* tmp) const;
+    // The normal gradient of b at the points of wall (axis, side) from the temperature jump.
+    void jump_gradient(const double* y, int axis, std::size_t side, double* grad_b) const;
+    double jump_length(double rho) const; // zeta_T in sigma at density n0 rho
 };
 
 } // namespace granflow::continuum
