@@ -54,3 +54,14 @@ add_executable(particle_bench bench/particle_bench.cpp)
 target_link_libraries(particle_bench PRIVATE granflow_particle)
 add_executable(continuum_bench bench/continuum_bench.cpp)
 target_link_libraries(continuum_bench PRIVATE granflow_core)
+
+# Between two thermal walls: the particles' steady channel profiles against the continuum's
+# (Navier-Stokes with Enskog transport and the Maxwell-Smoluchowski temperature jump), and the
+# continuum's spectral convergence with the grid (scripts/wall_profiles.py; about 15 s).
+# Bounds: about twice the measured differences (n 0.033, T 0.097), well below what a broken
+# wall condition gives (T 0.39 without the jump).
+add_test(NAME wall_profiles
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/wall_profiles.py
+          --granflow $<TARGET_FILE:granflow> --out ${CMAKE_BINARY_DIR}/wall_profiles
+          --check --max-n-error 0.06 --max-T-error 0.15)
+set_tests_properties(wall_profiles PROPERTIES LABELS validation TIMEOUT 600)
