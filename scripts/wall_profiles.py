@@ -28,13 +28,17 @@ import numpy as np
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
-def run(granflow, scene, out, sets):
+def run(granflow, scene, out, sets, may_fail=False):
+    """Runs a scene; a run that may fail returns its one-line error instead of a summary."""
     cmd = [granflow, "run", scene, "--out", out, "--quiet"]
     for s in sets:
         cmd += ["--set", s]
     r = subprocess.run(cmd, capture_output=True, text=True)
     if r.returncode != 0:
-        sys.exit("wall_profiles: %s failed: %s" % (" ".join(cmd), r.stderr.strip()))
+        message = r.stderr.strip().splitlines()[-1] if r.stderr.strip() else "exit %d" % r.returncode
+        if may_fail:
+            return message
+        sys.exit("wall_profiles: %s failed: %s" % (" ".join(cmd), message))
     with open(os.path.join(out, "summary.json")) as f:
         return json.load(f)
 
@@ -151,8 +155,9 @@ def main():
     other = os.path.join(a.out, "continuum_%d_%s" % (grids[-1], "nojump" if jump else "jump"))
     so = run(a.granflow, a.continuum, other,
              common + ["continuum.grid=[%d,4]" % grids[-1]] + a.set_continuum +
-             ["boundary.temperature_jump=%s" % ("false" if jump else "true")])
-    alt = continuum_bins(os.path.join(other, "continuum.h5"), edges, 0.5)
+             ["boundary.temperature_jump=%s" % ("false" if jump else "true")], may_fail=True)
+    alt = None if isinstance(so, str) else continuum_bins(os.path.join(other, "continuum.h5"),
+                                                           edges, 0.5)
 
     finest = results[grids[-1]][1]
     conv = []
@@ -167,15 +172,16 @@ def main():
         return (np.max(np.abs(c[0] - pn) / pn), np.sqrt(np.mean(((c[0] - pn) / pn) ** 2)),
                 np.max(np.abs(c[1] - pT) / pT), np.sqrt(np.mean(((c[1] - pT) / pT) ** 2)))
 
-    e_main, e_alt = errors(finest), errors(alt)
+    e_main = errors(finest)
+    e_alt = errors(alt) if alt is not None else None
     centres = 0.5 * (edges[1:] + edges[:-1])
     with open(os.path.join(a.out, "profiles.csv"), "w") as f:
         f.write("x,n_particles,n_particles_se,n_continuum,n_continuum_other_jump,"
                 "T_particles,T_particles_se,T_continuum,T_continuum_other_jump\n")
         for i in range(len(centres)):
             f.write("%g,%.6g,%.3g,%.6g,%.6g,%.6g,%.3g,%.6g,%.6g\n" % (
-                centres[i], pn[i], se_n[i], finest[0][i], alt[0][i], pT[i], se_T[i],
-                finest[1][i], alt[1][i]))
+                centres[i], pn[i], se_n[i], finest[0][i], alt[0][i] if alt else np.nan, pT[i],
+                se_T[i], finest[1][i], alt[1][i] if alt else np.nan))
     lab = "with" if jump else "without"
     olab = "without" if jump else "with"
     lines = [
@@ -191,7 +197,8 @@ def main():
         "| continuum | max rel. n error | rms n | max rel. T error | rms T |",
         "|---|---|---|---|---|",
         "| grid %d, %s jump | %.3f | %.3f | %.3f | %.3f |" % ((grids[-1], lab) + e_main),
-        "| grid %d, %s jump | %.3f | %.3f | %.3f | %.3f |" % ((grids[-1], olab) + e_alt),
+        ("| grid %d, %s jump | %.3f | %.3f | %.3f | %.3f |" % ((grids[-1], olab) + e_alt))
+        if e_alt else "| grid %d, %s jump | stopped: %s | | | |" % (grids[-1], olab, so),
         "",
         "Particle standard errors (block means): n %.3f, T %.3f relative (largest over bins)."
         % (np.max(se_n / pn), np.max(se_T / pT)),
@@ -230,7 +237,9 @@ def main():
             for grid in grids:
                 c = results[grid][1]
                 ax[k].plot(c[2], c[idx], label="continuum %d" % grid)
-            ax[k].plot(alt[2], alt[idx], "--", label="continuum %d, %s jump" % (grids[-1], olab))
+            if alt is not None:
+                ax[k].plot(alt[2], alt[idx], "--",
+                           label="continuum %d, %s jump" % (grids[-1], olab))
             ax[k].set_xlabel("x (sigma)")
             ax[k].set_ylabel(name)
         ax[0].legend(fontsize=8)

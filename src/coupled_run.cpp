@@ -21,6 +21,11 @@ namespace granflow {
 std::string run_coupled(const Scene& scene, const std::filesystem::path& out, bool progress,
                         bool validate_only) {
     auto pc = particle::read_particle_config(scene);
+    if (pc.walls.any())
+        scene.fail("boundary.kind",
+                   "coupled runs (particles handing their fields to the periodic continuum) "
+                   "have no walls so far: run kind particles and kind continuum separately "
+                   "(scripts/wall_profiles.py compares channels)");
     auto cc = continuum::read_continuum_config(scene);
     if (scene.has("continuum.initial.kind"))
         scene.fail("continuum.initial.kind",

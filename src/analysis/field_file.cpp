@@ -18,6 +18,12 @@ FieldFile open_field_file(const std::string& path) {
             Scene::from_string(root.group("parameters").read_string("scene_effective"),
                                path + ":/parameters/scene_effective");
         const auto sys = read_system(scene, false);
+        const auto par = root.group("parameters");
+        if (par.has_attribute("boundary") && par.attribute_string("boundary") != "periodic")
+            throw InputError(path +
+                             ": a box with walls (boundary = " + par.attribute_string("boundary") +
+                             "): the frame analysis assumes a periodic box (for channels see "
+                             "scripts/wall_profiles.py)");
         auto fl = root.group("fields");
         // What the file holds decides how to read it (a coupled scene writes both kinds).
         const std::string kind = fl.exists("g")       ? "particles"

@@ -331,8 +331,9 @@ struct WallHydrodynamics::Implicit {
         Eigen::MatrixXd A;               // full second-derivative operator with the conditions
         std::vector<Eigen::Index> free;  // points of this axis in the implicit solve
         std::vector<Eigen::Index> fixed; // rows of zeros: fixed values, or explicit only
-        Eigen::MatrixXd V, Vinv;         // eigenvectors of A[free, free]
-        Eigen::VectorXd lambda;
+        // Complex Schur form of A[free, free] = Q T Q^H: orthogonal (well conditioned) even
+        // where the operator is defective (the Neumann-type D Z D has a double zero).
+        Eigen::MatrixXcd Q, T;
     };
     std::array<std::array<Axis, 2>, 3> op; // fields ux, uy, b; axes x, y
     std::array<double, 3> c{};             // coefficients c_u, c_u, c_b
@@ -402,16 +403,14 @@ void WallHydrodynamics::build_implicit(const double* y) {
                 for (Eigen::Index col = 0; col < m; ++col)
                     Aff(row, col) = op.A(op.free[static_cast<std::size_t>(row)],
                                          op.free[static_cast<std::size_t>(col)]);
-            Eigen::EigenSolver<Eigen::MatrixXd> es(Aff);
-            const double scale = std::max(1.0, es.eigenvalues().cwiseAbs().maxCoeff());
-            if (es.eigenvalues().imag().cwiseAbs().maxCoeff() > 1e-8 * scale ||
-                es.eigenvalues().real().maxCoeff() > 1e-8 * scale)
-                throw std::runtime_error(
-                    "wall-bounded diffusion operator is not diagonalisable with real "
-                    "non-positive eigenvalues (grid too coarse?)");
-            op.lambda = es.eigenvalues().real();
-            op.V = es.eigenvectors().real();
-            op.Vinv = op.V.inverse();
+            Eigen::ComplexSchur<Eigen::MatrixXcd> schur(Aff.cast<std::complex<double>>());
+            op.Q = schur.matrixU();
+            op.T = schur.matrixT();
+            // Diffusion: no growing eigenvalue, so 1 - gamma c lambda never vanishes.
+            const double scale = std::max(1.0, op.T.diagonal().cwiseAbs().maxCoeff());
+            if (op.T.diagonal().real().maxCoeff() > 1e-8 * scale)
+                throw std::runtime_error("wall-bounded diffusion operator has a growing mode "
+                                         "(grid too coarse?)");
         }
     }
     if (!y) implicit_->c = {0.0, 0.0, 0.0};
@@ -478,11 +477,20 @@ void WallHydrodynamics::solve_implicit(double gamma, const double* r, double* x)
                 const Eigen::Index J = oy.free[static_cast<std::size_t>(j)];
                 rhs(i, j) = R(I, J) + gc * push(I, J);
             }
-        Eigen::MatrixXd Y = ox.Vinv * rhs * oy.Vinv.transpose();
-        for (Eigen::Index i = 0; i < fx; ++i)
-            for (Eigen::Index j = 0; j < fy; ++j)
-                Y(i, j) /= 1.0 - gc * (ox.lambda(i) + oy.lambda(j));
-        const Eigen::MatrixXd sol = ox.V * Y * oy.V.transpose();
+        // Bartels-Stewart: with X = Q_x Y Q_y^T the equation X - gc (A_x X + X A_y^T) = C
+        // becomes Y - gc (T_x Y + Y T_y^T) = Q_x^H C conj(Q_y), solved column by column from
+        // the last (T_y^T is lower triangular) with one triangular solve each.
+        const Eigen::MatrixXcd Ct =
+            ox.Q.adjoint() * rhs.cast<std::complex<double>>() * oy.Q.conjugate();
+        Eigen::MatrixXcd Y(fx, fy);
+        const Eigen::MatrixXcd I = Eigen::MatrixXcd::Identity(fx, fx);
+        for (Eigen::Index j = fy - 1; j >= 0; --j) {
+            Eigen::VectorXcd col = Ct.col(j);
+            for (Eigen::Index k = j + 1; k < fy; ++k) col += gc * oy.T(j, k) * Y.col(k);
+            const Eigen::MatrixXcd M = I - gc * ox.T - (gc * oy.T(j, j)) * I;
+            Y.col(j) = M.triangularView<Eigen::Upper>().solve(col);
+        }
+        const Eigen::MatrixXd sol = (ox.Q * Y * oy.Q.transpose()).real();
         for (Eigen::Index i = 0; i < fx; ++i)
             for (Eigen::Index j = 0; j < fy; ++j)
                 X(ox.free[static_cast<std::size_t>(i)], oy.free[static_cast<std::size_t>(j)]) =

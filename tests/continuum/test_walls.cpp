@@ -147,6 +147,34 @@ TEST(Collocation, ChebyshevAndFourierOperatorsAreSpectrallyAccurate) {
     EXPECT_NEAR(c32.interpolate(v, 4.321), std::exp(-4.321 / 3), 1e-12);
 }
 
+// The ImEx stage solve inverts I - gamma L exactly (to round-off) for every kind of wall,
+// including fixed values, Neumann-type rows and the jump's Robin rows.
+TEST(WallContinuum, ImplicitSolveInvertsTheImplicitOperator) {
+    for (int kind = 0; kind < 4; ++kind) {
+        auto o = channel(0.9, kind == 1 || kind == 3 ? 1.0 : 0.0);
+        o.grid = {16, 16};
+        if (kind >= 2) {
+            o.walls.kind = "box";
+            o.walls.axes = {true, true, false};
+            o.walls.temperature = {kind == 3 ? 1.0 : 0.0, 0.0, 0.0, kind == 3 ? 2.0 : 0.0, 0, 0};
+        }
+        if (kind == 1) o.walls.temperature_jump = true;
+        WallHydrodynamics h(o);
+        auto y = h.rest_state();
+        for (std::size_t q = 0; q < 4 * h.points(); ++q) y[q] += 0.1 * std::sin(0.37 * q * q + 1.0);
+        h.impose_walls(y.data());
+        h.set_implicit_coefficients(y.data());
+        std::vector<double> Ly(h.size()), r(h.size()), x(h.size());
+        h.implicit_rhs(y.data(), Ly.data());
+        const double gamma = 50.0;
+        for (std::size_t q = 0; q < y.size(); ++q) r[q] = y[q] - gamma * Ly[q];
+        h.solve_implicit(gamma, r.data(), x.data());
+        double worst = 0.0;
+        for (std::size_t q = 0; q < y.size(); ++q) worst = std::max(worst, std::abs(x[q] - y[q]));
+        EXPECT_LT(worst, 1e-10) << "wall kind " << kind;
+    }
+}
+
 // The rest state of elastic walls is a fixed point; thermal walls at T_w fix b = ln T_w.
 TEST(WallContinuum, RestStatesAreFixedPoints) {
     for (double tw : {0.0, 1.0}) {
@@ -200,6 +228,66 @@ TEST(WallContinuum, SpecularWallsKeepEnergyAndTangentialMomentum) {
     for (int j = 0; j < ay.n; ++j) {
         EXPECT_EQ(h.field(y.data(), 1)[0 + h.axis(0).n * j], 0.0);
         EXPECT_EQ(h.field(y.data(), 1)[h.axis(0).n - 1 + h.axis(0).n * j], 0.0);
+    }
+}
+
+// Inelastic (alpha = 0.9, HCS-scaled) between specular walls the physical tangential momentum
+// is still kept (the scaled one grows as exp(zeta* tau_H/2)); in a closed specular box at
+// alpha = 1 the energy is kept and both velocity components vanish at their walls.
+TEST(WallContinuum, InelasticChannelAndClosedBoxKeepTheirInvariants) {
+    {
+        auto o = channel(0.9, 0.0);
+        o.grid = {16, 16};
+        WallHydrodynamics h(o);
+        auto y = h.rest_state();
+        set_profile(h, y, 2, 2, false, 0.05);
+        set_profile(h, y, 3, 1, false, 0.05);
+        const auto& ay = h.axis(1);
+        for (int j = 0; j < ay.n; ++j)
+            for (int i = 0; i < h.axis(0).n; ++i)
+                h.field(y.data(), 2)[i + h.axis(0).n * j] +=
+                    0.05 + 0.03 * std::cos(2 * kPi * ay.x[static_cast<std::size_t>(j)] / ay.length);
+        const double p0 = h.momentum(y.data())[1];
+        const double T = 30.0;
+        integrate(h, y, T, 1e-10, "imex4");
+        const double p = h.momentum(y.data())[1] * std::exp(-0.5 * h.zeta_star() * T);
+        std::printf("specular alpha=0.9: physical p_y %.9f -> %.9f\n", p0, p);
+        EXPECT_NEAR(p / p0, 1.0, 1e-7);
+    }
+    {
+        WallHydroOptions o = channel(1.0, 0.0);
+        o.walls.kind = "box";
+        o.walls.axes = {true, true, false};
+        o.grid = {16, 16};
+        WallHydrodynamics h(o);
+        EXPECT_TRUE(h.axis(1).walls());
+        auto y = h.rest_state();
+        const auto& ax = h.axis(0);
+        const auto& ay = h.axis(1);
+        for (int j = 0; j < ay.n; ++j)
+            for (int i = 0; i < ax.n; ++i) {
+                const double X = ax.x[static_cast<std::size_t>(i)] / ax.length;
+                const double Y = ay.x[static_cast<std::size_t>(j)] / ay.length;
+                const int p = i + ax.n * j;
+                h.field(y.data(), 0)[p] += 0.05 * std::cos(kPi * X) * std::cos(2 * kPi * Y);
+                h.field(y.data(), 1)[p] += 0.05 * std::sin(kPi * X) * std::cos(kPi * Y);
+                h.field(y.data(), 2)[p] += 0.05 * std::cos(kPi * X) * std::sin(2 * kPi * Y);
+                h.field(y.data(), 3)[p] += 0.05 * std::cos(2 * kPi * X) * std::cos(kPi * Y);
+            }
+        h.impose_walls(y.data());
+        double th0, fl0;
+        h.energy(y.data(), th0, fl0);
+        const double m0 = h.mass(y.data());
+        integrate(h, y, 20.0, 1e-10, "imex4");
+        double th, fl;
+        h.energy(y.data(), th, fl);
+        std::printf("specular box alpha=1: E/E0 - 1 = %.2e\n", (th + fl) / (th0 + fl0) - 1);
+        EXPECT_NEAR((th + fl) / (th0 + fl0), 1.0, 1e-7);
+        EXPECT_NEAR(h.mass(y.data()), m0, 1e-14);
+        for (int t = 0; t < 17; ++t) {
+            EXPECT_EQ(h.field(y.data(), 1)[0 + ax.n * t], 0.0);          // ux at x = 0
+            EXPECT_EQ(h.field(y.data(), 2)[t + ax.n * (ay.n - 1)], 0.0); // uy at y = L
+        }
     }
 }
 

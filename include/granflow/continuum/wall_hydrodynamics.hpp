@@ -81,9 +81,10 @@ class WallHydrodynamics {
     // ImEx split, as in the periodic solver: the implicit part is constant-coefficient
     // diffusion, c_u lap u and c_b lap b, with the walls' conditions built into the
     // second-derivative matrices (fixed values: rows of zeros; Neumann-type walls: D Z D with
-    // the wall gradients zeroed); the explicit part is the rest. (I - gamma L) x = r is solved
-    // directly: the free block of each axis' operator is diagonalised once, so a solve is four
-    // dense products per field. The coefficients are the largest local ones of the state given
+    // the wall gradients zeroed; jump walls: a Robin row); the explicit part is the rest.
+    // (I - gamma L) x = r is solved directly (Bartels-Stewart): the free block of each axis'
+    // operator is brought to complex Schur form once, so a solve is a few dense products and
+    // triangular solves per field. The coefficients are the largest local ones of the state given
     // to set_implicit_coefficients (an implicit part at least as diffusive as the true one keeps
     // the explicit remainder from limiting the step); call it before integrating and whenever
     // the integrator is reset.
