@@ -1,4 +1,5 @@
 #include "granflow/continuum/continuum_run.hpp"
+#include "granflow/continuum/diagnosis.hpp"
 #include "granflow/continuum/stochastic_integrator.hpp"
 
 #include "granflow/analysis/structure_factors.hpp"
@@ -660,20 +661,11 @@ std::string ContinuumRun::extremes() const {
         std::snprintf(buf, sizeof buf, "(x, y) = (%.4g, %.4g) [cell %zu, %zu]", x * h, y * h, x, y);
         return std::string(buf);
     };
-    // Past random close packing (2D 0.82, 3D 0.64) the Enskog equation of state no longer
-    // holds: its contact value diverges only at phi = 1, so nothing stops a cluster from
-    // being squeezed further, and the step size collapses on the stiffening pressure.
-    const double phi = c_.system.phi * std::exp(a[amax]), rcp = d == 2 ? 0.82 : 0.64;
+    const double phi = c_.system.phi * std::exp(a[amax]);
     char text[480];
     std::snprintf(text, sizeof text, "max n/n0 = %.4g (phi = %.3g) at %s, min T/T_H = %.4g at %s%s",
                   std::exp(a[amax]), phi, where(amax).c_str(), std::exp(b[bmin]),
-                  where(bmin).c_str(),
-                  phi > rcp ? " (a cluster packed beyond random close packing, where the "
-                              "equation of state has no divergence to stop it)"
-                  : phi > 0.9 * rcp && std::exp(b[bmin]) < 1e-2
-                      ? " (a cluster near close packing froze: its cooling rate grows with chi, "
-                        "the continuum's analogue of inelastic collapse)"
-                      : "");
+                  where(bmin).c_str(), cluster_note(d, phi, std::exp(b[bmin])).c_str());
     return text;
 }
 

@@ -1,5 +1,7 @@
 #include "granflow/continuum/wall_run.hpp"
 
+#include "granflow/continuum/diagnosis.hpp"
+
 #include "granflow/interrupt.hpp"
 #include "granflow/io/hdf5.hpp"
 #include "granflow/output.hpp"
@@ -87,6 +89,7 @@ WallContinuumConfig read_wall_continuum_config(const Scene& scene) {
     in.atol = scene.get_double("continuum.atol", 1e-9);
     if (!(in.rtol > 0)) scene.fail("continuum.rtol", "must be positive");
     if (!(in.atol > 0)) scene.fail("continuum.atol", "must be positive");
+    in.min_step = 1e-12; // a collapsing step is a failure, reported with the densest point
     c.initial = scene.get_string("continuum.initial.kind", "rest");
     if (c.initial != "rest" && c.initial != "mode" && c.initial != "noise")
         scene.fail("continuum.initial.kind", "with walls: \"rest\", \"mode\" or \"noise\"");
@@ -280,14 +283,24 @@ void WallRun::write_frame(h5::Group& root, double tau_h) {
 std::string WallRun::extremes() const {
     const double* a = h_.field(y_.data(), 0);
     const double* b = h_.field(y_.data(), 3);
-    double amax = -1e300, bmin = 1e300;
+    std::size_t amax = 0, bmin = 0;
     for (std::size_t p = 0; p < h_.points(); ++p) {
-        amax = std::max(amax, a[p]);
-        bmin = std::min(bmin, b[p]);
+        if (a[p] > a[amax]) amax = p;
+        if (b[p] < b[bmin]) bmin = p;
     }
-    char msg[200];
-    std::snprintf(msg, sizeof msg, "max n/n0 = %.4g (phi = %.3g), min T/T_ref = %.3g",
-                  std::exp(amax), c_.system.phi * std::exp(amax), std::exp(bmin));
+    const auto nx = static_cast<std::size_t>(h_.axis(0).n);
+    auto where = [&](std::size_t p) {
+        char buf[64];
+        std::snprintf(buf, sizeof buf, "(x, y) = (%.4g, %.4g)",
+                      h_.axis(0).x[p % nx] * h_.length_unit(),
+                      h_.axis(1).x[p / nx] * h_.length_unit());
+        return std::string(buf);
+    };
+    const double phi = c_.system.phi * std::exp(a[amax]);
+    char msg[480];
+    std::snprintf(msg, sizeof msg, "max n/n0 = %.4g (phi = %.3g) at %s, min T/T_ref = %.3g at %s%s",
+                  std::exp(a[amax]), phi, where(amax).c_str(), std::exp(b[bmin]),
+                  where(bmin).c_str(), cluster_note(2, phi, std::exp(b[bmin])).c_str());
     return msg;
 }
 
