@@ -417,7 +417,7 @@ std::string ParticleRun<D>::run() {
 
     Progress progress("particles", "tau", 0.0, config_.tau_end, options_.progress);
     const auto run_begin = std::chrono::steady_clock::now();
-    std::string stop_reason = "tau_end reached";
+    std::string stop_reason = "tau_end reached", failure;
     while (true) {
         const std::uint64_t c = engine_->collisions();
         if (c >= next_series()) {
@@ -443,20 +443,32 @@ std::string ParticleRun<D>::run() {
             break;
         }
         if (engine_->collisions() >= guard_at) {
+            // In long double: after tau ~ 10^4 of a cooling gas E/E0 is below the smallest
+            // double (1e-308, denormal to 5e-324), T would round to 0 and the free time to
+            // infinity, and the guard would fire on a healthy gas (it did, at tau = 9880).
             const long double now = engine_->time();
-            const double T = static_cast<double>(engine_->kinetic_energy()) * 2.0 / D;
-            const double free_time = 1.0 / physics::collision_frequency(D, n, T);
-            if (static_cast<double>(now - guard_time) < 1e-6 * free_time)
-                throw std::runtime_error(
+            const long double T = engine_->kinetic_energy() * 2.0L / D;
+            const long double free_time =
+                1.0L / (physics::collision_frequency(D, n, 1.0) * std::sqrt(T));
+            if (now - guard_time < 1e-6L * free_time) {
+                failure =
                     "inelastic collapse at tau = " + std::to_string(tau()) +
                     ": real time stopped advancing (collisions pile up in a finite time); " +
-                    (config_.engine.tc > 0
+                    (config_.engine.tc > 0 && config_.engine.tc_relative
+                         ? "the TC model's duration particles.tc = " +
+                               std::to_string(config_.engine.tc) +
+                               " mean free times does not stop it: raise it"
+                     : config_.engine.tc > 0
                          ? "the TC model's duration particles.tc = " +
                                std::to_string(config_.engine.tc) +
                                " is too short for the gas by now (it is a real time, and the "
                                "gas has cooled): raise it, or set particles.tc_relative = true "
                                "(tc in mean free times)"
-                         : std::string("switch on the TC model with particles.tc > 0")));
+                         : std::string("switch on the TC model with particles.tc > 0"));
+                stop_reason = "failed";
+                record_series();
+                break;
+            }
             guard_time = now;
             guard_at = engine_->collisions() + static_cast<std::uint64_t>(N);
         }
@@ -499,6 +511,7 @@ std::string ParticleRun<D>::run() {
         {"cell_resizes", st.cell_resizes},
         {"cell_width", engine_->cell_width()},
         {"stop_reason", stop_reason},
+        {"error", failure},
         {"run_seconds", run_seconds},
         {"wall_seconds",
          std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_begin).count()},
@@ -509,6 +522,8 @@ std::string ParticleRun<D>::run() {
     h5_pending.commit();
     const std::string text = summary.dump(2) + "\n";
     write_text_file(options_.out_dir / "summary.json", text);
+    // A failed run keeps what it wrote (series to the failure, frames, summary) and says why.
+    if (!failure.empty()) throw std::runtime_error(failure);
     return text;
 }
 

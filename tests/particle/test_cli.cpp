@@ -248,7 +248,9 @@ TEST(Cli, EveryDocumentedKeyArrivesWhereItIsUsed) {
     EXPECT_EQ(root.group("parameters").attribute_double("equilibration"), 1.0);
 }
 
-TEST(Cli, InelasticCollapseStopsWithAClearErrorAndNoOutput) {
+// A collapse stops the run with a clear error; what it wrote up to there stays (series to
+// the failure, summary with the reason).
+TEST(Cli, InelasticCollapseStopsWithAClearErrorAndKeepsItsOutput) {
     const auto dir = scratch("collapse");
     const auto scene = write_scene(dir, R"([run]
 tau_end = 200.0
@@ -262,7 +264,11 @@ alpha = 0.1
     EXPECT_EQ(r.code, 1);
     EXPECT_NE(r.err.find("inelastic collapse at tau ="), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("particles.tc"), std::string::npos) << r.err;
-    EXPECT_FALSE(fs::exists(dir / "out" / "particles.h5"));
+    ASSERT_TRUE(fs::exists(dir / "out" / "particles.h5"));
+    const auto failed = summary(dir / "out");
+    EXPECT_EQ(failed["stop_reason"].get<std::string>(), "failed");
+    EXPECT_NE(failed["error"].get<std::string>().find("inelastic collapse"), std::string::npos);
+    EXPECT_LT(failed["tau"].get<double>(), 200.0);
     // The TC model rescues the same scene.
     const auto ok = run("run " + scene.string() + " --out " + (dir / "out").string() +
                             " --set particles.tc=1e-4 --set run.tau_end=40",
