@@ -1,6 +1,7 @@
 #include "granflow/continuum/continuum_run.hpp"
 #include "granflow/continuum/diagnosis.hpp"
 #include "granflow/continuum/stochastic_integrator.hpp"
+#include "scene_keys.hpp"
 
 #include "granflow/analysis/structure_factors.hpp"
 #include "granflow/interrupt.hpp"
@@ -36,31 +37,19 @@ ContinuumConfig read_continuum_config(const Scene& scene) {
     c.tau_end = scene.get_double("run.tau_end");
     if (!(c.tau_end > 0)) scene.fail("run.tau_end", "must be positive");
     auto& h = c.hydro;
-    h.model.d = c.system.dimension;
-    h.model.alpha = c.system.alpha;
     // alpha = 1 is allowed: the HCS units are then fixed (T_H = T(0)), the elastic limit.
-    try {
-        h.model.model = physics::parse_transport_model(
-            scene.get_string("continuum.transport", "elastic_enskog"));
-    } catch (const std::invalid_argument& e) {
-        scene.fail("continuum.transport", e.what());
-    }
-    const std::string chi = scene.get_string("continuum.contact_value", "henderson");
-    if (chi != "henderson" && chi != "torquato")
-        scene.fail("continuum.contact_value", "must be \"henderson\" (the fluid's, physics.md) or "
-                                              "\"torquato\" (with a pole at random close packing)");
-    h.model.close_packing = chi == "torquato";
+    h.model = read_gas_model(scene, c.system);
     h.phi0 = c.system.phi;
     h.L = c.system.L;
     h.grid = static_cast<int>(scene.get_int("continuum.grid", 64));
     if (h.grid < 8 || h.grid % 4 || h.grid > 8192)
         scene.fail("continuum.grid", "must be a multiple of 4 in [8, 8192]");
-    h.filter_order = scene.get_double("continuum.filter_order", 36.0);
-    if (!(h.filter_order >= 0)) scene.fail("continuum.filter_order", "must be >= 0 (0: no filter)");
-    h.mu_term = scene.get_bool("continuum.mu_term", true);
-    h.viscous_heating = scene.get_bool("continuum.viscous_heating", true);
-    h.cooling = scene.get_bool("continuum.cooling", true);
-    h.energy_equation = scene.get_bool("continuum.energy_equation", true);
+    const auto sw = read_switches(scene);
+    h.filter_order = sw.filter_order;
+    h.mu_term = sw.mu_term;
+    h.viscous_heating = sw.viscous_heating;
+    h.cooling = sw.cooling;
+    h.energy_equation = sw.energy_equation;
     const std::string eqs = scene.get_string("continuum.equations", "nonlinear");
     if (eqs != "nonlinear" && eqs != "linearised")
         scene.fail("continuum.equations", "must be \"nonlinear\" or \"linearised\"");
@@ -84,15 +73,11 @@ ContinuumConfig read_continuum_config(const Scene& scene) {
             scene.fail("continuum.integrator", e.what());
         }
     }
-    in.rtol = scene.get_double("continuum.rtol", 1e-6);
-    in.atol = scene.get_double("continuum.atol", 1e-9);
-    if (!(in.rtol > 0)) scene.fail("continuum.rtol", "must be positive");
-    if (!(in.atol > 0)) scene.fail("continuum.atol", "must be positive");
+    read_tolerances(scene, in);
     in.fixed_step = scene.get_double("continuum.fixed_step", 0.0);
     if (!(in.fixed_step >= 0)) scene.fail("continuum.fixed_step", "must be >= 0 (0: adaptive)");
     if (h.fluctuating && !(in.fixed_step > 0))
         scene.fail("continuum.fixed_step", "fluctuating runs need a fixed step (tau_H units)");
-    in.min_step = 1e-12;
     auto& ic = c.initial;
     ic.kind = scene.get_string("continuum.initial.kind", "noise");
     if (ic.kind != "noise" && ic.kind != "mode" && ic.kind != "hcs" && ic.kind != "file" &&

@@ -1,6 +1,7 @@
 #include "granflow/continuum/wall_run.hpp"
 
 #include "granflow/continuum/diagnosis.hpp"
+#include "scene_keys.hpp"
 
 #include "granflow/interrupt.hpp"
 #include "granflow/io/hdf5.hpp"
@@ -39,18 +40,7 @@ WallContinuumConfig read_wall_continuum_config(const Scene& scene) {
     c.tau_end = scene.get_double("run.tau_end");
     if (!(c.tau_end > 0)) scene.fail("run.tau_end", "must be positive");
     auto& h = c.hydro;
-    h.model.d = 2;
-    h.model.alpha = c.system.alpha;
-    try {
-        h.model.model = physics::parse_transport_model(
-            scene.get_string("continuum.transport", "elastic_enskog"));
-    } catch (const std::invalid_argument& e) {
-        scene.fail("continuum.transport", e.what());
-    }
-    const std::string chi = scene.get_string("continuum.contact_value", "henderson");
-    if (chi != "henderson" && chi != "torquato")
-        scene.fail("continuum.contact_value", "must be \"henderson\" or \"torquato\"");
-    h.model.close_packing = chi == "torquato";
+    h.model = read_gas_model(scene, c.system);
     h.phi0 = c.system.phi;
     h.L = c.system.L;
     h.walls = read_walls(scene, 2);
@@ -72,12 +62,12 @@ WallContinuumConfig read_wall_continuum_config(const Scene& scene) {
                            std::to_string(g[k]));
         h.grid[k] = static_cast<int>(g[k]);
     }
-    h.filter_order = scene.get_double("continuum.filter_order", 36.0);
-    if (!(h.filter_order >= 0)) scene.fail("continuum.filter_order", "must be >= 0 (0: no filter)");
-    h.mu_term = scene.get_bool("continuum.mu_term", true);
-    h.viscous_heating = scene.get_bool("continuum.viscous_heating", true);
-    h.cooling = scene.get_bool("continuum.cooling", true);
-    h.energy_equation = scene.get_bool("continuum.energy_equation", true);
+    const auto sw = read_switches(scene);
+    h.filter_order = sw.filter_order;
+    h.mu_term = sw.mu_term;
+    h.viscous_heating = sw.viscous_heating;
+    h.cooling = sw.cooling;
+    h.energy_equation = sw.energy_equation;
     auto& in = c.integrator;
     in.method = scene.get_string("continuum.integrator", "imex4");
     try {
@@ -85,11 +75,7 @@ WallContinuumConfig read_wall_continuum_config(const Scene& scene) {
     } catch (const std::exception& e) {
         scene.fail("continuum.integrator", e.what());
     }
-    in.rtol = scene.get_double("continuum.rtol", 1e-6);
-    in.atol = scene.get_double("continuum.atol", 1e-9);
-    if (!(in.rtol > 0)) scene.fail("continuum.rtol", "must be positive");
-    if (!(in.atol > 0)) scene.fail("continuum.atol", "must be positive");
-    in.min_step = 1e-12; // a collapsing step is a failure, reported with the densest point
+    read_tolerances(scene, in);
     c.initial = scene.get_string("continuum.initial.kind", "rest");
     if (c.initial != "rest" && c.initial != "mode" && c.initial != "noise")
         scene.fail("continuum.initial.kind", "with walls: \"rest\", \"mode\" or \"noise\"");
