@@ -44,12 +44,7 @@ ContinuumConfig read_continuum_config(const Scene& scene) {
     h.grid = static_cast<int>(scene.get_int("continuum.grid", 64));
     if (h.grid < 8 || h.grid % 4 || h.grid > 8192)
         scene.fail("continuum.grid", "must be a multiple of 4 in [8, 8192]");
-    const auto sw = read_switches(scene);
-    h.filter_order = sw.filter_order;
-    h.mu_term = sw.mu_term;
-    h.viscous_heating = sw.viscous_heating;
-    h.cooling = sw.cooling;
-    h.energy_equation = sw.energy_equation;
+    set_switches(read_switches(scene), h);
     const std::string eqs = scene.get_string("continuum.equations", "nonlinear");
     if (eqs != "nonlinear" && eqs != "linearised")
         scene.fail("continuum.equations", "must be \"nonlinear\" or \"linearised\"");

@@ -36,6 +36,16 @@ struct EquationSwitches {
     bool mu_term = true, viscous_heating = true, cooling = true, energy_equation = true;
 };
 
+// Into HydroOptions or WallHydroOptions (the same switch members).
+template <class Options>
+void set_switches(const EquationSwitches& s, Options& h) {
+    h.filter_order = s.filter_order;
+    h.mu_term = s.mu_term;
+    h.viscous_heating = s.viscous_heating;
+    h.cooling = s.cooling;
+    h.energy_equation = s.energy_equation;
+}
+
 inline EquationSwitches read_switches(const Scene& scene) {
     EquationSwitches s;
     s.filter_order = scene.get_double("continuum.filter_order", 36.0);

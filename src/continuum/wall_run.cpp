@@ -62,12 +62,7 @@ WallContinuumConfig read_wall_continuum_config(const Scene& scene) {
                            std::to_string(g[k]));
         h.grid[k] = static_cast<int>(g[k]);
     }
-    const auto sw = read_switches(scene);
-    h.filter_order = sw.filter_order;
-    h.mu_term = sw.mu_term;
-    h.viscous_heating = sw.viscous_heating;
-    h.cooling = sw.cooling;
-    h.energy_equation = sw.energy_equation;
+    set_switches(read_switches(scene), h);
     auto& in = c.integrator;
     in.method = scene.get_string("continuum.integrator", "imex4");
     try {
