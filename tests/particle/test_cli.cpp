@@ -1027,6 +1027,42 @@ snapshot_tau = [100.0]
                 summary(hot)["energy_ratio"].get<double>() - 1.0, 1e-9);
 }
 
+// The continuum between walls from a scene: thermal channel with the jump, outputs (fields at
+// the collocation points, channel profiles, heat and energy-balance series, summary), and
+// clear refusals of what it does not do.
+TEST(Cli, ContinuumChannelSceneRunsAndRefusesWhatItCannotDo) {
+    const auto dir = scratch("wall_continuum");
+    const auto scene =
+        fs::path(GRANFLOW_SOURCE_DIR) / "cases" / "walls" / "thermal_channel_continuum.toml";
+    const auto r = run("run " + scene.string() + " --out " + (dir / "out").string() +
+                           " --set run.tau_end=40.0 --set observables.fields_tau=[0.0,40.0]",
+                       dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto s = summary(dir / "out");
+    EXPECT_EQ(s["boundary"].get<std::string>(), "channel");
+    EXPECT_EQ(s["scaling"].get<std::string>(), "fixed");
+    EXPECT_LT(s["mass_drift"].get<double>(), 1e-12);
+    EXPECT_LT(s["energy_balance_residual"].get<double>(), 1e-6);
+    EXPECT_GT(s["wall_heat_per_particle"].get<double>(), 0.0); // the walls heat the cooling gas
+    auto f = granflow::h5::File::open((dir / "out" / "continuum.h5").string());
+    granflow::h5::Dims dims;
+    f.root().group("profiles/T").read_doubles("value", &dims);
+    EXPECT_EQ(dims, (granflow::h5::Dims{2, 33}));
+    const auto x = f.root().group("grid").read_doubles("x");
+    ASSERT_EQ(x.size(), 33u);
+    EXPECT_EQ(x.front(), 0.0);
+    EXPECT_NEAR(x.back(), 59.0, 1e-9);
+    for (const auto& [set, key] : std::vector<std::pair<std::string, std::string>>{
+             {"continuum.grid=5", "continuum.grid"},
+             {"system.dimension=3", "system.dimension"},
+             {"continuum.initial.kind=\"file\"", "continuum.initial.kind"},
+             {"boundary.wall_temperature=[1.0,1.0,1.0]", "boundary.wall_temperature"},
+             {"continuum.integrator=\"srk3\"", "continuum.integrator"}})
+        expect_refused("run " + scene.string() + " --out " + (dir / "bad").string() + " --set " +
+                           set,
+                       dir, key);
+}
+
 // Thermal walls at alpha = 1 relax the gas to T_w with a Maxwellian velocity distribution:
 // time averages after relaxation of E/E0 (T/T0) and of a2, and the heat the walls gave is
 // exactly the energy gained.
