@@ -277,6 +277,30 @@ alpha = 0.1
     EXPECT_GT(summary(dir / "out")["tc_collisions"].get<long>(), 0);
 }
 
+// A long cooling run passes the point where E/E0 underflows a double (e^-708): the collapse
+// guard works in long double (it used to take T = 0 for a collapse at tau ~ 8200-9880).
+TEST(Cli, LongCoolingRunOutlivesTheDoubleRangeOfTheEnergy) {
+    const auto dir = scratch("long_cooling");
+    const auto scene = write_scene(dir, R"([run]
+tau_end = 10000.0
+[system]
+dimension = 2
+N = 1000
+phi = 0.05
+epsilon = 0.1
+[particles]
+equilibration = 2.0
+tc = 1e-6
+[observables]
+series_dtau = 500.0
+)");
+    const auto r = run("run " + scene.string() + " --out " + (dir / "out").string(), dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto s = summary(dir / "out");
+    EXPECT_LT(s["ln_energy_ratio"].get<double>(), -708.0);
+    EXPECT_EQ(s["overlaps"].get<long>(), 0);
+}
+
 TEST(Cli, DispersionPrintsJsonWithThresholdsAndBoxTimes) {
     const auto dir = scratch("dispersion");
     const std::string cmd =
