@@ -18,6 +18,7 @@
 #include <cstdio>
 #include <numbers>
 #include <optional>
+#include <sstream>
 
 namespace granflow::continuum {
 
@@ -130,6 +131,8 @@ class WallRun {
     double ln_t_ref(double tau_h) const { return h_.hcs_scaling() ? -h_.zeta_star() * tau_h : 0.0; }
     void record_series(double tau_h);
     void write_frame(h5::Group& root, double tau_h);
+    void write_xdmf() const; // continuum.xdmf: the frames on the collocation points
+
     std::string extremes() const;
 };
 
@@ -259,6 +262,42 @@ void WallRun::write_frame(h5::Group& root, double tau_h) {
     f_lnT_->append(&lnT);
     frame_tau_.push_back(tau);
     ++frames_;
+}
+
+// A 2DRectMesh with the collocation points as its coordinates (VXVY), so ParaView and VisIt
+// show the fields where they were computed; one HyperSlab of each field per frame.
+void WallRun::write_xdmf() const {
+    if (frames_ == 0) return;
+    const int nx = h_.axis(0).n, ny = h_.axis(1).n;
+    std::ostringstream x;
+    x << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"2.0\">\n<Domain>\n"
+      << "<Grid Name=\"continuum\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+    auto slab = [&](const std::string& path, std::int64_t frame) {
+        std::ostringstream d;
+        d << "<DataItem ItemType=\"HyperSlab\" Dimensions=\"1 " << ny << " " << nx
+          << "\" Type=\"HyperSlab\">\n<DataItem Dimensions=\"3 3\" Format=\"XML\">" << frame
+          << " 0 0 1 1 1 1 " << ny << " " << nx << "</DataItem>\n<DataItem Dimensions=\"" << frames_
+          << " " << ny << " " << nx
+          << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">continuum.h5:" << path
+          << "</DataItem>\n</DataItem>\n";
+        return d.str();
+    };
+    for (std::int64_t f = 0; f < frames_; ++f) {
+        x << "<Grid Name=\"frame" << f << "\" GridType=\"Uniform\">\n<Time Value=\""
+          << frame_tau_[static_cast<std::size_t>(f)] << "\"/>\n"
+          << "<Topology TopologyType=\"2DRectMesh\" Dimensions=\"" << ny << " " << nx << "\"/>\n"
+          << "<Geometry GeometryType=\"VXVY\">\n<DataItem Dimensions=\"" << nx
+          << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">continuum.h5:/grid/x"
+          << "</DataItem>\n<DataItem Dimensions=\"" << ny
+          << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">continuum.h5:/grid/y"
+          << "</DataItem>\n</Geometry>\n";
+        for (const char* name : {"n", "T", "ux", "uy"})
+            x << "<Attribute Name=\"" << name << "\" AttributeType=\"Scalar\" Center=\"Node\">\n"
+              << slab(std::string("/fields/") + name + "/value", f) << "</Attribute>\n";
+        x << "</Grid>\n";
+    }
+    x << "</Grid>\n</Domain>\n</Xdmf>\n";
+    write_text_file(out_ / "continuum.xdmf", x.str());
 }
 
 std::string WallRun::extremes() const {
@@ -437,6 +476,7 @@ std::string WallRun::run() {
     par.write("summary", summary.dump(2));
     file.close();
     pending.commit();
+    write_xdmf();
     const std::string text = summary.dump(2) + "\n";
     write_text_file(out_ / "summary.json", text);
     if (!failure.empty()) throw std::runtime_error(failure);
