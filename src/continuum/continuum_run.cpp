@@ -1,6 +1,7 @@
 #include "granflow/continuum/continuum_run.hpp"
 #include "granflow/continuum/diagnosis.hpp"
 #include "granflow/continuum/stochastic_integrator.hpp"
+#include "run_outputs.hpp"
 #include "scene_keys.hpp"
 
 #include "granflow/analysis/structure_factors.hpp"
@@ -657,17 +658,6 @@ void ContinuumRun::write_xdmf() const {
     std::ostringstream x;
     x << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"2.0\">\n<Domain>\n"
       << "<Grid Name=\"continuum\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
-    auto slab = [&](const std::string& path, std::size_t frame) {
-        std::ostringstream s;
-        s << "<DataItem ItemType=\"HyperSlab\" Dimensions=\"1 " << n << " " << n
-          << "\" Type=\"HyperSlab\">\n"
-          << "<DataItem Dimensions=\"3 3\" Format=\"XML\">" << frame << " 0 0 1 1 1 1 " << n << " "
-          << n << "</DataItem>\n"
-          << "<DataItem Dimensions=\"" << frames_ << " " << n << " " << n
-          << "\" NumberType=\"Float\" Precision=\"8\" "
-          << "Format=\"HDF\">continuum.h5:" << path << "</DataItem>\n</DataItem>\n";
-        return s.str();
-    };
     for (std::size_t f = 0; f < frames_; ++f) {
         x << "<Grid Name=\"frame" << f << "\" GridType=\"Uniform\">\n<Time Value=\""
           << frame_tau_[f] << "\"/>\n"
@@ -678,7 +668,9 @@ void ContinuumRun::write_xdmf() const {
           << "</DataItem>\n</Geometry>\n";
         for (const char* name : {"n", "theta", "ux", "uy", "vorticity"})
             x << "<Attribute Name=\"" << name << "\" AttributeType=\"Scalar\" Center=\"Node\">\n"
-              << slab(std::string("/fields/") + name + "/value", f) << "</Attribute>\n";
+              << xdmf_frame(std::string("/fields/") + name + "/value", static_cast<std::int64_t>(f),
+                            static_cast<std::int64_t>(frames_), n, n)
+              << "</Attribute>\n";
         x << "</Grid>\n";
     }
     x << "</Grid>\n</Domain>\n</Xdmf>\n";
@@ -776,13 +768,7 @@ std::string ContinuumRun::run() {
             if (!fluctuating && !c_.hydro.linearised &&
                 std::abs(s_balance_.back()) > c_.max_energy_error) {
                 status = "failed";
-                char msg[320];
-                std::snprintf(msg, sizeof msg,
-                              "continuum: stopped at tau = %.6g: energy balance broken by %.3g "
-                              "(continuum.max_energy_error = %.3g): the fields are not resolved "
-                              "on this grid (refine it, or smooth the initial fields)",
-                              tau, s_balance_.back(), c_.max_energy_error);
-                failure = msg;
+                failure = energy_balance_message(tau, s_balance_.back(), c_.max_energy_error);
                 break;
             }
         }
@@ -892,12 +878,8 @@ std::string ContinuumRun::run() {
         {"integrator", c_.integrator.method},
     };
     if (!failure.empty()) summary["error"] = failure;
-    par.write("summary", summary.dump(2));
-    file.close();
-    pending.commit(); // on failure too: the frames written so far are complete and stay
-    write_xdmf();
-    const std::string text = summary.dump(2) + "\n";
-    write_text_file(out_ / "summary.json", text);
+    const std::string text =
+        finish_outputs(file, par, pending, summary, out_, [this] { write_xdmf(); });
     if (!failure.empty()) throw std::runtime_error(failure);
     return text;
 }

@@ -1,6 +1,7 @@
 #include "granflow/continuum/wall_run.hpp"
 
 #include "granflow/continuum/diagnosis.hpp"
+#include "run_outputs.hpp"
 #include "scene_keys.hpp"
 
 #include "granflow/interrupt.hpp"
@@ -272,16 +273,6 @@ void WallRun::write_xdmf() const {
     std::ostringstream x;
     x << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"2.0\">\n<Domain>\n"
       << "<Grid Name=\"continuum\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
-    auto slab = [&](const std::string& path, std::int64_t frame) {
-        std::ostringstream d;
-        d << "<DataItem ItemType=\"HyperSlab\" Dimensions=\"1 " << ny << " " << nx
-          << "\" Type=\"HyperSlab\">\n<DataItem Dimensions=\"3 3\" Format=\"XML\">" << frame
-          << " 0 0 1 1 1 1 " << ny << " " << nx << "</DataItem>\n<DataItem Dimensions=\"" << frames_
-          << " " << ny << " " << nx
-          << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">continuum.h5:" << path
-          << "</DataItem>\n</DataItem>\n";
-        return d.str();
-    };
     for (std::int64_t f = 0; f < frames_; ++f) {
         x << "<Grid Name=\"frame" << f << "\" GridType=\"Uniform\">\n<Time Value=\""
           << frame_tau_[static_cast<std::size_t>(f)] << "\"/>\n"
@@ -293,7 +284,8 @@ void WallRun::write_xdmf() const {
           << "</DataItem>\n</Geometry>\n";
         for (const char* name : {"n", "T", "ux", "uy"})
             x << "<Attribute Name=\"" << name << "\" AttributeType=\"Scalar\" Center=\"Node\">\n"
-              << slab(std::string("/fields/") + name + "/value", f) << "</Attribute>\n";
+              << xdmf_frame(std::string("/fields/") + name + "/value", f, frames_, ny, nx)
+              << "</Attribute>\n";
         x << "</Grid>\n";
     }
     x << "</Grid>\n</Domain>\n</Xdmf>\n";
@@ -386,13 +378,7 @@ std::string WallRun::run() {
             while (series_index * c_.series_dtau <= tau + 1e-9) ++series_index;
             if (std::abs(s_balance_.back()) > c_.max_energy_error) {
                 status = "failed";
-                char msg[320];
-                std::snprintf(msg, sizeof msg,
-                              "continuum: stopped at tau = %.6g: energy balance broken by %.3g "
-                              "(continuum.max_energy_error = %.3g): the fields are not resolved "
-                              "on this grid",
-                              tau, s_balance_.back(), c_.max_energy_error);
-                failure = msg;
+                failure = energy_balance_message(tau, s_balance_.back(), c_.max_energy_error);
                 break;
             }
         }
@@ -473,12 +459,8 @@ std::string WallRun::run() {
         {"integrator", c_.integrator.method},
     };
     if (!failure.empty()) summary["error"] = failure;
-    par.write("summary", summary.dump(2));
-    file.close();
-    pending.commit();
-    write_xdmf();
-    const std::string text = summary.dump(2) + "\n";
-    write_text_file(out_ / "summary.json", text);
+    const std::string text =
+        finish_outputs(file, par, pending, summary, out_, [this] { write_xdmf(); });
     if (!failure.empty()) throw std::runtime_error(failure);
     return text;
 }
