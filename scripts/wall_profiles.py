@@ -20,9 +20,11 @@ the given relative errors.
 import argparse
 import json
 import os
+import re
 import subprocess
 import sys
 
+import h5py
 import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -57,7 +59,6 @@ def barycentric(x, f, at):
 
 def continuum_bins(path, edges, shift):
     """Bin averages of the last frame's channel profiles: n over each bin, T weighted by n."""
-    import h5py
     with h5py.File(path, "r") as f:
         x = f["grid/x"][:] + shift
         n = f["profiles/n/value"][-1]
@@ -78,7 +79,6 @@ def continuum_bins(path, edges, shift):
 
 
 def particle_bins(path, tau_steady, blocks=10):
-    import h5py
     with h5py.File(path, "r") as f:
         tau = f["fields/tau"][:]
         sel = tau >= tau_steady - 1e-9
@@ -127,7 +127,6 @@ def main():
 
     ps = run(a.granflow, a.particles, os.path.join(a.out, "particles"), a.set_particles)
     N, L, alpha = ps["N"], ps["L"], ps["alpha"]
-    import h5py
     with h5py.File(os.path.join(a.out, "particles", "particles.h5"), "r") as f:
         tw = list(f["parameters/wall_temperature"][:])
     edges, pn, pT, se_n, se_T, frames = particle_bins(
@@ -143,15 +142,12 @@ def main():
         s = run(a.granflow, a.continuum, out,
                 common + ["continuum.grid=[%d,4]" % grid] + a.set_continuum)
         results[grid] = (s, continuum_bins(os.path.join(out, "continuum.h5"), edges, 0.5))
-    # The finest grid with the temperature jump the other way.
-    with open(os.path.join(a.out, "continuum_%d" % grids[-1], "continuum.h5"), "rb"):
-        pass
-    import re
-    scene_text = open(a.continuum).read()
-    jump = bool(re.search(r"^\s*temperature_jump\s*=\s*true", scene_text, re.M))
-    for sv in a.set_continuum:
-        if sv.startswith("boundary.temperature_jump="):
-            jump = sv.split("=", 1)[1].strip() == "true"
+    # The finest grid with the temperature jump the other way (the run's own effective scene
+    # says which way it ran).
+    with h5py.File(os.path.join(a.out, "continuum_%d" % grids[-1], "continuum.h5"), "r") as f:
+        effective = f["parameters/scene_effective"][()]
+    effective = effective.decode() if isinstance(effective, bytes) else str(effective)
+    jump = bool(re.search(r"^\s*temperature_jump\s*=\s*true", effective, re.M))
     other = os.path.join(a.out, "continuum_%d_%s" % (grids[-1], "nojump" if jump else "jump"))
     so = run(a.granflow, a.continuum, other,
              common + ["continuum.grid=[%d,4]" % grids[-1]] + a.set_continuum +

@@ -42,9 +42,7 @@ int run_scene(const std::string& scene_path, const std::string& out_dir,
         // Check the whole scene here once, then run the members as separate processes.
         if (kind == "particles")
             (void)granflow::particle::read_particle_config(scene);
-        else if (kind == "continuum" &&
-                 granflow::continuum::has_walls(
-                     scene, static_cast<int>(scene.get_int("system.dimension", 2))))
+        else if (kind == "continuum" && granflow::continuum::has_walls(scene))
             (void)granflow::continuum::read_wall_continuum_config(scene);
         else if (kind == "continuum")
             (void)granflow::continuum::read_continuum_config(scene);
@@ -80,8 +78,7 @@ int run_scene(const std::string& scene_path, const std::string& out_dir,
         if (!quiet) std::cout << summary;
         return 0;
     }
-    if (kind == "continuum" && granflow::continuum::has_walls(
-                                   scene, static_cast<int>(scene.get_int("system.dimension", 2)))) {
+    if (kind == "continuum" && granflow::continuum::has_walls(scene)) {
         const auto config = granflow::continuum::read_wall_continuum_config(scene);
         scene.finish();
         if (!quiet)

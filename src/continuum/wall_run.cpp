@@ -30,8 +30,8 @@ struct Interruption : std::exception {
 };
 } // namespace
 
-bool has_walls(const Scene& scene, int dimension) {
-    return scene.get_string("boundary.kind", "periodic") != "periodic" && dimension >= 2;
+bool has_walls(const Scene& scene) {
+    return scene.get_string("boundary.kind", "periodic") != "periodic";
 }
 
 WallContinuumConfig read_wall_continuum_config(const Scene& scene) {

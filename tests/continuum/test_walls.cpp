@@ -47,11 +47,6 @@ WallHydroOptions channel(double alpha, double T_wall, bool slip = false) {
     return o;
 }
 
-struct Run {
-    std::vector<double> y;
-    double mass0;
-};
-
 // Integrates to tau_H = T (erk5, or an ImEx method), projecting the mass after every step.
 void integrate(WallHydrodynamics& h, std::vector<double>& y, double T, double rtol = 1e-10,
                const std::string& method = "erk5") {

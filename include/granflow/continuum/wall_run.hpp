@@ -34,7 +34,7 @@ struct WallContinuumConfig {
 };
 
 // True when the scene's [boundary] has walls (then the continuum is this solver).
-bool has_walls(const Scene& scene, int dimension);
+bool has_walls(const Scene& scene);
 WallContinuumConfig read_wall_continuum_config(const Scene& scene);
 std::string run_wall_continuum(const Scene& scene, const WallContinuumConfig& config,
                                const std::filesystem::path& out_dir, bool progress);
