@@ -50,6 +50,8 @@ ContinuumConfig read_continuum_config(const Scene& scene) {
     if (eqs != "nonlinear" && eqs != "linearised")
         scene.fail("continuum.equations", "must be \"nonlinear\" or \"linearised\"");
     h.linearised = eqs == "linearised";
+    if (h.linearised && h.tc > 0)
+        scene.fail("continuum.tc", "the TC model is for the nonlinear equations");
     h.threads = static_cast<int>(scene.get_int("continuum.threads", 1));
     if (h.threads < 1) scene.fail("continuum.threads", "must be >= 1");
     auto& in = c.integrator;
@@ -643,10 +645,11 @@ std::string ContinuumRun::extremes() const {
         return std::string(buf);
     };
     const double phi = c_.system.phi * std::exp(a[amax]);
-    char text[480];
+    char text[720];
     std::snprintf(text, sizeof text, "max n/n0 = %.4g (phi = %.3g) at %s, min T/T_H = %.4g at %s%s",
                   std::exp(a[amax]), phi, where(amax).c_str(), std::exp(b[bmin]),
-                  where(bmin).c_str(), cluster_note(d, phi, std::exp(b[bmin])).c_str());
+                  where(bmin).c_str(),
+                  cluster_note(d, phi, std::exp(b[bmin]), c_.hydro.model.close_packing).c_str());
     return text;
 }
 

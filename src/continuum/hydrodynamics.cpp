@@ -257,6 +257,26 @@ bool Hydrodynamics::pointwise(std::size_t p0, std::size_t nb, std::size_t worker
     return local_terms<D, Noisy>(local_, blk, nb, clock, loss);
 }
 
+// T_g/T_H = (<rho theta> + (2/d) <rho u~^2>)/<rho> on the padded grid (its fields set), for
+// the TC model's duration in mean free times at the current temperature.
+double Hydrodynamics::mean_temperature_ratio() const {
+    const std::size_t d = static_cast<std::size_t>(d_), np = pad_[0].size();
+    const double* a = pad_[0].data();
+    const double* b = pad_[(d + 1) * (d + 1)].data();
+    double mass = 0.0, energy = 0.0;
+    for (std::size_t p = 0; p < np; ++p) {
+        double u2 = 0.0;
+        for (std::size_t j = 0; j < d; ++j) {
+            const double u = pad_[(1 + j) * (d + 1)][p];
+            u2 += u * u;
+        }
+        const double rho = std::exp(a[p]);
+        mass += rho;
+        energy += rho * (std::exp(b[p]) + (2.0 / d_) * u2);
+    }
+    return energy / mass;
+}
+
 void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
 
     const std::size_t nf = field_count(), d = static_cast<std::size_t>(d_);
@@ -271,6 +291,7 @@ void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
     // 2. Pointwise terms on the padded grid, a cache-sized block at a time.
     // Results in pad_: [0..nf) tendencies, then F_ij (i <= j), then G_j.
     const std::size_t np = pad_[0].size();
+    if (o_.tc > 0) local_.tc_rate = tc_rate_for(o_.tc, mean_temperature_ratio());
     // Blocks are independent: with continuum.threads > 1 they are shared out (OpenMP), and
     // the clock and loss are summed afterwards in block order, so the result is the same
     // bit for bit for any number of threads.

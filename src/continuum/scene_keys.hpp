@@ -33,6 +33,7 @@ inline physics::GasModel read_gas_model(const Scene& scene, const SystemConfig& 
 
 struct EquationSwitches {
     double filter_order = 36.0;
+    double tc = 0.0; // TC model, in mean free times at the current temperature (0: off)
     bool mu_term = true, viscous_heating = true, cooling = true, energy_equation = true;
 };
 
@@ -40,6 +41,7 @@ struct EquationSwitches {
 template <class Options>
 void set_switches(const EquationSwitches& s, Options& h) {
     h.filter_order = s.filter_order;
+    h.tc = s.tc;
     h.mu_term = s.mu_term;
     h.viscous_heating = s.viscous_heating;
     h.cooling = s.cooling;
@@ -50,6 +52,9 @@ inline EquationSwitches read_switches(const Scene& scene) {
     EquationSwitches s;
     s.filter_order = scene.get_double("continuum.filter_order", 36.0);
     if (!(s.filter_order >= 0)) scene.fail("continuum.filter_order", "must be >= 0 (0: no filter)");
+    s.tc = scene.get_double("continuum.tc", 0.0);
+    if (!(s.tc >= 0))
+        scene.fail("continuum.tc", "TC duration must be >= 0 (mean free times; 0: off)");
     s.mu_term = scene.get_bool("continuum.mu_term", true);
     s.viscous_heating = scene.get_bool("continuum.viscous_heating", true);
     s.cooling = scene.get_bool("continuum.cooling", true);

@@ -191,6 +191,20 @@ void WallHydrodynamics::rhs(const double* y, double* ydot) const {
     for (std::size_t c = 0; c < 3; ++c) blk.F[c] = W(kFlux + c);
     for (std::size_t j = 0; j < 2; ++j) blk.G[j] = W(kHeat + j);
     for (std::size_t s = 0; s < 11; ++s) blk.scratch[s] = W(kScratch + s);
+    if (o_.tc > 0) {
+        // T_g/T_ref (quadrature means), for the TC model's duration in mean free times.
+        const double* a = field(y, kA);
+        const double* ux = field(y, kUx);
+        const double* uy = field(y, kUy);
+        const double* b = field(y, kB);
+        double mass = 0.0, energy = 0.0;
+        for (std::size_t p = 0; p < np_; ++p) {
+            const double rho = wxy_[p] * std::exp(a[p]);
+            mass += rho;
+            energy += rho * (std::exp(b[p]) + ux[p] * ux[p] + uy[p] * uy[p]); // 2/d = 1
+        }
+        local_.tc_rate = tc_rate_for(o_.tc, energy / mass);
+    }
     double clock_sum = 0.0, loss_sum = 0.0;
     if (!local_terms<2, false>(local_, blk, np_, clock_sum, loss_sum))
         throw std::runtime_error("non-finite density or temperature in the right-hand side");

@@ -309,10 +309,11 @@ std::string WallRun::extremes() const {
         return std::string(buf);
     };
     const double phi = c_.system.phi * std::exp(a[amax]);
-    char msg[480];
+    char msg[720];
     std::snprintf(msg, sizeof msg, "max n/n0 = %.4g (phi = %.3g) at %s, min T/T_ref = %.3g at %s%s",
                   std::exp(a[amax]), phi, where(amax).c_str(), std::exp(b[bmin]),
-                  where(bmin).c_str(), cluster_note(2, phi, std::exp(b[bmin])).c_str());
+                  where(bmin).c_str(),
+                  cluster_note(2, phi, std::exp(b[bmin]), c_.hydro.model.close_packing).c_str());
     return msg;
 }
 

@@ -7,17 +7,24 @@
 namespace granflow::continuum {
 
 // Past random close packing (2D 0.82, 3D 0.64) the Enskog equation of state no longer holds:
-// its contact value diverges only at phi = 1, so nothing stops a cluster from being squeezed
-// further, and the step size collapses on the stiffening pressure. Near it, a cold cluster
-// freezes instead (its cooling rate grows with chi). Returns "" when neither applies.
-inline std::string cluster_note(int d, double phi_max, double theta_min) {
+// Henderson's contact value diverges only at phi = 1, so nothing stops a cluster from being
+// squeezed further, and the step size collapses on the stiffening pressure. Torquato's has its
+// pole there, so a point beyond it means the step crossed the pole (a cluster narrower than
+// the grid resolves). Near it, a cold cluster freezes instead (its cooling rate grows with
+// chi). Returns "" when none applies.
+inline std::string cluster_note(int d, double phi_max, double theta_min, bool torquato) {
     const double rcp = d == 2 ? 0.82 : 0.64;
+    if (phi_max > rcp && torquato)
+        return " (a cluster stepped past the pole of Torquato's contact value at random close "
+               "packing: it is narrower than the grid resolves; refine the grid, or set "
+               "continuum.tc)";
     if (phi_max > rcp)
         return " (a cluster packed beyond random close packing, where the equation of state "
-               "has no divergence to stop it)";
+               "has no divergence to stop it; continuum.contact_value = \"torquato\" has one)";
     if (phi_max > 0.9 * rcp && theta_min < 1e-2)
         return " (a cluster near close packing froze: its cooling rate grows with chi, the "
-               "continuum's analogue of inelastic collapse)";
+               "continuum's analogue of inelastic collapse; continuum.tc, the TC model, caps "
+               "it)";
     return "";
 }
 

@@ -38,6 +38,9 @@ struct HydroOptions {
     double L = 100.0;           // box side in sigma
     int grid = 64;              // points per side
     double filter_order = 36.0; // p in exp(-36 (k/k_max)^p); 0 switches the filter off
+    // TC model: collisions within tc mean free times (at the gas's current temperature) of a
+    // partner's last one are elastic (local_terms.hpp); 0 switches it off.
+    double tc = 0.0;
     bool mu_term = true;
     bool viscous_heating = true;
     bool cooling = true;
@@ -116,6 +119,7 @@ class Hydrodynamics {
 
   private:
     void nonlinear_rhs(const double* y, double* ydot) const;
+    double mean_temperature_ratio() const; // T_g/T_H from the padded fields
     // False when a density or temperature is not finite.
     template <int D, bool Noisy>
     bool pointwise(std::size_t p0, std::size_t nb, std::size_t worker, double& clock,
@@ -139,7 +143,7 @@ class Hydrodynamics {
     mutable spectral::SpectralField flux_hat_;
     mutable std::vector<spectral::RealField> pad_; // fields and gradients in, results out
     physics::GasModel::TransportConstants constants_;
-    LocalConstants local_;
+    mutable LocalConstants local_; // tc_rate follows the state (the TC model)
     mutable const std::vector<spectral::RealField>* noise_ = nullptr;
     double a_eta_ = 0.0, a_kappa_ = 0.0, divergence_variance_ = 0.0;
     mutable std::vector<std::vector<double>> block_; // per-worker block scratch

@@ -25,9 +25,20 @@ struct LocalConstants {
     // (zeta*/2) u~ to the momentum and zeta* to d ln theta); 0 with a fixed reference T0 (a gas
     // heated by walls has no homogeneous cooling state to scale by).
     double hcs = 1.0;
+    // TC model (continuum.tc): 2 t_c omega_ref, with omega_ref the collision rate the local
+    // clock `collide` is measured in; 0 switches it off. Set by the solver from the state.
+    double tc_rate = 0.0;
     // Fluctuating hydrodynamics: noise amplitudes and the Ito correction's variance rate.
     double a_eta = 0.0, a_kappa = 0.0, divergence_variance = 0.0;
 };
+
+// tc_rate for t_c in mean free times at the gas's current temperature, as the particles'
+// particles.tc_relative: t_c = tc/omega(n0, T_g) with T_g = 2E/(dN) the whole kinetic energy
+// per particle (flow included), so 2 t_c omega_ref = 2 tc sqrt(T_ref/T_g). mean_ratio is
+// T_g/T_ref = (<rho theta> + (2/d) <rho u~^2>)/<rho> (u~ in units of sqrt(2 T_ref/m)).
+inline double tc_rate_for(double tc, double mean_ratio) {
+    return tc > 0.0 ? 2.0 * tc / std::sqrt(mean_ratio) : 0.0;
+}
 
 // Pointers into one block of nb points. in[f] / grad[f][j]: field f and d_j of it; out[f] the
 // tendencies, F[c] the upper triangle of F_ij (row by row), G[j]; noise[q] the random fields
@@ -85,6 +96,7 @@ bool local_terms(const LocalConstants& k, const LocalBlock<D>& blk, std::size_t 
     const double a_eta = k.a_eta, a_kappa = k.a_kappa;
     const double zeta = k.zeta_star, inv_chi0 = 1.0 / k.chi0, two_over_d = 2.0 / D;
     const double es = k.eta_scale, ks = k.kappa_scale, ms = k.mu_scale, hcs = k.hcs;
+    const double tc_rate = k.tc_rate;
     // Switches as factors (zeta* is already 0 without cooling): branch-free, so vectorisable.
     const double heating = k.viscous_heating ? 1.0 : 0.0;
     const double energy = k.energy_equation ? 1.0 : 0.0;
@@ -168,7 +180,11 @@ bool local_terms(const LocalConstants& k, const LocalBlock<D>& blk, std::size_t 
         }
         // Energy, pointwise part, and the heat flux over (rho theta).
         const double collide = r * chi[i] * inv_chi0 * s; // local collision rate / omega_H
-        double rb = -adv_b - two_over_d * p_star[i] * div + zeta * (hcs - collide) +
+        // The TC model's counterpart: a collision dissipates only if neither partner collided
+        // within t_c; for collisions at the local rate omega as a Poisson process that is the
+        // fraction exp(-2 t_c omega) of them. The clock still counts every collision.
+        const double inelastic = tc_rate > 0.0 ? std::exp(-tc_rate * collide) : 1.0;
+        double rb = -adv_b - two_over_d * p_star[i] * div + zeta * (hcs - inelastic * collide) +
                     heating * two_over_d * (0.5 * eta * SS + eta_b * div * div - noise_work) *
                         inv_rho_theta;
         const double s_q = noisy ? std::sqrt(a_kappa * theta * theta * s * kappa_c[i]) : 0.0;
@@ -182,7 +198,7 @@ bool local_terms(const LocalConstants& k, const LocalBlock<D>& blk, std::size_t 
         }
         ten[B][i] = energy * (rb - ito_b) + two_over_d * gdot;
         clock_p[i] = collide;
-        loss_p[i] = collide * r * theta;
+        loss_p[i] = inelastic * collide * r * theta;
     }
     for (std::size_t i = 0; i < nb; ++i) {
         clock += clock_p[i];

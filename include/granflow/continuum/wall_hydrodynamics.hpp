@@ -42,6 +42,9 @@ struct WallHydroOptions {
     // periodic axis (a channel's profiles need few).
     std::array<int, 2> grid{32, 32};
     double filter_order = 36.0;
+    // TC model: collisions within tc mean free times (at the gas's current temperature) of a
+    // partner's last one are elastic (local_terms.hpp); 0 switches it off.
+    double tc = 0.0;
     bool mu_term = true;
     bool viscous_heating = true;
     bool cooling = true;
@@ -108,9 +111,9 @@ class WallHydrodynamics {
     bool hcs_;
     double l0_, omega0_, n0_, zeta_star_, volume_;
     std::array<double, 4> wall_b_{};
-    LocalConstants local_;
-    std::vector<double> wxy_;   // quadrature weight of each point
-    std::vector<double> fixed_; // values of ux, uy, b the walls fix (NaN where free)
+    mutable LocalConstants local_; // tc_rate follows the state (the TC model)
+    std::vector<double> wxy_;      // quadrature weight of each point
+    std::vector<double> fixed_;    // values of ux, uy, b the walls fix (NaN where free)
     mutable long evaluations_ = 0;
     struct Implicit; // the diagonalised operators (Eigen types, in the .cpp)
     std::shared_ptr<Implicit> implicit_;
