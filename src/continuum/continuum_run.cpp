@@ -645,11 +645,31 @@ std::string ContinuumRun::extremes() const {
         return std::string(buf);
     };
     const double phi = c_.system.phi * std::exp(a[amax]);
-    char text[720];
-    std::snprintf(text, sizeof text, "max n/n0 = %.4g (phi = %.3g) at %s, min T/T_H = %.4g at %s%s",
+    // The fastest point relative to its sound speed.
+    std::vector<spectral::RealField> u(static_cast<std::size_t>(d));
+    for (int j = 0; j < d; ++j)
+        hydro_.to_real(state_.data(), static_cast<std::size_t>(1 + j),
+                       u[static_cast<std::size_t>(j)]);
+    double mach = 0.0;
+    std::size_t pm = 0;
+    for (std::size_t p = 0; p < a.size(); ++p) {
+        double u2 = 0.0;
+        for (const auto& c : u) u2 += c[p] * c[p];
+        const double m =
+            mach_number(c_.hydro.model, c_.system.phi * std::exp(a[p]), std::exp(b[p]), u2);
+        if (m > mach) {
+            mach = m;
+            pm = p;
+        }
+    }
+    std::string note = cluster_note(d, phi, std::exp(b[bmin]), c_.hydro.model.close_packing);
+    if (note.empty()) note = flow_note(mach);
+    char text[900];
+    std::snprintf(text, sizeof text,
+                  "max n/n0 = %.4g (phi = %.3g) at %s, min T/T_H = %.4g at %s, max Mach number "
+                  "%.3g at %s%s",
                   std::exp(a[amax]), phi, where(amax).c_str(), std::exp(b[bmin]),
-                  where(bmin).c_str(),
-                  cluster_note(d, phi, std::exp(b[bmin]), c_.hydro.model.close_packing).c_str());
+                  where(bmin).c_str(), mach, where(pm).c_str(), note.c_str());
     return text;
 }
 

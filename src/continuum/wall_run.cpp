@@ -309,11 +309,26 @@ std::string WallRun::extremes() const {
         return std::string(buf);
     };
     const double phi = c_.system.phi * std::exp(a[amax]);
-    char msg[720];
-    std::snprintf(msg, sizeof msg, "max n/n0 = %.4g (phi = %.3g) at %s, min T/T_ref = %.3g at %s%s",
+    const double* ux = h_.field(y_.data(), 1);
+    const double* uy = h_.field(y_.data(), 2);
+    double mach = 0.0;
+    std::size_t pm = 0;
+    for (std::size_t p = 0; p < h_.points(); ++p) {
+        const double m = mach_number(c_.hydro.model, c_.system.phi * std::exp(a[p]), std::exp(b[p]),
+                                     ux[p] * ux[p] + uy[p] * uy[p]);
+        if (m > mach) {
+            mach = m;
+            pm = p;
+        }
+    }
+    std::string note = cluster_note(2, phi, std::exp(b[bmin]), c_.hydro.model.close_packing);
+    if (note.empty()) note = flow_note(mach);
+    char msg[900];
+    std::snprintf(msg, sizeof msg,
+                  "max n/n0 = %.4g (phi = %.3g) at %s, min T/T_ref = %.3g at %s, max Mach number "
+                  "%.3g at %s%s",
                   std::exp(a[amax]), phi, where(amax).c_str(), std::exp(b[bmin]),
-                  where(bmin).c_str(),
-                  cluster_note(2, phi, std::exp(b[bmin]), c_.hydro.model.close_packing).c_str());
+                  where(bmin).c_str(), mach, where(pm).c_str(), note.c_str());
     return msg;
 }
 

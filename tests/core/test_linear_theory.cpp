@@ -74,3 +74,22 @@ TEST(LinearTheory, BoxOnsetAndTransitionTimes) {
                               (0.9 * lt.q_heat_star().value() * std::sqrt(lt.gamma0())) / 3);
     EXPECT_FALSE(small.tau_perp.has_value() && small.tau_heat.has_value());
 }
+
+// In the elastic limit the long-wavelength sound modes travel at the adiabatic sound speed of the
+// equation of state, sqrt(C_n + (2/d) p*^2) sqrt(T/m) (GasModel::sound_speed_squared, used for
+// the continuum's Mach number diagnosis): Im z = c k t0 to second order in k. (The HCS theory
+// needs alpha < 1: at 1 - 1e-9 the cooling shifts Im z by (zeta/ck)^2 ~ 1e-10 relative.)
+TEST(LinearTheory, SoundModesTravelAtTheAdiabaticSoundSpeed) {
+    for (int d : {2, 3})
+        for (double phi : {0.05, 0.25, 0.4}) {
+            const granflow::physics::GasModel m{d, 1.0 - 1e-9,
+                                                granflow::physics::TransportModel::elastic_enskog};
+            const granflow::LinearTheory lt(m, phi);
+            const double k = 1e-4;
+            double im = 0.0;
+            for (auto z : lt.longitudinal_eigenvalues(k)) im = std::max(im, z.imag());
+            EXPECT_NEAR(im / (k * lt.mean_free_time()) / std::sqrt(m.sound_speed_squared(phi)), 1.0,
+                        1e-6)
+                << "d " << d << " phi " << phi;
+        }
+}

@@ -2,6 +2,9 @@
 // Why a continuum run's step size collapsed, from its densest and coldest points (shared by
 // the periodic and the wall-bounded drivers).
 
+#include "granflow/physics/gas_model.hpp"
+
+#include <cmath>
 #include <string>
 
 namespace granflow::continuum {
@@ -26,6 +29,22 @@ inline std::string cluster_note(int d, double phi_max, double theta_min, bool to
                "continuum's analogue of inelastic collapse; continuum.tc, the TC model, caps "
                "it)";
     return "";
+}
+
+// Mach number |u|/c at a point (u~ in units of sqrt(2 T_ref/m), theta = T/T_ref, c the
+// adiabatic sound speed of the equation of state).
+inline double mach_number(const physics::GasModel& m, double phi, double theta, double u2) {
+    return std::sqrt(2.0 * u2 / (theta * m.sound_speed_squared(phi)));
+}
+
+// A supersonic flow (cold clusters colliding) steepens into shocks, whose width is a few mean
+// free paths: below the spacing of any affordable grid, and a spectral grid has no shock
+// capturing. Returns "" below Mach 2.
+inline std::string flow_note(double mach) {
+    if (mach < 2.0) return "";
+    return " (the flow is supersonic there: where such flows meet, shocks steepen below the grid "
+           "spacing, which this pseudo-spectral solver does not capture; a finer grid or "
+           "continuum.tc delays it)";
 }
 
 } // namespace granflow::continuum

@@ -84,6 +84,13 @@ struct GasModel {
         return 1.0 + collisional_pressure_coefficient(d, alpha) * phi * chi(phi) * (1.0 + g_n(phi));
     }
 
+    // Adiabatic sound speed squared in units of T/m: (dp/drho) at constant entropy, with the
+    // internal energy (d/2) T per particle: C_n + (2/d) p*^2 (2 for the ideal gas in 2D).
+    double sound_speed_squared(double phi) const {
+        const double p = reduced_pressure(phi);
+        return compressibility(phi) + (2.0 / d) * p * p;
+    }
+
     // Enskog collision frequency with this model's chi (section 2).
     double collision_frequency(double n, double T) const {
         const double geometric =
