@@ -34,6 +34,7 @@ seed = 1
 grid = {grid}
 integrator = "imex4"
 rtol = 1e-5
+tc = {tc}
 [continuum.initial]
 kind = "noise"
 amplitude = {amp}
@@ -101,6 +102,10 @@ def corners(quick):
                                 smooth=0.0, dtau=5 * t)))
     c.append(("continuum", dict(tau=10000 * t, L=100.0, phi=0.25, eps=0.1, grid=32, amp=1.0,
                                 smooth=8.0, dtau=100 * t)))
+    # The continuum's TC model (continuum.tc, mean free times) past the tc = 0 corner's stop
+    # at tau = 190: the same corner to tau = 1000.
+    c.append(("continuum", dict(tau=1000 * t, L=200.0, phi=0.25, eps=0.1, grid=32, amp=1.0,
+                                smooth=8.0, dtau=10 * t, tc=0.1)))
     c.append(("particles", dict(tau=10000 * t, N=1000, phi=0.05, eps=0.1, tc=1e-6,
                                 dtau=100 * t)))
     c.append(("particles", dict(tau=200 * t, N=2000, phi=0.6, eps=0.5, tc=0.0, dtau=10 * t)))
@@ -119,13 +124,16 @@ def corners(quick):
                                 boundary='[boundary]\nkind = "channel"\nwall_temperature = 1.0\n')))
     for k, p in c:
         p.setdefault("boundary", "")
+        if k == "continuum":
+            p.setdefault("tc", 0.0)
     return c
 
 
 def describe(kind, p):
     if kind == "continuum":
-        return "eps=%g phi=%g grid=%d L=%g amp=%g tau_end=%g" % (
-            p["eps"], p["phi"], p["grid"], p["L"], p["amp"], p["tau"])
+        return "eps=%g phi=%g grid=%d L=%g amp=%g tau_end=%g%s" % (
+            p["eps"], p["phi"], p["grid"], p["L"], p["amp"], p["tau"],
+            " tc=%g" % p["tc"] if p["tc"] else "")
     if kind == "walls":
         return "%s T_w=%s jump=%s eps=%g phi=%g grid=%d L=%g amp=%g tau_end=%g" % (
             p["walls"], p["tw"], p["jump"], p["eps"], p["phi"], p["grid"], p["L"], p["amp"],
