@@ -7,6 +7,7 @@
 
 #include "granflow/physics/gas_model.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstddef>
@@ -89,6 +90,18 @@ bool local_terms(const LocalConstants& k, const LocalBlock<D>& blk, std::size_t 
     }
     if (!finite) return false; // the caller throws, outside the parallel region
     k.model.local_block(k.transport, phi, nb, {chi, p_star, eta_c, eta_b_c, kappa_c, mu_c});
+    // The TC model's counterpart: a collision dissipates only if neither partner collided
+    // within t_c; for collisions at the local rate omega as a Poisson process that is the
+    // fraction exp(-2 t_c omega) of them (the clock still counts every collision). Kept in
+    // clock_p until the arithmetic pass reads it, so that pass has no library call and
+    // vectorises.
+    if (k.tc_rate > 0.0) {
+        const double inv_chi0_tc = k.tc_rate / k.chi0;
+        for (std::size_t i = 0; i < nb; ++i)
+            clock_p[i] = std::exp(-inv_chi0_tc * rho[i] * chi[i] * sq[i]);
+    } else {
+        std::fill(clock_p, clock_p + nb, 1.0);
+    }
 
     // Noise fields (fluctuating hydrodynamics): diagonal, off-diagonal, bulk, heat flux.
     constexpr bool noisy = Noisy;
@@ -96,7 +109,6 @@ bool local_terms(const LocalConstants& k, const LocalBlock<D>& blk, std::size_t 
     const double a_eta = k.a_eta, a_kappa = k.a_kappa;
     const double zeta = k.zeta_star, inv_chi0 = 1.0 / k.chi0, two_over_d = 2.0 / D;
     const double es = k.eta_scale, ks = k.kappa_scale, ms = k.mu_scale, hcs = k.hcs;
-    const double tc_rate = k.tc_rate;
     // Switches as factors (zeta* is already 0 without cooling): branch-free, so vectorisable.
     const double heating = k.viscous_heating ? 1.0 : 0.0;
     const double energy = k.energy_equation ? 1.0 : 0.0;
@@ -180,10 +192,7 @@ bool local_terms(const LocalConstants& k, const LocalBlock<D>& blk, std::size_t 
         }
         // Energy, pointwise part, and the heat flux over (rho theta).
         const double collide = r * chi[i] * inv_chi0 * s; // local collision rate / omega_H
-        // The TC model's counterpart: a collision dissipates only if neither partner collided
-        // within t_c; for collisions at the local rate omega as a Poisson process that is the
-        // fraction exp(-2 t_c omega) of them. The clock still counts every collision.
-        const double inelastic = tc_rate > 0.0 ? std::exp(-tc_rate * collide) : 1.0;
+        const double inelastic = clock_p[i];              // the TC model's fraction (above)
         double rb = -adv_b - two_over_d * p_star[i] * div + zeta * (hcs - inelastic * collide) +
                     heating * two_over_d * (0.5 * eta * SS + eta_b * div * div - noise_work) *
                         inv_rho_theta;
