@@ -61,19 +61,23 @@ def interp(x, xs, ys):
     return ys[-1]
 
 
-def energy_errors(path, tau0):
-    """Largest |E_c/E_p - 1| over the continuum's series from the hand-over on, at equal
-    collision count tau and at equal real time t."""
+def energy_errors(path, tau0, tol=0.05):
+    """Over the continuum's series from the hand-over on, at equal collision count tau and at
+    equal real time t: the largest |E_c/E_p - 1|, and the tau from which it exceeds tol."""
     e = series(path)
     p, c = e["particles"], [r for r in e["continuum"] if r[0] >= tau0]
     ptau, pt, plne = [r[0] for r in p], [r[1] for r in p], [r[2] for r in p]
-    worst_tau = worst_t = 0.0
+    worst = {"tau": 0.0, "t": 0.0}
+    parts = {"tau": None, "t": None}
     for tau, t, lne in c:
-        if tau <= ptau[-1]:
-            worst_tau = max(worst_tau, abs(math.exp(lne - interp(tau, ptau, plne)) - 1))
-        if t <= pt[-1]:
-            worst_t = max(worst_t, abs(math.exp(lne - interp(t, pt, plne)) - 1))
-    return worst_tau, worst_t, c[-1][0]
+        for key, x, xs in (("tau", tau, ptau), ("t", t, pt)):
+            if x > xs[-1]:
+                continue
+            err = abs(math.exp(lne - interp(x, xs, plne)) - 1)
+            worst[key] = max(worst[key], err)
+            if err > tol and parts[key] is None:
+                parts[key] = tau
+    return worst, parts, c[-1][0]
 
 
 def main():
@@ -88,9 +92,9 @@ def main():
     ap.add_argument("--out", default=os.path.join(ROOT, "out", "box_sweep"))
     a = ap.parse_args()
     print("| L | N | grid | particles s | continuum s | continuum/particles cost | "
-          "max |E_c/E_p - 1| at equal tau | at equal t | xi_c/xi_p (last common frame) | "
-          "continuum reached tau |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+          "max /E_c/E_p - 1/ at equal tau | at equal t | E parts by 5 %% from tau (equal tau, "
+          "equal t) | xi_c/xi_p (last common frame) | continuum reached tau |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for L in [float(x) for x in a.L.split(",")]:
         for cell in [float(x) for x in a.cells.split(",")]:
             run_one(a, L, cell)
@@ -111,7 +115,7 @@ def run_one(a, L, cell):
     s = json.load(open(os.path.join(out, "run", "summary.json")))
     wp = s["particles"]["wall_seconds"]
     wc = s["continuum"]["wall_seconds"]
-    e_tau, e_t, reached = energy_errors(os.path.join(out, "run", "compare", "energy.csv"), 10.0)
+    worst, parts, reached = energy_errors(os.path.join(out, "run", "compare", "energy.csv"), 10.0)
     ratio_xi = float("nan")
     for row in csv.DictReader(open(os.path.join(out, "run", "compare", "frames.csv"))):
         try:
@@ -121,8 +125,10 @@ def run_one(a, L, cell):
         if math.isfinite(x):
             ratio_xi = x
     status = "" if r.returncode == 0 else " (stopped)"
-    print("| %g | %d | %d | %.3g | %.3g | %.3g | %.3f | %.3f | %.3f | %.0f%s |" % (
-        L, N, grid, wp, wc, wc / wp, e_tau, e_t, ratio_xi, reached, status), flush=True)
+    fmt = lambda x: "never" if x is None else "%.0f" % x
+    print("| %g | %d | %d | %.3g | %.3g | %.3g | %.3f | %.3f | %s, %s | %.3f | %.0f%s |" % (
+        L, N, grid, wp, wc, wc / wp, worst["tau"], worst["t"], fmt(parts["tau"]),
+        fmt(parts["t"]), ratio_xi, reached, status), flush=True)
 
 
 if __name__ == "__main__":
