@@ -8,6 +8,7 @@
 #include "engine.hpp"
 #include "initial_state.hpp"
 
+#include "granflow/continuum/diagnosis.hpp"
 #include "granflow/continuum/hydrodynamics.hpp"
 #include "granflow/continuum/wall_hydrodynamics.hpp"
 #include "granflow/physics/kinetic_theory.hpp"
@@ -188,4 +189,17 @@ TEST(ContinuumTcModel, BadDurationsAreRefused) {
         EXPECT_FALSE(std::getline(in, extra)) << "more than one line: " << extra;
         EXPECT_NE(line.find("continuum.tc"), std::string::npos) << line;
     }
+}
+
+// The step-collapse messages' notes: which cause they name for which last good state.
+TEST(ContinuumDiagnosis, NotesNameTheCauseOfAStop) {
+    EXPECT_NE(cluster_note(2, 0.9, 0.5, false).find("no divergence"), std::string::npos);
+    EXPECT_NE(cluster_note(2, 0.85, 0.5, true).find("pole"), std::string::npos);
+    EXPECT_NE(cluster_note(2, 0.8, 1e-3, true).find("froze"), std::string::npos);
+    EXPECT_EQ(cluster_note(2, 0.5, 0.5, false), "");
+    EXPECT_EQ(flow_note(1.9), "");
+    EXPECT_NE(flow_note(3.0).find("supersonic"), std::string::npos);
+    // Dilute limit: c^2 = 2 T/m in 2D, so M = |u~|/sqrt(theta) (u~ in sqrt(2 T_ref/m)).
+    const physics::GasModel dilute{2, 0.9, physics::TransportModel::dilute};
+    EXPECT_NEAR(mach_number(dilute, 0.1, 0.25, 4.0), 4.0, 1e-14);
 }
