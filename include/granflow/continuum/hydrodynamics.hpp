@@ -15,6 +15,8 @@
 //   G = (kappa~ theta grad b + mu~ rho grad a)/(rho theta),
 //   eta~ = eta(n,1) sqrt(theta) omega0/n0,  kappa~ = kappa(n,1) sqrt(theta)/(l0^2 n0 omega0),
 //   mu~ = mu(n,1) theta^{3/2}/(l0^2 omega0)   (omega0 = omega(n0, 1)).
+// With continuum.tc (the TC model) the cooling term rho (chi/chi0) sqrt(theta) and the
+// dissipation carry the fraction exp(-2 t_c omega) of collisions that dissipate.
 // Nonlinear terms are evaluated on the 3/2-padded grid (no quadratic aliasing) and the
 // tendency is multiplied by the filter exp(-36 (k/k_max)^p). The collision clock,
 // dtau/dtau_H = <rho (chi/chi0) sqrt(theta)>, and the dissipated energy are integrated
