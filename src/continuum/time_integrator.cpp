@@ -6,6 +6,7 @@
 #include <sundials/sundials_linearsolver.h>
 
 #include <cmath>
+#include <cstdio>
 #include <exception>
 #include <map>
 
@@ -197,7 +198,18 @@ double evolve(TimeIntegrator::Impl& s, double t_out, double* y_out) {
     }
     if (flag < 0) {
         std::string why = ARKStepGetReturnFlagName(flag);
-        if (flag == ARK_TOO_MUCH_WORK) why += " (more than max_steps steps)";
+        if (flag == ARK_TOO_MUCH_WORK) {
+            // Not a failed step: the steps shrank until one output interval needed more than
+            // the budget (a slow collapse, or an interval too long for the flow).
+            realtype h = 0;
+            ARKStepGetCurrentStep(s.ark, &h);
+            char buf[160];
+            std::snprintf(buf, sizeof buf,
+                          " (more than %ld steps before the next output time; the step size "
+                          "had fallen to %.3g)",
+                          s.config.max_steps, static_cast<double>(h));
+            why += buf;
+        }
         if (flag == ARK_ERR_FAILURE || flag == ARK_CONV_FAILURE) why += " (step size collapsed)";
         throw IntegrationError("time integration failed: " + why, t);
     }

@@ -107,3 +107,25 @@ TEST(TimeIntegrator, ErrorsInTheRightHandSideStopTheRunWithTheirMessage) {
     }
     EXPECT_THROW(nominal_order("rk99"), std::invalid_argument);
 }
+
+// A step budget spent before the output time stops the run with the budget and the step size
+// it had fallen to (a slow collapse is told apart from a failed step).
+TEST(TimeIntegrator, SpentStepBudgetNamesItselfAndTheStepSize) {
+    IntegratorConfig c;
+    c.method = "erk3";
+    c.max_steps = 50;
+    c.fixed_step = 1e-3; // 1000 steps to t = 1
+    TimeIntegrator integ(1, c, [](double, const double*, double* f) { f[0] = 1.0; });
+    const double y0 = 0.0;
+    integ.reset(0.0, &y0);
+    double y;
+    try {
+        integ.advance_to(1.0, &y);
+        FAIL();
+    } catch (const IntegrationError& e) {
+        const std::string what = e.what();
+        EXPECT_NE(what.find("more than 50 steps before the next output time"), std::string::npos)
+            << what;
+        EXPECT_NE(what.find("fallen to 0.001"), std::string::npos) << what;
+    }
+}
