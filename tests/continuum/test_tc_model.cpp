@@ -5,6 +5,7 @@
 // temperature and with a uniform flow, which raises the current temperature), the energy
 // balance of a clustering run, and the closure against the particles' own TC model.
 
+#include "channel_options.hpp"
 #include "engine.hpp"
 #include "initial_state.hpp"
 
@@ -75,18 +76,12 @@ TEST(ContinuumTcModel, UniformGasDissipatesOnlyItsInelasticFraction) {
             }
 }
 
-// The same in the wall-bounded solver: a closed specular box at rest, uniform theta (HCS
-// units, as with specular walls), and a thermal channel (fixed T0 units).
+// The same in the wall-bounded solver: a channel between specular walls at rest, uniform
+// theta (HCS units, as with specular walls), and between thermal walls (fixed T0 units).
 TEST(ContinuumTcModel, WallSolverUsesTheSameFraction) {
     for (double tw : {0.0, 1.0}) {
-        WallHydroOptions o;
-        o.model = physics::GasModel{2, 0.9, physics::TransportModel::elastic_enskog};
-        o.phi0 = 0.25;
-        o.L = 60.0;
+        auto o = test_setup::channel(0.9, tw);
         o.grid = {16, 8};
-        o.walls.kind = "channel";
-        o.walls.axes = {true, false, false};
-        o.walls.temperature = {tw, tw, 0, 0, 0, 0};
         o.tc = 0.2;
         const WallHydrodynamics h(o);
         auto y = h.rest_state();

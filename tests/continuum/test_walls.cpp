@@ -2,6 +2,7 @@
 // collocation operators against calculus, the wall conditions' invariants, and wall-bounded
 // shear and heat modes of the nonlinear solver against the linear theory's rates.
 
+#include "channel_options.hpp"
 #include "granflow/continuum/time_integrator.hpp"
 #include "granflow/continuum/wall_hydrodynamics.hpp"
 #include "granflow/linear_theory.hpp"
@@ -16,6 +17,7 @@
 
 using namespace granflow;
 using namespace granflow::continuum;
+using granflow::continuum::test_setup::channel;
 using spectral::CollocationAxis;
 
 namespace {
@@ -32,19 +34,6 @@ double derivative_error(const CollocationAxis& a, double k) {
             std::max(worst, std::abs(d - k * std::cos(k * a.x[static_cast<std::size_t>(i)] + 0.3)));
     }
     return worst;
-}
-
-WallHydroOptions channel(double alpha, double T_wall, bool slip = false) {
-    WallHydroOptions o;
-    o.model = physics::GasModel{2, alpha, physics::TransportModel::elastic_enskog};
-    o.phi0 = 0.25;
-    o.L = 60.0;
-    o.grid = {24, 8};
-    o.walls.kind = "channel";
-    o.walls.axes = {true, false, false};
-    o.walls.temperature = {T_wall, T_wall, 0, 0, 0, 0};
-    o.walls.slip = slip;
-    return o;
 }
 
 // Integrates to tau_H = T (erk5, or an ImEx method), projecting the mass after every step.

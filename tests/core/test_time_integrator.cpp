@@ -119,13 +119,13 @@ TEST(TimeIntegrator, SpentStepBudgetNamesItselfAndTheStepSize) {
     const double y0 = 0.0;
     integ.reset(0.0, &y0);
     double y;
+    std::string message;
     try {
         integ.advance_to(1.0, &y);
-        FAIL();
     } catch (const IntegrationError& e) {
-        const std::string what = e.what();
-        EXPECT_NE(what.find("more than 50 steps before the next output time"), std::string::npos)
-            << what;
-        EXPECT_NE(what.find("fallen to 0.001"), std::string::npos) << what;
+        message = e.what();
     }
+    EXPECT_NE(message.find("more than 50 steps before the next output time"), std::string::npos)
+        << message;
+    EXPECT_NE(message.find("fallen to 0.001"), std::string::npos) << message;
 }
