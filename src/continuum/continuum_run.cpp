@@ -572,7 +572,8 @@ nlohmann::json ContinuumRun::dynamics() const {
             {"continuum.atol", in.atol},
             {"continuum.fixed_step", in.fixed_step},
             {"continuum.fluctuating", h.fluctuating},
-            {"continuum.contact_value", h.model.close_packing ? "torquato" : "henderson"}};
+            {"continuum.contact_value", h.model.close_packing ? "torquato" : "henderson"},
+            {"continuum.tc", h.tc}};
 }
 
 // Continues from frame `continuum.initial.frame` (default: the last) of an earlier
@@ -593,10 +594,13 @@ void ContinuumRun::load_restart() {
         auto fr = rs.group("frame_" + std::to_string(k));
         const auto then = nlohmann::json::parse(fr.attribute_string("dynamics"));
         const auto now = dynamics();
-        for (const auto& [key, value] : now.items())
+        for (const auto& [key, value] : now.items()) {
+            // Files from before the TC model had none: the same as tc = 0.
+            if (key == "continuum.tc" && !then.contains(key) && value == 0.0) continue;
             if (!then.contains(key) || then[key] != value)
                 scene_.fail(key, "is " + value.dump() + " but " + ic.path + " was run with " +
                                      (then.contains(key) ? then[key].dump() : "(none)"));
+        }
         h5::Dims dims;
         state_ = fr.read_doubles("state", &dims);
         if (state_.size() != hydro_.size())

@@ -439,6 +439,13 @@ fields_tau = [0.0, 10.0, 20.0, 30.0]
             dir);
     EXPECT_EQ(bad.code, 2);
     EXPECT_NE(bad.err.find("continuum.rtol"), std::string::npos) << bad.err;
+    const auto other_tc =
+        run("run " + scene.string() + " --out " + (dir / "bad").string() +
+                " --set continuum.initial.kind=\"restart\"" + " --set continuum.initial.path=\"" +
+                from + "\"" + " --set continuum.tc=0.1",
+            dir);
+    EXPECT_EQ(other_tc.code, 2);
+    EXPECT_NE(other_tc.err.find("continuum.tc"), std::string::npos) << other_tc.err;
     const auto missing =
         run("run " + scene.string() + " --out " + (dir / "bad").string() +
                 " --set continuum.initial.kind=\"restart\"" + " --set continuum.initial.path=\"" +
