@@ -432,20 +432,14 @@ fields_tau = [0.0, 10.0, 20.0, 30.0]
     EXPECT_EQ(fa["rhs_evaluations"], fb["rhs_evaluations"]);
     EXPECT_EQ(fa["tau_H"].get<double>(), fb["tau_H"].get<double>());
     // A scene whose dynamics differ from the file's is refused, naming the key.
-    const auto bad =
-        run("run " + scene.string() + " --out " + (dir / "bad").string() +
-                " --set continuum.initial.kind=\"restart\"" + " --set continuum.initial.path=\"" +
-                from + "\"" + " --set continuum.rtol=1e-7",
-            dir);
-    EXPECT_EQ(bad.code, 2);
-    EXPECT_NE(bad.err.find("continuum.rtol"), std::string::npos) << bad.err;
-    const auto other_tc =
-        run("run " + scene.string() + " --out " + (dir / "bad").string() +
-                " --set continuum.initial.kind=\"restart\"" + " --set continuum.initial.path=\"" +
-                from + "\"" + " --set continuum.tc=0.1",
-            dir);
-    EXPECT_EQ(other_tc.code, 2);
-    EXPECT_NE(other_tc.err.find("continuum.tc"), std::string::npos) << other_tc.err;
+    for (const std::string set : {"continuum.rtol=1e-7", "continuum.tc=0.1"}) {
+        const auto bad = run("run " + scene.string() + " --out " + (dir / "bad").string() +
+                                 " --set continuum.initial.kind=\"restart\"" +
+                                 " --set continuum.initial.path=\"" + from + "\" --set " + set,
+                             dir);
+        EXPECT_EQ(bad.code, 2) << set;
+        EXPECT_NE(bad.err.find(set.substr(0, set.find('='))), std::string::npos) << bad.err;
+    }
     const auto missing =
         run("run " + scene.string() + " --out " + (dir / "bad").string() +
                 " --set continuum.initial.kind=\"restart\"" + " --set continuum.initial.path=\"" +
