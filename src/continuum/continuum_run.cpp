@@ -635,11 +635,10 @@ void ContinuumRun::load_restart() {
 std::string ContinuumRun::extremes() const {
     const auto& g = hydro_.grid();
     const int n = g.points_per_side(), d = hydro_.dimension();
-    spectral::RealField a, b;
-    hydro_.to_real(state_.data(), 0, a);
-    hydro_.to_real(state_.data(), static_cast<std::size_t>(d + 1), b);
-    const auto amax = static_cast<std::size_t>(std::max_element(a.begin(), a.end()) - a.begin());
-    const auto bmin = static_cast<std::size_t>(std::min_element(b.begin(), b.end()) - b.begin());
+    std::vector<spectral::RealField> f(static_cast<std::size_t>(d + 2));
+    for (std::size_t k = 0; k < f.size(); ++k) hydro_.to_real(state_.data(), k, f[k]);
+    std::vector<const double*> u;
+    for (int j = 1; j <= d; ++j) u.push_back(f[static_cast<std::size_t>(j)].data());
     const double h = c_.system.L / n;
     auto where = [&](std::size_t p) {
         char buf[96];
@@ -648,33 +647,8 @@ std::string ContinuumRun::extremes() const {
         std::snprintf(buf, sizeof buf, "(x, y) = (%.4g, %.4g) [cell %zu, %zu]", x * h, y * h, x, y);
         return std::string(buf);
     };
-    const double phi = c_.system.phi * std::exp(a[amax]);
-    // The fastest point relative to its sound speed.
-    std::vector<spectral::RealField> u(static_cast<std::size_t>(d));
-    for (int j = 0; j < d; ++j)
-        hydro_.to_real(state_.data(), static_cast<std::size_t>(1 + j),
-                       u[static_cast<std::size_t>(j)]);
-    double mach = 0.0;
-    std::size_t pm = 0;
-    for (std::size_t p = 0; p < a.size(); ++p) {
-        double u2 = 0.0;
-        for (const auto& c : u) u2 += c[p] * c[p];
-        const double m =
-            mach_number(c_.hydro.model, c_.system.phi * std::exp(a[p]), std::exp(b[p]), u2);
-        if (m > mach) {
-            mach = m;
-            pm = p;
-        }
-    }
-    std::string note = cluster_note(d, phi, std::exp(b[bmin]), c_.hydro.model.close_packing);
-    if (note.empty()) note = flow_note(mach);
-    char text[900];
-    std::snprintf(text, sizeof text,
-                  "max n/n0 = %.4g (phi = %.3g) at %s, min T/T_H = %.4g at %s, max Mach number "
-                  "%.3g at %s%s",
-                  std::exp(a[amax]), phi, where(amax).c_str(), std::exp(b[bmin]),
-                  where(bmin).c_str(), mach, where(pm).c_str(), note.c_str());
-    return text;
+    return last_good_state(c_.hydro.model, d, c_.system.phi, f[0].size(), f[0].data(),
+                           f.back().data(), u, "T_H", where);
 }
 
 void ContinuumRun::write_xdmf() const {

@@ -293,13 +293,6 @@ void WallRun::write_xdmf() const {
 }
 
 std::string WallRun::extremes() const {
-    const double* a = h_.field(y_.data(), 0);
-    const double* b = h_.field(y_.data(), 3);
-    std::size_t amax = 0, bmin = 0;
-    for (std::size_t p = 0; p < h_.points(); ++p) {
-        if (a[p] > a[amax]) amax = p;
-        if (b[p] < b[bmin]) bmin = p;
-    }
     const auto nx = static_cast<std::size_t>(h_.axis(0).n);
     auto where = [&](std::size_t p) {
         char buf[64];
@@ -308,28 +301,9 @@ std::string WallRun::extremes() const {
                       h_.axis(1).x[p / nx] * h_.length_unit());
         return std::string(buf);
     };
-    const double phi = c_.system.phi * std::exp(a[amax]);
-    const double* ux = h_.field(y_.data(), 1);
-    const double* uy = h_.field(y_.data(), 2);
-    double mach = 0.0;
-    std::size_t pm = 0;
-    for (std::size_t p = 0; p < h_.points(); ++p) {
-        const double m = mach_number(c_.hydro.model, c_.system.phi * std::exp(a[p]), std::exp(b[p]),
-                                     ux[p] * ux[p] + uy[p] * uy[p]);
-        if (m > mach) {
-            mach = m;
-            pm = p;
-        }
-    }
-    std::string note = cluster_note(2, phi, std::exp(b[bmin]), c_.hydro.model.close_packing);
-    if (note.empty()) note = flow_note(mach);
-    char msg[900];
-    std::snprintf(msg, sizeof msg,
-                  "max n/n0 = %.4g (phi = %.3g) at %s, min T/T_ref = %.3g at %s, max Mach number "
-                  "%.3g at %s%s",
-                  std::exp(a[amax]), phi, where(amax).c_str(), std::exp(b[bmin]),
-                  where(bmin).c_str(), mach, where(pm).c_str(), note.c_str());
-    return msg;
+    return last_good_state(c_.hydro.model, 2, c_.system.phi, h_.points(), h_.field(y_.data(), 0),
+                           h_.field(y_.data(), 3), {h_.field(y_.data(), 1), h_.field(y_.data(), 2)},
+                           "T_ref", where);
 }
 
 std::string WallRun::run() {

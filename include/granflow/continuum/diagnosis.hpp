@@ -1,11 +1,15 @@
 #pragma once
-// Why a continuum run's step size collapsed, from its densest and coldest points (shared by
-// the periodic and the wall-bounded drivers).
+// Why a continuum run's step size collapsed, from its densest, coldest and fastest points
+// (shared by the periodic and the wall-bounded drivers).
 
 #include "granflow/physics/gas_model.hpp"
 
 #include <cmath>
+#include <cstddef>
+#include <cstdio>
+#include <functional>
 #include <string>
+#include <vector>
 
 namespace granflow::continuum {
 
@@ -45,6 +49,39 @@ inline std::string flow_note(double mach) {
     return " (the flow is supersonic there: where such flows meet, shocks steepen below the grid "
            "spacing, which this pseudo-spectral solver does not capture; a finer grid or "
            "continuum.tc delays it)";
+}
+
+// The last good state for a stop message, from np points of a = ln n/n0, b = ln T/T_ref and
+// the velocity components u (in sqrt(2 T_ref/m)): the densest, the coldest and the fastest
+// point against its sound speed, with the note on the likeliest cause. where(p) says where
+// point p is; t_ref names the temperature unit ("T_H" or "T_ref").
+inline std::string last_good_state(const physics::GasModel& m, int d, double phi0, std::size_t np,
+                                   const double* a, const double* b,
+                                   const std::vector<const double*>& u, const char* t_ref,
+                                   const std::function<std::string(std::size_t)>& where) {
+    std::size_t amax = 0, bmin = 0, pm = 0;
+    double mach = 0.0;
+    for (std::size_t p = 0; p < np; ++p) {
+        if (a[p] > a[amax]) amax = p;
+        if (b[p] < b[bmin]) bmin = p;
+        double u2 = 0.0;
+        for (const double* c : u) u2 += c[p] * c[p];
+        const double mp = mach_number(m, phi0 * std::exp(a[p]), std::exp(b[p]), u2);
+        if (mp > mach) {
+            mach = mp;
+            pm = p;
+        }
+    }
+    const double phi = phi0 * std::exp(a[amax]), theta = std::exp(b[bmin]);
+    std::string note = cluster_note(d, phi, theta, m.close_packing);
+    if (note.empty()) note = flow_note(mach);
+    char text[900];
+    std::snprintf(text, sizeof text,
+                  "max n/n0 = %.4g (phi = %.3g) at %s, min T/%s = %.4g at %s, max Mach number "
+                  "%.3g at %s%s",
+                  std::exp(a[amax]), phi, where(amax).c_str(), t_ref, theta, where(bmin).c_str(),
+                  mach, where(pm).c_str(), note.c_str());
+    return text;
 }
 
 } // namespace granflow::continuum

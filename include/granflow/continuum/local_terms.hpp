@@ -38,7 +38,7 @@ struct LocalConstants {
 // per particle (flow included), so 2 t_c omega_ref = 2 tc sqrt(T_ref/T_g). mean_ratio is
 // T_g/T_ref = (<rho theta> + (2/d) <rho u~^2>)/<rho> (u~ in units of sqrt(2 T_ref/m)).
 inline double tc_rate_for(double tc, double mean_ratio) {
-    return tc > 0.0 ? 2.0 * tc / std::sqrt(mean_ratio) : 0.0;
+    return 2.0 * tc / std::sqrt(mean_ratio);
 }
 
 // Pointers into one block of nb points. in[f] / grad[f][j]: field f and d_j of it; out[f] the
