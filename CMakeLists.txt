@@ -37,52 +37,91 @@ find_package(GTest REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX) # GCC's libgomp: threads the continuum's pointwise terms
 find_package(benchmark QUIET)
 
-# Core: scenes, I/O, physics functions shared by every module.
-add_library(granflow_core STATIC
+# One library per module (ARCHITECTURE.md); each foreign library is linked by the one module
+# whose adapter uses it.
+
+# io: scenes (toml11), the HDF5 layer, outputs written then renamed, progress, signals.
+add_library(granflow_io STATIC
   src/scene.cpp
   src/system_config.cpp
   src/output.cpp
   src/progress.cpp
   src/interrupt.cpp
-  src/linear_theory.cpp
+  src/io/hdf5.cpp)
+target_include_directories(granflow_io PUBLIC include)
+target_include_directories(granflow_io SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
+target_link_libraries(granflow_io PUBLIC granflow_warnings granflow_optimise
+                      PRIVATE toml11::toml11 ${HDF5_C_LIBRARIES})
+
+# physics: kinetic theory and the gas model (header-only), the linear theory (Eigen).
+add_library(granflow_physics STATIC src/linear_theory.cpp)
+target_include_directories(granflow_physics PUBLIC include)
+target_link_libraries(granflow_physics PUBLIC granflow_warnings granflow_optimise
+                      PRIVATE Eigen3::Eigen)
+
+# spectral: the FFTW adapter, periodic grids, collocation axes.
+add_library(granflow_spectral STATIC
   src/spectral/fft.cpp
   src/spectral/grid.cpp
-  src/spectral/collocation.cpp
+  src/spectral/collocation.cpp)
+target_include_directories(granflow_spectral PUBLIC include)
+target_link_libraries(granflow_spectral PUBLIC granflow_warnings granflow_optimise
+                      PRIVATE Eigen3::Eigen ${FFTW3_THREADS_LIBRARY} PkgConfig::FFTW3)
+
+# analysis: structure factors, correlations, the field-file reader of both instruments.
+add_library(granflow_analysis STATIC
   src/analysis/structure_factors.cpp
   src/analysis/frame_analysis.cpp
-  src/analysis/field_file.cpp
-  src/analyze_command.cpp
-  src/compare_command.cpp
+  src/analysis/field_file.cpp)
+target_link_libraries(granflow_analysis PUBLIC granflow_spectral granflow_physics granflow_io
+                      PRIVATE nlohmann_json::nlohmann_json)
+
+# continuum: the solvers, their integrators (the SUNDIALS adapter), configuration, initial
+# fields and the run loop of both drivers.
+add_library(granflow_continuum STATIC
   src/continuum/time_integrator.cpp
   src/continuum/stochastic_integrator.cpp
   src/continuum/hydrodynamics.cpp
   src/continuum/wall_hydrodynamics.cpp
+  src/continuum/config.cpp
+  src/continuum/initial_fields.cpp
+  src/continuum/run_loop.cpp
   src/continuum/wall_run.cpp
-  src/continuum/continuum_run.cpp
-  src/dispersion_command.cpp
-  src/io/hdf5.cpp)
-target_include_directories(granflow_core PUBLIC include)
-target_include_directories(granflow_core SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
-target_link_libraries(granflow_core PUBLIC granflow_warnings granflow_optimise
-                      PRIVATE toml11::toml11 ${HDF5_C_LIBRARIES} Eigen3::Eigen
-                              ${FFTW3_THREADS_LIBRARY} PkgConfig::FFTW3
-                              SUNDIALS::arkode SUNDIALS::nvecserial OpenMP::OpenMP_CXX
-                              nlohmann_json::nlohmann_json)
-target_compile_definitions(granflow_core PRIVATE GRANFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  src/continuum/continuum_run.cpp)
+target_link_libraries(granflow_continuum
+                      PUBLIC granflow_analysis granflow_spectral granflow_physics granflow_io
+                      PRIVATE Eigen3::Eigen SUNDIALS::arkode SUNDIALS::nvecserial
+                              OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json)
 
-# Event-driven particle engine.
+# particle: the event-driven engine and its runs.
 add_library(granflow_particle STATIC
   particle/engine.cpp
   particle/initial_state.cpp
   particle/observables.cpp
   particle/particle_run.cpp)
 target_include_directories(granflow_particle PUBLIC particle)
-target_link_libraries(granflow_particle PUBLIC granflow_core PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(granflow_particle PUBLIC granflow_physics granflow_io
+                      PRIVATE nlohmann_json::nlohmann_json)
 
-add_executable(granflow src/main.cpp src/coupled_run.cpp src/ensemble_run.cpp
-                        src/tradeoff_command.cpp src/child_run.cpp)
-target_compile_definitions(granflow PRIVATE GRANFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(granflow PRIVATE granflow_particle CLI11::CLI11 nlohmann_json::nlohmann_json)
+# commands: what the granflow program does besides running one scene (analyze, compare,
+# dispersion, tradeoff), coupled runs and ensembles; the only module that sees both
+# instruments.
+add_library(granflow_commands STATIC
+  src/commands/analyze_command.cpp
+  src/commands/compare_command.cpp
+  src/commands/dispersion_command.cpp
+  src/commands/coupled_run.cpp
+  src/commands/ensemble_run.cpp
+  src/commands/tradeoff_command.cpp
+  src/commands/child_run.cpp)
+target_include_directories(granflow_commands PUBLIC src/commands)
+target_link_libraries(granflow_commands
+                      PUBLIC granflow_continuum granflow_particle granflow_analysis
+                      PRIVATE nlohmann_json::nlohmann_json)
+target_compile_definitions(granflow_commands PRIVATE GRANFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(granflow src/main.cpp)
+target_link_libraries(granflow PRIVATE granflow_commands CLI11::CLI11)
 
 enable_testing()
 add_subdirectory(tests)

@@ -1,13 +1,14 @@
 // granflow: the command-line driver. It reads a scene, hands it to the module its run.kind
 // names, and reports errors on one line (exit 2 for bad input, 1 for a failed run).
 
-#include "granflow/analyze_command.hpp"
-#include "granflow/compare_command.hpp"
-#include "granflow/dispersion_command.hpp"
+#include "analyze_command.hpp"
+#include "compare_command.hpp"
+#include "dispersion_command.hpp"
 #include "granflow/interrupt.hpp"
 #include "granflow/scene.hpp"
 #include "granflow/version.hpp"
 
+#include "granflow/continuum/config.hpp"
 #include "granflow/continuum/continuum_run.hpp"
 #include "granflow/continuum/wall_run.hpp"
 
@@ -88,9 +89,9 @@ int run_scene(const std::string& scene_path, const std::string& out_dir,
                 "%s to tau=%.6g -> %s\n",
                 config.hydro.walls.kind.c_str(), config.system.L, config.system.phi,
                 config.system.alpha, config.hydro.grid[0], config.hydro.grid[1],
-                config.integrator.method.c_str(), config.tau_end, out.string().c_str());
-        const std::string summary =
-            granflow::continuum::run_wall_continuum(scene, config, out, !quiet);
+                granflow::continuum::to_string(config.integrator.method).c_str(), config.tau_end,
+                out.string().c_str());
+        const std::string summary = granflow::continuum::run_wall_continuum(config, out, !quiet);
         if (!quiet) std::cout << summary;
         return 0;
     }
@@ -102,9 +103,10 @@ int run_scene(const std::string& scene_path, const std::string& out_dir,
                          "granflow: continuum d=%d L=%.6g phi=%.4g alpha=%.6g grid=%d %s to "
                          "tau=%.6g -> %s\n",
                          config.system.dimension, config.system.L, config.system.phi,
-                         config.system.alpha, config.hydro.grid, config.integrator.method.c_str(),
+                         config.system.alpha, config.hydro.grid,
+                         granflow::continuum::to_string(config.integrator.method).c_str(),
                          config.tau_end, out.string().c_str());
-        const std::string summary = granflow::continuum::run_continuum(scene, config, out, !quiet);
+        const std::string summary = granflow::continuum::run_continuum(config, out, !quiet);
         if (!quiet) std::cout << summary;
         return 0;
     }

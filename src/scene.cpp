@@ -210,6 +210,22 @@ std::vector<double> Scene::get_doubles(const std::string& key,
                  });
 }
 
+std::vector<double> Scene::get_numbers(const std::string& key,
+                                       const std::vector<double>& fallback) const {
+    if (!has(key)) return fallback;
+    return typed(*this, *impl_, key, "a number or an array of numbers",
+                 [](const toml::value& v) -> std::vector<double> {
+                     auto number = [](const toml::value& x) {
+                         return x.is_integer() ? static_cast<double>(x.as_integer())
+                                               : x.as_floating();
+                     };
+                     if (!v.is_array()) return {number(v)};
+                     std::vector<double> out;
+                     for (const auto& x : v.as_array()) out.push_back(number(x));
+                     return out;
+                 });
+}
+
 std::string Scene::require_one_of(const std::string& a, const std::string& b) const {
     const bool ha = has(a), hb = has(b);
     if (ha && hb) fail(b, "give either " + a + " or " + b + ", not both");

@@ -19,7 +19,7 @@ add_executable(granflow_unit_tests
   particle/test_observables.cpp
   particle/test_engine.cpp
   particle/test_cli.cpp)
-target_link_libraries(granflow_unit_tests PRIVATE granflow_particle GTest::gtest_main
+target_link_libraries(granflow_unit_tests PRIVATE granflow_commands GTest::gtest_main
                       nlohmann_json::nlohmann_json)
 target_compile_definitions(granflow_unit_tests PRIVATE
   GRANFLOW_EXE="$<TARGET_FILE:granflow>"
@@ -32,7 +32,7 @@ add_executable(granflow_validation
   particle/validate_elastic.cpp
   particle/validate_cooling.cpp
   continuum/validate_linear_modes.cpp)
-target_link_libraries(granflow_validation PRIVATE granflow_particle GTest::gtest_main)
+target_link_libraries(granflow_validation PRIVATE granflow_continuum granflow_particle GTest::gtest_main)
 gtest_discover_tests(granflow_validation PROPERTIES LABELS validation TIMEOUT 1200
                      DISCOVERY_TIMEOUT 60)
 
@@ -54,7 +54,7 @@ set_tests_properties(envelope_corners PROPERTIES LABELS validation TIMEOUT 600)
 add_executable(particle_bench bench/particle_bench.cpp)
 target_link_libraries(particle_bench PRIVATE granflow_particle)
 add_executable(continuum_bench bench/continuum_bench.cpp)
-target_link_libraries(continuum_bench PRIVATE granflow_core)
+target_link_libraries(continuum_bench PRIVATE granflow_continuum)
 
 # Between two thermal walls: the particles' steady channel profiles against the continuum's
 # (Navier-Stokes with Enskog transport and the Maxwell-Smoluchowski temperature jump), and the

@@ -4,6 +4,8 @@
 // silently ignored). Errors are one line: "file:line: key = value: what is wrong".
 // This file and src/scene.cpp are the only users of toml11.
 
+#include "granflow/input_error.hpp"
+
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -12,11 +14,6 @@
 #include <vector>
 
 namespace granflow {
-
-// Bad input: the program prints the message on one line and exits with code 2.
-struct InputError : std::runtime_error {
-    using std::runtime_error::runtime_error;
-};
 
 class Scene {
   public:
@@ -36,6 +33,9 @@ class Scene {
     std::string get_string(const std::string& key) const;
     std::string get_string(const std::string& key, const std::string& fallback) const;
     std::vector<double> get_doubles(const std::string& key,
+                                    const std::vector<double>& fallback) const;
+    // One number or an array of numbers (a grid given for all axes or per axis).
+    std::vector<double> get_numbers(const std::string& key,
                                     const std::vector<double>& fallback) const;
 
     // Exactly one of the keys must be present; returns which.

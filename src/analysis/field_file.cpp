@@ -4,9 +4,26 @@
 #include "granflow/scene.hpp"
 #include "granflow/system_config.hpp"
 
+#include <nlohmann/json.hpp>
+
 #include <cmath>
+#include <stdexcept>
 
 namespace granflow::analysis {
+
+namespace {
+// A string value of the stored settings, a flat JSON object of scene keys (restart_dynamics);
+// `fallback` where the key is absent (files written before the setting existed).
+std::string stored_setting(const std::string& json, const std::string& key,
+                           const std::string& fallback) {
+    const auto settings = nlohmann::json::parse(json, nullptr, false);
+    if (settings.is_discarded() || !settings.is_object())
+        throw std::invalid_argument("unreadable stored settings");
+    if (!settings.contains(key)) return fallback;
+    if (!settings[key].is_string()) throw std::invalid_argument(key + " is not a name");
+    return settings[key].get<std::string>();
+}
+} // namespace
 
 FieldFile open_field_file(const std::string& path) {
     FieldFile f;
@@ -43,9 +60,11 @@ FieldFile open_field_file(const std::string& path) {
         f.M = static_cast<int>(dims[1]);
         f.tau = fl.read_doubles("tau");
         f.ln_energy_ratio = fl.read_doubles("ln_energy_ratio");
+        f.time = fl.read_doubles("time");
         if (kind == "particles") {
             f.a_ = fl.group("g").read_doubles("value");
             f.b_ = fl.group("e").read_doubles("value");
+            f.T_ = fl.group("T").read_doubles("value");
         } else if (kind == "continuum") {
             f.a_ = fl.group("theta").read_doubles("value");
             for (int i = 0; i < f.d; ++i) {
@@ -53,13 +72,50 @@ FieldFile open_field_file(const std::string& path) {
                 f.c_.insert(f.c_.end(), u.begin(), u.end());
             }
         }
-        if (f.tau.size() != dims[0] || f.ln_energy_ratio.size() != dims[0])
-            throw InputError(path + ": fields/tau or fields/ln_energy_ratio do not match the " +
+        // Every field holds as many frames and points as n (a truncated or crafted file would
+        // otherwise be read past its end).
+        const std::size_t values = f.n_.size(), dd = static_cast<std::size_t>(f.d);
+        const bool shapes =
+            kind == "particles"
+                ? f.a_.size() == values * dd && f.b_.size() == values && f.T_.size() == values
+                : f.a_.size() == values && f.c_.size() == values * dd;
+        if (!shapes)
+            throw InputError(path + ": the fields do not all hold the frames and grid of fields/n");
+        for (std::size_t k = 2; k < dims.size(); ++k)
+            if (dims[k] != dims[1]) throw InputError(path + ": fields/n is not on a square grid");
+        f.model.d = f.d;
+        f.model.alpha = f.alpha;
+        if (kind == "continuum") {
+            // The settings every continuum frame stores (config.hpp, restart_dynamics).
+            if (!root.exists("restart/frame_0") ||
+                !root.group("restart/frame_0").has_attribute("dynamics"))
+                throw InputError(path + ": no stored settings (restart/frame_0/dynamics): "
+                                        "cannot tell which gas model made it");
+            const std::string dynamics = root.group("restart/frame_0").attribute_string("dynamics");
+            try {
+                f.model.model = physics::parse_transport_model(
+                    stored_setting(dynamics, "continuum.transport", "elastic_enskog"));
+                f.model.close_packing = physics::parse_contact_value(
+                    stored_setting(dynamics, "continuum.contact_value", "henderson"));
+            } catch (const std::invalid_argument& e) {
+                throw InputError(path + ": restart/frame_0/dynamics: " + e.what());
+            }
+        }
+        if (f.tau.size() != dims[0] || f.ln_energy_ratio.size() != dims[0] ||
+            f.time.size() != dims[0])
+            throw InputError(path + ": fields/tau, time or ln_energy_ratio do not match the " +
                              std::to_string(dims[0]) + " frames");
     } catch (const h5::Error& e) {
         throw InputError(path + ": " + e.what());
     }
     return f;
+}
+
+std::vector<double> FieldFile::cell_temperature(std::size_t k) const {
+    std::size_t np = 1;
+    for (int a = 0; a < d; ++a) np *= static_cast<std::size_t>(M);
+    const auto first = T_.begin() + static_cast<std::ptrdiff_t>(k * np);
+    return {first, first + static_cast<std::ptrdiff_t>(np)};
 }
 
 GridFields FieldFile::frame(std::size_t k) const {

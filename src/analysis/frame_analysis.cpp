@@ -174,6 +174,8 @@ double vortex_diameter(const Correlations& c) {
 
 FrameAnalysis analyse_frame(const GridFields& f, const AnalysisOptions& o) {
     check(f);
+    if (o.model.d != f.d)
+        throw std::invalid_argument("analysis: the gas model's dimension is not the frame's");
     const int d = f.d, M = f.M;
     const std::size_t np = points(f), dd = static_cast<std::size_t>(d);
     FrameAnalysis a;
@@ -188,7 +190,7 @@ FrameAnalysis analyse_frame(const GridFields& f, const AnalysisOptions& o) {
             for (std::size_t i = 0; i < dd; ++i) g2 += f.g[p * dd + i] * f.g[p * dd + i];
             flow += 0.5 * g2 / f.n[p];
             const double T = 2.0 / d * (f.energy[p] - 0.5 * g2 / f.n[p]) / f.n[p];
-            if (T > 0) local_rate += f.n[p] * physics::collision_frequency(d, f.n[p], T);
+            if (T > 0) local_rate += f.n[p] * o.model.collision_frequency(f.n[p], T);
         }
     }
     if (!(mass > 0) || !(energy > flow))
@@ -196,7 +198,7 @@ FrameAnalysis analyse_frame(const GridFields& f, const AnalysisOptions& o) {
     const double n_mean = mass / static_cast<double>(np);
     a.temperature = 2.0 / d * (energy - flow) / mass;
     a.clock_ratio = local_rate / (static_cast<double>(np) * n_mean *
-                                  physics::collision_frequency(d, n_mean, a.temperature));
+                                  o.model.collision_frequency(n_mean, a.temperature));
     a.flow_fraction = flow / energy;
     double var = 0; // two passes: no cancellation for nearly uniform frames
     for (std::size_t p = 0; p < np; ++p) var += (f.n[p] - n_mean) * (f.n[p] - n_mean);

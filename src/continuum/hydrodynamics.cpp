@@ -19,14 +19,15 @@ using Complex = std::complex<double>;
 Hydrodynamics::Hydrodynamics(const HydroOptions& options) : o_(options), d_(options.model.d) {
     if (d_ != 2 && d_ != 3) throw std::invalid_argument("dimension must be 2 or 3");
     const auto& m = o_.model;
-    n0_ = physics::number_density(d_, o_.phi0);
-    omega0_ = m.collision_frequency(n0_, 1.0);
-    l0_ = physics::thermal_speed(1.0) / omega0_;
-    chi0_ = m.chi(o_.phi0);
-    zeta_star_ = o_.cooling ? m.cooling_rate(n0_, 1.0) / omega0_ : 0.0;
-    eta_scale_ = omega0_ / n0_;
-    kappa_scale_ = 1.0 / (l0_ * l0_ * n0_ * omega0_);
-    mu_scale_ = 1.0 / (l0_ * l0_ * omega0_);
+    const auto units = reduced_units(m, o_.phi0, o_.cooling);
+    n0_ = units.n0;
+    omega0_ = units.omega0;
+    l0_ = units.l0;
+    chi0_ = units.chi0;
+    zeta_star_ = units.zeta_star;
+    eta_scale_ = units.eta_scale;
+    kappa_scale_ = units.kappa_scale;
+    mu_scale_ = units.mu_scale;
     const auto tc = m.transport(n0_, 1.0);
     eta0_tilde_ = tc.eta * eta_scale_;
     kappa0_tilde_ = tc.kappa * kappa_scale_;
@@ -57,17 +58,7 @@ Hydrodynamics::Hydrodynamics(const HydroOptions& options) : o_(options), d_(opti
         }
         divergence_variance_ = sum / V;
     }
-    local_.model = m;
-    local_.transport = constants_;
-    local_.phi0 = o_.phi0;
-    local_.chi0 = chi0_;
-    local_.zeta_star = zeta_star_;
-    local_.eta_scale = eta_scale_;
-    local_.kappa_scale = kappa_scale_;
-    local_.mu_scale = o_.mu_term ? mu_scale_ : 0.0;
-    local_.viscous_heating = o_.viscous_heating;
-    local_.energy_equation = o_.energy_equation;
-    local_.hcs = 1.0;
+    local_ = local_constants(o_, units, 1.0);
     local_.a_eta = a_eta_;
     local_.a_kappa = a_kappa_;
     local_.divergence_variance = divergence_variance_;

@@ -14,41 +14,67 @@ namespace granflow::continuum {
 
 namespace {
 
-struct Method {
+struct Tableau {
     int order;
     bool imex;
     ARKODE_ERKTableID erk;
     ARKODE_DIRKTableID dirk;
 };
 
-const std::map<std::string, Method>& methods() {
-    static const std::map<std::string, Method> m = {
-        {"erk2", {2, false, ARKODE_HEUN_EULER_2_1_2, ARKODE_DIRK_NONE}},
-        {"erk3", {3, false, ARKODE_BOGACKI_SHAMPINE_4_2_3, ARKODE_DIRK_NONE}},
-        {"erk4", {4, false, ARKODE_ZONNEVELD_5_3_4, ARKODE_DIRK_NONE}},
-        {"erk5", {5, false, ARKODE_DORMAND_PRINCE_7_4_5, ARKODE_DIRK_NONE}},
-        {"imex3", {3, true, ARKODE_ARK324L2SA_ERK_4_2_3, ARKODE_ARK324L2SA_DIRK_4_2_3}},
-        {"imex4", {4, true, ARKODE_ARK436L2SA_ERK_6_3_4, ARKODE_ARK436L2SA_DIRK_6_3_4}},
-        {"imex5", {5, true, ARKODE_ARK548L2SA_ERK_8_4_5, ARKODE_ARK548L2SA_DIRK_8_4_5}},
-    };
-    return m;
+const Tableau& tableau(Method m) {
+    static const Tableau erk2{2, false, ARKODE_HEUN_EULER_2_1_2, ARKODE_DIRK_NONE},
+        erk3{3, false, ARKODE_BOGACKI_SHAMPINE_4_2_3, ARKODE_DIRK_NONE},
+        erk4{4, false, ARKODE_ZONNEVELD_5_3_4, ARKODE_DIRK_NONE},
+        erk5{5, false, ARKODE_DORMAND_PRINCE_7_4_5, ARKODE_DIRK_NONE},
+        imex3{3, true, ARKODE_ARK324L2SA_ERK_4_2_3, ARKODE_ARK324L2SA_DIRK_4_2_3},
+        imex4{4, true, ARKODE_ARK436L2SA_ERK_6_3_4, ARKODE_ARK436L2SA_DIRK_6_3_4},
+        imex5{5, true, ARKODE_ARK548L2SA_ERK_8_4_5, ARKODE_ARK548L2SA_DIRK_8_4_5};
+    switch (m) {
+    case Method::erk2:
+        return erk2;
+    case Method::erk3:
+        return erk3;
+    case Method::erk4:
+        return erk4;
+    case Method::erk5:
+        return erk5;
+    case Method::imex3:
+        return imex3;
+    case Method::imex4:
+        return imex4;
+    case Method::imex5:
+        return imex5;
+    case Method::srk3:
+        break;
+    }
+    throw std::invalid_argument("integrator srk3 is the stochastic RK3, not an ARKODE method");
 }
 
-const Method& method(const std::string& name) {
-    const auto it = methods().find(name);
-    if (it == methods().end())
-        throw std::invalid_argument("unknown integrator '" + name +
-                                    "' (known: erk2, erk3, erk4, erk5, imex3, imex4, imex5)");
-    return it->second;
-}
+constexpr std::pair<Method, const char*> kMethodNames[] = {
+    {Method::erk2, "erk2"},   {Method::erk3, "erk3"},   {Method::erk4, "erk4"},
+    {Method::erk5, "erk5"},   {Method::imex3, "imex3"}, {Method::imex4, "imex4"},
+    {Method::imex5, "imex5"}, {Method::srk3, "srk3"}};
 
 } // namespace
 
-int nominal_order(const std::string& name) {
-    return method(name).order;
+Method parse_method(const std::string& name) {
+    for (const auto& [m, n] : kMethodNames)
+        if (name == n) return m;
+    throw std::invalid_argument("unknown integrator '" + name +
+                                "' (known: erk2, erk3, erk4, erk5, imex3, imex4, imex5, srk3)");
 }
-bool is_imex(const std::string& name) {
-    return method(name).imex;
+
+std::string to_string(Method method) {
+    for (const auto& [m, n] : kMethodNames)
+        if (m == method) return n;
+    return "?";
+}
+
+int nominal_order(Method method) {
+    return method == Method::srk3 ? 3 : tableau(method).order;
+}
+bool is_imex(Method method) {
+    return method != Method::srk3 && tableau(method).imex;
 }
 
 struct TimeIntegrator::Impl {
@@ -120,9 +146,10 @@ TimeIntegrator::TimeIntegrator(std::size_t n, const IntegratorConfig& config, Rh
                                Rhs implicit_part, LinearSolve solve)
     : impl_(std::make_unique<Impl>()) {
     auto& s = *impl_;
-    const Method& m = method(config.method);
+    const Tableau& m = tableau(config.method);
     if (m.imex && (!implicit_part || !solve))
-        throw std::invalid_argument("integrator " + config.method + " needs an implicit part");
+        throw std::invalid_argument("integrator " + to_string(config.method) +
+                                    " needs an implicit part");
     if (!(config.rtol > 0 && config.atol > 0) && config.fixed_step <= 0)
         throw std::invalid_argument("tolerances must be positive");
     s.n = n;
@@ -174,7 +201,7 @@ void TimeIntegrator::reset(double t0, const double* y0, double h0) {
     s.rhs_before = rhs_so_far;
     double* y = N_VGetArrayPointer(s.y);
     for (std::size_t i = 0; i < s.n; ++i) y[i] = y0[i];
-    const Method& m = method(s.config.method);
+    const Tableau& m = tableau(s.config.method);
     ARKStepReInit(s.ark, Impl::explicit_rhs, m.imex ? Impl::implicit_rhs : nullptr, t0, s.y);
     if (s.config.fixed_step <= 0) ARKStepSetInitStep(s.ark, h0);
 }

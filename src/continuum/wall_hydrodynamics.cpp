@@ -32,11 +32,12 @@ WallHydrodynamics::WallHydrodynamics(const WallHydroOptions& options) : o_(optio
         throw std::invalid_argument(
             "walls in the continuum are 2D only so far (dimension = " + std::to_string(m.d) + ")");
     if (!o_.walls.any()) throw std::invalid_argument("WallHydrodynamics needs walls");
-    n0_ = physics::number_density(2, o_.phi0);
-    omega0_ = m.collision_frequency(n0_, 1.0);
-    l0_ = physics::thermal_speed(1.0) / omega0_;
+    const auto units = reduced_units(m, o_.phi0, o_.cooling);
+    n0_ = units.n0;
+    omega0_ = units.omega0;
+    l0_ = units.l0;
     hcs_ = !o_.walls.any_thermal();
-    zeta_star_ = o_.cooling ? m.cooling_rate(n0_, 1.0) / omega0_ : 0.0;
+    zeta_star_ = units.zeta_star;
     const double length = o_.L / l0_;
     for (int k = 0; k < 2; ++k)
         axis_[static_cast<std::size_t>(k)] =
@@ -52,17 +53,7 @@ WallHydrodynamics::WallHydrodynamics(const WallHydroOptions& options) : o_(optio
     for (std::size_t w = 0; w < 4; ++w)
         wall_b_[w] = o_.walls.thermal(w) ? std::log(o_.walls.temperature[w]) : 0.0;
 
-    local_.model = m;
-    local_.transport = m.transport_constants();
-    local_.phi0 = o_.phi0;
-    local_.chi0 = m.chi(o_.phi0);
-    local_.zeta_star = zeta_star_;
-    local_.eta_scale = omega0_ / n0_;
-    local_.kappa_scale = 1.0 / (l0_ * l0_ * n0_ * omega0_);
-    local_.mu_scale = o_.mu_term ? 1.0 / (l0_ * l0_ * omega0_) : 0.0;
-    local_.viscous_heating = o_.viscous_heating;
-    local_.energy_equation = o_.energy_equation;
-    local_.hcs = hcs_ ? 1.0 : 0.0;
+    local_ = local_constants(o_, units, hcs_ ? 1.0 : 0.0);
 
     wxy_.resize(np_);
     for (std::size_t j = 0; j < ny_; ++j)

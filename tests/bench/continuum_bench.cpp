@@ -94,7 +94,7 @@ int main(int argc, char** argv) {
         // Steps per second: the default ImEx4 integrator at a fixed step (6 explicit and 6
         // implicit stages a step, no error-control retries), from the same state.
         continuum::IntegratorConfig ic;
-        ic.method = "imex4";
+        ic.method = continuum::Method::imex4;
         ic.fixed_step = 0.01;
         continuum::TimeIntegrator integ(
             h.size(), ic, [&](double, const double* yy, double* ff) { h.explicit_rhs(yy, ff); },

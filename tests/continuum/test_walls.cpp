@@ -40,10 +40,10 @@ double derivative_error(const CollocationAxis& a, double k) {
 void integrate(WallHydrodynamics& h, std::vector<double>& y, double T, double rtol = 1e-10,
                const std::string& method = "erk5") {
     IntegratorConfig c;
-    c.method = method;
+    c.method = parse_method(method);
     c.rtol = rtol;
     c.atol = 1e-14;
-    const bool imex = is_imex(method);
+    const bool imex = is_imex(c.method);
     h.set_implicit_coefficients(y.data());
     TimeIntegrator integ(
         h.size(), c,

@@ -50,10 +50,10 @@ struct Evolution {
 Evolution evolve(const Hydrodynamics& h, std::vector<double> state, int m, double T,
                  const std::string& method = "erk5") {
     IntegratorConfig c;
-    c.method = method;
+    c.method = parse_method(method);
     c.rtol = 1e-11;
     c.atol = 1e-16;
-    const bool imex = is_imex(method);
+    const bool imex = is_imex(c.method);
     TimeIntegrator integ(
         h.size(), c,
         [&](double, const double* y, double* f) { imex ? h.explicit_rhs(y, f) : h.rhs(y, f); },

@@ -27,9 +27,9 @@ double exact(int i, double t) {
 std::vector<double> pendulum(const std::string& method, double h) {
     const double damping = -0.3;
     IntegratorConfig c;
-    c.method = method;
+    c.method = parse_method(method);
     c.fixed_step = h;
-    const bool imex = is_imex(method);
+    const bool imex = is_imex(c.method);
     TimeIntegrator::Rhs fe = [imex, damping](double, const double* y, double* f) {
         const double l = imex ? 0.0 : damping;
         f[0] = y[1] + l * y[0];
@@ -55,18 +55,19 @@ std::vector<double> pendulum(const std::string& method, double h) {
 
 TEST(TimeIntegrator, MeasuredOrdersMatchNominalOrders) {
     for (const char* m : {"erk2", "erk3", "erk4", "erk5", "imex3", "imex4", "imex5"}) {
-        const double h = nominal_order(m) >= 5 ? 0.1 : 0.05;
+        const double h = nominal_order(parse_method(m)) >= 5 ? 0.1 : 0.05;
         const auto a = pendulum(m, h), b = pendulum(m, h / 2), c = pendulum(m, h / 4);
         const double d1 = std::hypot(a[0] - b[0], a[1] - b[1]);
         const double d2 = std::hypot(b[0] - c[0], b[1] - c[1]);
         const double order = std::log2(d1 / d2);
-        EXPECT_NEAR(order, nominal_order(m), 0.3) << m << ": differences " << d1 << ", " << d2;
+        EXPECT_NEAR(order, nominal_order(parse_method(m)), 0.3)
+            << m << ": differences " << d1 << ", " << d2;
     }
 }
 
 TEST(TimeIntegrator, AdaptiveStepsMeetTheTolerance) {
     IntegratorConfig c;
-    c.method = "imex4";
+    c.method = Method::imex4;
     c.rtol = 1e-8;
     c.atol = 1e-12;
     TimeIntegrator integ(
@@ -91,7 +92,7 @@ TEST(TimeIntegrator, AdaptiveStepsMeetTheTolerance) {
 
 TEST(TimeIntegrator, ErrorsInTheRightHandSideStopTheRunWithTheirMessage) {
     IntegratorConfig c;
-    c.method = "erk3";
+    c.method = Method::erk3;
     TimeIntegrator integ(1, c, [](double t, const double*, double* f) {
         if (t > 0.5) throw std::runtime_error("density lost positivity");
         f[0] = 1.0;
@@ -105,14 +106,15 @@ TEST(TimeIntegrator, ErrorsInTheRightHandSideStopTheRunWithTheirMessage) {
     } catch (const std::runtime_error& e) {
         EXPECT_STREQ(e.what(), "density lost positivity");
     }
-    EXPECT_THROW(nominal_order("rk99"), std::invalid_argument);
+    EXPECT_THROW(parse_method("rk99"), std::invalid_argument);
+    EXPECT_EQ(to_string(parse_method("imex4")), "imex4");
 }
 
 // A step budget spent before the output time stops the run with the budget and the step size
 // it had fallen to (a slow collapse is told apart from a failed step).
 TEST(TimeIntegrator, SpentStepBudgetNamesItselfAndTheStepSize) {
     IntegratorConfig c;
-    c.method = "erk3";
+    c.method = Method::erk3;
     c.max_steps = 50;
     c.fixed_step = 1e-3; // 1000 steps to t = 1
     TimeIntegrator integ(1, c, [](double, const double*, double* f) { f[0] = 1.0; });

@@ -6,6 +6,7 @@
 // frame to the initial energy.
 
 #include "granflow/analysis/structure_factors.hpp"
+#include "granflow/physics/gas_model.hpp"
 
 #include <string>
 #include <vector>
@@ -18,15 +19,22 @@ struct FieldFile {
     int d = 2, M = 0;
     double L = 0.0, alpha = 1.0, phi = 0.0;
     long long N = 0; // particles (0 if the scene gave none)
-    std::vector<double> tau, ln_energy_ratio;
+    // The gas model the frames were made with: particles are the fluid itself (the contact
+    // value of docs/physics.md; transport is not theirs to choose, elastic_enskog stands for
+    // it); a continuum run's transport and contact value come from its stored settings.
+    physics::GasModel model;
+    std::vector<double> tau, ln_energy_ratio, time; // per frame (time: real t)
     std::size_t frames() const { return tau.size(); }
     // How closely frames of equal tau agree: particles reach a tau to within one collision,
     // 2/N, so frames match within a few of those; continuum frames sit on their tau.
     double tau_resolution() const { return N > 0 ? 4.0 / static_cast<double>(N) : 1e-6; }
     GridFields frame(std::size_t k) const;
+    // Particles: the cells' own kinetic temperatures (2/d)(e - u^2/2) of frame k, as written.
+    std::vector<double> cell_temperature(std::size_t k) const;
 
     // Raw datasets, kept once read.
     std::vector<double> n_, a_, b_, c_; // particles: n, g, e; continuum: n, theta, u
+    std::vector<double> T_;             // particles: T
 };
 
 // Throws InputError naming the file when it is missing, unreadable or holds no fields.

@@ -5,6 +5,7 @@
 // and the shear-state indicator.
 
 #include "granflow/analysis/structure_factors.hpp"
+#include "granflow/physics/gas_model.hpp"
 
 #include <vector>
 
@@ -36,8 +37,8 @@ struct FrameAnalysis {
     double dense_mass_fraction = 0; // mass in cells with n > threshold * mean(n)
     double shear_fraction = 0;      // flow energy in transverse modes with |k| = 2 pi/L
     double xi = 0;
-    // The frame's Enskog collision count rate, sum over cells of n omega(n, T) (physics.md
-    // section 2, Henderson/Carnahan-Starling chi), over the mean-field rate N omega(<n>, <T>):
+    // The frame's Enskog collision count rate, sum over cells of n omega(n, T) (docs/physics.md
+    // section 2, with the run's contact value), over the mean-field rate N omega(<n>, <T>):
     // how much the resolved clustering speeds up the collision clock tau.
     double clock_ratio = 0;
     Correlations G;
@@ -50,6 +51,9 @@ struct AnalysisOptions {
     double dense_threshold = 2.0; // "dense" cells: n above this multiple of the mean
     double pdf_max = 6.0;         // density PDF range [0, pdf_max) in units of the mean
     int pdf_bins = 60;
+    // The gas model of the run whose frame this is (FieldFile::model): its contact value
+    // enters the frame's Enskog collision rate. Its dimension must be the frame's.
+    physics::GasModel model;
 };
 
 // f.energy must hold the kinetic energy density (lab frame).

@@ -20,7 +20,7 @@ namespace granflow::continuum {
 // the grid resolves). Near it, a cold cluster freezes instead (its cooling rate grows with
 // chi). Returns "" when none applies.
 inline std::string cluster_note(int d, double phi_max, double theta_min, bool torquato) {
-    const double rcp = d == 2 ? 0.82 : 0.64;
+    const double rcp = physics::torquato_close_packing(d);
     if (phi_max > rcp && torquato)
         return " (a cluster stepped past the pole of Torquato's contact value at random close "
                "packing: it is narrower than the grid resolves; refine the grid, or set "

@@ -33,6 +33,44 @@ struct LocalConstants {
     double a_eta = 0.0, a_kappa = 0.0, divergence_variance = 0.0;
 };
 
+// The units of the nondimensional variables (hydrodynamics.hpp): n0 at phi0, omega0 =
+// omega(n0, T = 1), l0 = v0/omega0, and the scales that turn the gas model's coefficients at
+// (n, T = 1) into the equations' eta~, kappa~, mu~.
+struct ReducedUnits {
+    double n0, omega0, l0, chi0, zeta_star, eta_scale, kappa_scale, mu_scale;
+};
+inline ReducedUnits reduced_units(const physics::GasModel& m, double phi0, bool cooling) {
+    ReducedUnits u{};
+    u.n0 = physics::number_density(m.d, phi0);
+    u.omega0 = m.collision_frequency(u.n0, 1.0);
+    u.l0 = physics::thermal_speed(1.0) / u.omega0;
+    u.chi0 = m.chi(phi0);
+    u.zeta_star = cooling ? m.cooling_rate(u.n0, 1.0) / u.omega0 : 0.0;
+    u.eta_scale = u.omega0 / u.n0;
+    u.kappa_scale = 1.0 / (u.l0 * u.l0 * u.n0 * u.omega0);
+    u.mu_scale = 1.0 / (u.l0 * u.l0 * u.omega0);
+    return u;
+}
+
+// The constants of both solvers' pointwise terms, filled in one place. hcs: 1 in HCS-scaled
+// variables, 0 with a fixed reference temperature.
+template <class Options>
+LocalConstants local_constants(const Options& o, const ReducedUnits& u, double hcs) {
+    LocalConstants k;
+    k.model = o.model;
+    k.transport = o.model.transport_constants();
+    k.phi0 = o.phi0;
+    k.chi0 = u.chi0;
+    k.zeta_star = u.zeta_star;
+    k.eta_scale = u.eta_scale;
+    k.kappa_scale = u.kappa_scale;
+    k.mu_scale = o.mu_term ? u.mu_scale : 0.0;
+    k.viscous_heating = o.viscous_heating;
+    k.energy_equation = o.energy_equation;
+    k.hcs = hcs;
+    return k;
+}
+
 // tc_rate for t_c in mean free times at the gas's current temperature, as the particles'
 // particles.tc_relative: t_c = tc/omega(n0, T_g) with T_g = 2E/(dN) the whole kinetic energy
 // per particle (flow included), so 2 t_c omega_ref = 2 tc sqrt(T_ref/T_g). mean_ratio is

@@ -13,10 +13,19 @@
 
 namespace granflow::continuum {
 
+// erk2 (Heun-Euler), erk3 (Bogacki-Shampine), erk4 (Zonneveld), erk5 (Dormand-Prince);
+// imex3, imex4, imex5 (Kennedy-Carpenter ARK3(2)4L[2]SA, ARK4(3)6L[2]SA, ARK5(4)8L[2]SA);
+// srk3, the fixed-step stochastic RK3 of fluctuating runs (stochastic_integrator.hpp, not
+// ARKODE).
+enum class Method { erk2, erk3, erk4, erk5, imex3, imex4, imex5, srk3 };
+
+// The scene's name of a method and back; parse_method throws std::invalid_argument naming the
+// known ones.
+Method parse_method(const std::string& name);
+std::string to_string(Method method);
+
 struct IntegratorConfig {
-    // erk2 (Heun-Euler), erk3 (Bogacki-Shampine), erk4 (Zonneveld), erk5 (Dormand-Prince);
-    // imex3, imex4, imex5 (Kennedy-Carpenter ARK3(2)4L[2]SA, ARK4(3)6L[2]SA, ARK5(4)8L[2]SA).
-    std::string method = "erk5";
+    Method method = Method::erk5;
     double rtol = 1e-6;
     double atol = 1e-9;
     double fixed_step = 0.0;    // > 0: fixed steps of this size (no error control)
@@ -24,9 +33,9 @@ struct IntegratorConfig {
     double min_step = 0.0;      // steps below this are a failure ("collapsing step size")
 };
 
-// Names and nominal orders of the methods, for scenes and tests.
-int nominal_order(const std::string& method);
-bool is_imex(const std::string& method);
+// Nominal orders of the methods, and which have an implicit part.
+int nominal_order(Method method);
+bool is_imex(Method method);
 
 struct IntegrationError : std::runtime_error {
     IntegrationError(const std::string& what, double at) : std::runtime_error(what), time(at) {}

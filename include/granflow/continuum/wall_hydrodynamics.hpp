@@ -26,7 +26,7 @@
 #include "granflow/continuum/local_terms.hpp"
 #include "granflow/physics/gas_model.hpp"
 #include "granflow/spectral/collocation.hpp"
-#include "granflow/system_config.hpp"
+#include "granflow/system.hpp"
 
 #include <array>
 #include <memory>

@@ -32,6 +32,18 @@ inline TransportModel parse_transport_model(const std::string& name) {
                                 "' (known: elastic_enskog, garzo_dufty, dilute)");
 }
 
+// continuum.contact_value: "henderson" (the fluid's: Henderson in 2D, Carnahan-Starling in 3D)
+// or "torquato" (with its pole at random close packing); true for Torquato's.
+inline bool parse_contact_value(const std::string& name) {
+    if (name == "henderson") return false;
+    if (name == "torquato") return true;
+    throw std::invalid_argument("must be \"henderson\" (the fluid's, docs/physics.md) or "
+                                "\"torquato\" (with a pole at random close packing)");
+}
+inline std::string contact_value_name(bool close_packing) {
+    return close_packing ? "torquato" : "henderson";
+}
+
 inline std::string to_string(TransportModel m) {
     switch (m) {
     case TransportModel::elastic_enskog:
@@ -93,9 +105,7 @@ struct GasModel {
 
     // Enskog collision frequency with this model's chi (section 2).
     double collision_frequency(double n, double T) const {
-        const double geometric =
-            d == 2 ? std::sqrt(2.0 * std::numbers::pi) : 2.0 * std::sqrt(2.0 * std::numbers::pi);
-        return geometric * n * chi(volume_fraction(d, n)) * thermal_speed(T);
+        return collision_frequency_prefactor(d) * n * chi(volume_fraction(d, n)) * thermal_speed(T);
     }
 
     // zeta = 2 gamma0 omega at the Enskog level (elastic_enskog, dilute). Garzo-Dufty adds the
@@ -103,8 +113,13 @@ struct GasModel {
     // is their zeta* nu0 with zeta* = (d+2)/(4d) chi (1 - alpha^2)(1 + 3 a2/16), nu0 = n T/eta0.
     double cooling_rate(double n, double T) const {
         const double sonine =
-            model == TransportModel::garzo_dufty ? 1.0 + 3.0 * sonine_a2(d, alpha) / 16.0 : 1.0;
+            model == TransportModel::garzo_dufty ? sonine_cooling_factor(d, alpha) : 1.0;
         return 2.0 * gamma0(d, alpha) * collision_frequency(n, T) * sonine;
+    }
+    // -d ln T/d tau of this model's homogeneous state, per collision of its own clock (which
+    // counts collision_frequency): zeta/omega. Not the particles' rate, hcs_decay_per_collision.
+    double decay_per_collision() const {
+        return cooling_rate(1.0, 1.0) / collision_frequency(1.0, 1.0);
     }
 
     // Dilute shear viscosity eta_0 and conductivity kappa_0 = d(d+2)/(2(d-1)) eta_0.
@@ -214,10 +229,10 @@ struct GasModel {
     void local_block(const TransportConstants& t, const double* phi, std::size_t n,
                      const LocalBlock& out) const {
         const double pc = collisional_pressure_coefficient(d, alpha);
-        // chi = q/r with q = 1 - c1 phi and r = (1 - phi)^2 (1 - c3 phi): 2D Henderson
-        // (c1 = 7/16, c3 = 0), 3D Carnahan-Starling (c1 = 1/2, c3 = 1).
-        const double c1 = d == 2 ? 7.0 / 16.0 : 0.5, c3 = d == 2 ? 0.0 : 1.0;
-        const double q1 = d == 2 ? 7.0 : 0.5, q0 = d == 2 ? 16.0 : 1.0, r1 = d == 2 ? 2.0 : 3.0;
+        // chi = q/r with q = 1 - c1 phi and r = (1 - phi)^2 (1 - c3 phi), the form of
+        // physics::contact_value (kinetic_theory.hpp).
+        const auto form = contact_value_form(d);
+        const double c1 = form.q1 / form.q0, c3 = form.c3, q1 = form.q1, q0 = form.q0, r1 = form.r1;
         const bool is_dense = dense(), want_mu = t.mu;
         const bool packing = is_dense && close_packing;
         const double pf = torquato_freezing(d), pcp = torquato_close_packing(d);

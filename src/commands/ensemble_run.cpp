@@ -60,6 +60,7 @@ nlohmann::json average(const std::filesystem::path& out, const std::vector<std::
         const auto f = analysis::open_field_file(path);
         analysis::AnalysisOptions o;
         o.dr = f.L / f.M;
+        o.model = f.model;
         const double rate = f.alpha < 1 ? physics::hcs_decay_per_collision(f.d, f.alpha) : 0.0;
         for (std::size_t k = 0; k < f.frames(); ++k) {
             const auto a = analysis::analyse_frame(f.frame(k), o);

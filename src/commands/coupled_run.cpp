@@ -1,6 +1,6 @@
 #include "coupled_run.hpp"
 
-#include "granflow/compare_command.hpp"
+#include "compare_command.hpp"
 #include "granflow/continuum/continuum_run.hpp"
 #include "granflow/io/hdf5.hpp"
 #include "granflow/output.hpp"
@@ -75,15 +75,16 @@ std::string run_coupled(const Scene& scene, const std::filesystem::path& out, bo
         throw std::runtime_error(std::string("coupled: the particles' hand-over frame: ") +
                                  e.what());
     }
-    cc.initial.kind = "file";
+    cc.initial.kind = continuum::InitialKind::file;
     cc.initial.path = (out / "particles" / "particles.h5").string();
     cc.initial.frame = static_cast<std::int64_t>(frame);
     cc.initial.smoothing = smoothing;
+    continuum::check_initial_file(cc);
     // A continuum that stops early (its message says where and why) keeps its frames; the
     // comparison is made on those, and the run then fails with the continuum's message.
     std::string c_summary, continuum_error;
     try {
-        c_summary = continuum::run_continuum(scene, cc, out / "continuum", progress);
+        c_summary = continuum::run_continuum(cc, out / "continuum", progress);
     } catch (const InputError&) {
         throw;
     } catch (const std::runtime_error& e) {

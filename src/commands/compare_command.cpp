@@ -1,12 +1,12 @@
-#include "granflow/compare_command.hpp"
+#include "compare_command.hpp"
 
 #include "granflow/analysis/field_file.hpp"
 #include "granflow/analysis/frame_analysis.hpp"
+#include "granflow/input_error.hpp"
 #include "granflow/io/hdf5.hpp"
 #include "granflow/linear_theory.hpp"
 #include "granflow/output.hpp"
 #include "granflow/physics/kinetic_theory.hpp"
-#include "granflow/scene.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -111,24 +111,18 @@ std::string run_compare(const CompareOptions& o) {
     write_text_file(out / "energy.csv", energy.str());
 
     // Frames at common tau, one analysis for both.
-    analysis::AnalysisOptions ao;
-    ao.dr = P.L / P.M;
+    analysis::AnalysisOptions ao_p, ao_c;
+    ao_p.dr = ao_c.dr = P.L / P.M;
+    ao_p.model = P.model;
+    ao_c.model = C.model;
     std::ostringstream frames, corr, spec;
     frames
         << "tau,E_particles,E_continuum,haff_particles,haff_continuum,xi_particles,"
            "xi_continuum,shear_particles,shear_continuum,contrast_particles,contrast_continuum\n";
     corr << "tau,source,r,G_nn,G_perp\n";
     spec << "tau,source,k,S_perp,S_perp_linear\n";
-    physics::GasModel model{d, P.alpha, physics::TransportModel::elastic_enskog};
-    try {
-        auto sc_file = h5::File::open(o.continuum);
-        const auto scene = Scene::from_string(
-            sc_file.root().group("parameters").read_string("scene_effective"), o.continuum);
-        if (scene.has("continuum.transport"))
-            model.model = physics::parse_transport_model(scene.get_string("continuum.transport"));
-    } catch (const std::exception&) {
-        // keep elastic_enskog, the continuum's default
-    }
+    // The continuum's own gas model, from its stored settings (analysis/field_file.hpp).
+    const physics::GasModel& model = C.model;
     const LinearTheory theory(model, P.phi);
     struct Row {
         double tau, Ep, Ec, xip, xic, shp, shc, cp, cc;
@@ -146,8 +140,8 @@ std::string run_compare(const CompareOptions& o) {
         for (std::size_t k = 0; k < P.frames(); ++k)
             if (std::abs(P.tau[k] - C.tau[kc]) <= tol + 1e-9 * std::abs(C.tau[kc])) kp = k;
         if (!kp) continue;
-        const auto ap = analysis::analyse_frame(P.frame(*kp), ao);
-        const auto ac = analysis::analyse_frame(C.frame(kc), ao);
+        const auto ap = analysis::analyse_frame(P.frame(*kp), ao_p);
+        const auto ac = analysis::analyse_frame(C.frame(kc), ao_c);
         const double tau = C.tau[kc];
         const Row r{tau,
                     std::exp(P.ln_energy_ratio[*kp]),

@@ -1,4 +1,4 @@
-#include "granflow/analyze_command.hpp"
+#include "analyze_command.hpp"
 
 #include "granflow/analysis/field_file.hpp"
 #include "granflow/analysis/frame_analysis.hpp"
@@ -49,6 +49,7 @@ int run_analyze(const AnalyzeOptions& o) {
     analysis::AnalysisOptions ao;
     ao.dr = o.bin > 0 ? o.bin : file.L / file.M;
     ao.dense_threshold = o.dense_threshold;
+    ao.model = file.model;
     // Haff's law per collision for this gas (kinetic_theory.hpp): ln E/E(0) = -rate tau.
     const double rate = file.alpha < 1 ? physics::hcs_decay_per_collision(file.d, file.alpha) : 0;
 

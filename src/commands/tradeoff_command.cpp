@@ -42,6 +42,7 @@ Measures measure(const std::vector<std::string>& files) {
         const auto f = analysis::open_field_file(files[i]);
         analysis::AnalysisOptions o;
         o.dr = f.L / f.M;
+        o.model = f.model;
         for (std::size_t k = 0; k < f.frames(); ++k) {
             const auto a = analysis::analyse_frame(f.frame(k), o);
             if (i == 0) {

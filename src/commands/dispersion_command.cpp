@@ -1,7 +1,7 @@
 // granflow dispersion: the HCS linear theory for one state point, as a table, a CSV, a plot
 // and (with --json) one JSON object.
 
-#include "granflow/dispersion_command.hpp"
+#include "dispersion_command.hpp"
 
 #include "granflow/linear_theory.hpp"
 #include "granflow/output.hpp"

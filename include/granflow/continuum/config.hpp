@@ -1,0 +1,84 @@
+#pragma once
+// The continuum's configuration, read once from a scene and checked there: every mode is an
+// enum, every file an initial state comes from is opened and checked against the scene here,
+// and the runners (continuum_run, wall_run, initial_fields) receive these values, never the
+// Scene. A bad value throws InputError naming the key (or the file) and the value.
+
+#include "granflow/continuum/hydrodynamics.hpp"
+#include "granflow/continuum/time_integrator.hpp"
+#include "granflow/continuum/wall_hydrodynamics.hpp"
+#include "granflow/system.hpp"
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace granflow {
+class Scene;
+}
+
+namespace granflow::continuum {
+
+// continuum.initial.kind. Periodic: noise (equilibrium statistics), mode, hcs, file (a
+// particle run's coarse-grained fields), restart (a frame of an earlier continuum.h5). With
+// walls: rest (the walls' rest state), mode (one wall-compatible mode), noise (random low modes).
+enum class InitialKind { noise, mode, hcs, file, restart, rest };
+std::string to_string(InitialKind kind);
+
+// continuum.initial.field of a mode start.
+enum class FieldName { n, ux, uy, uz, T };
+// Index of the field among the unknowns (a, u_x..u_d, b) in d dimensions.
+std::size_t field_index(FieldName field, int d);
+
+struct InitialCondition {
+    InitialKind kind = InitialKind::noise;
+    double amplitude = 1.0;          // noise: multiple of the equilibrium standard deviations
+    FieldName field = FieldName::uy; // mode
+    std::vector<int> wavevector{1, 0};
+    double smoothing = 0.0;  // noise, file: Gaussian smoothing length in sigma (0: none)
+    std::string path;        // file: particles.h5; restart: continuum.h5
+    std::int64_t frame = -1; // file, restart: frame index (-1: the last)
+};
+
+// The scene as written and after --set, stored in every output (every output is a restart).
+struct SceneText {
+    std::string as_written, effective;
+};
+
+// What the periodic and the wall-bounded runs share.
+struct RunSettings {
+    SystemConfig system;
+    double tau_end = 0.0;
+    IntegratorConfig integrator;
+    InitialCondition initial;
+    std::vector<double> fields_tau; // sorted
+    double series_dtau = 1.0;
+    double max_energy_error = 0.1; // stop when the energy balance is broken by more
+    SceneText scene;
+};
+
+struct ContinuumConfig : RunSettings {
+    HydroOptions hydro;
+};
+
+struct WallContinuumConfig : RunSettings {
+    WallHydroOptions hydro;
+};
+
+// True when the scene's [boundary] has walls (then the continuum is the wall solver).
+bool has_walls(const Scene& scene);
+ContinuumConfig read_continuum_config(const Scene& scene);
+WallContinuumConfig read_wall_continuum_config(const Scene& scene);
+
+// Checks a file start against the configuration and resolves its frame (-1: the last): a
+// particles.h5 frame (kind file) must hold fields on this grid and box; a continuum.h5
+// restart frame must have been run with the same dynamics (restart_dynamics, key by key).
+// read_continuum_config calls it; a coupled run calls it again once the particles wrote their
+// file. Throws InputError naming the key and the file.
+void check_initial_file(ContinuumConfig& config);
+
+// Everything a restart must share with the run it continues for the steps to repeat exactly,
+// as scene keys and values (stored in every restart frame).
+std::string restart_dynamics(const ContinuumConfig& config);
+
+} // namespace granflow::continuum

@@ -1,0 +1,354 @@
+#include "granflow/continuum/config.hpp"
+
+#include "granflow/analysis/field_file.hpp"
+#include "granflow/io/hdf5.hpp"
+#include "granflow/scene.hpp"
+#include "granflow/system_config.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace granflow::continuum {
+
+std::string to_string(InitialKind kind) {
+    switch (kind) {
+    case InitialKind::noise:
+        return "noise";
+    case InitialKind::mode:
+        return "mode";
+    case InitialKind::hcs:
+        return "hcs";
+    case InitialKind::file:
+        return "file";
+    case InitialKind::restart:
+        return "restart";
+    case InitialKind::rest:
+        return "rest";
+    }
+    return "?";
+}
+
+std::size_t field_index(FieldName field, int d) {
+    switch (field) {
+    case FieldName::n:
+        return 0;
+    case FieldName::ux:
+        return 1;
+    case FieldName::uy:
+        return 2;
+    case FieldName::uz:
+        return 3;
+    case FieldName::T:
+        return static_cast<std::size_t>(d + 1);
+    }
+    return 0;
+}
+
+namespace {
+
+// A scene word among the allowed ones, as its enum; the message lists them.
+template <class Enum, std::size_t N>
+Enum read_choice(const Scene& scene, const std::string& key, const std::string& fallback,
+                 const std::pair<Enum, const char*> (&choices)[N], const std::string& message) {
+    const std::string word = scene.get_string(key, fallback);
+    for (const auto& [value, name] : choices)
+        if (word == name) return value;
+    scene.fail(key, message);
+}
+
+// continuum.transport and continuum.contact_value for the system's d and alpha.
+physics::GasModel read_gas_model(const Scene& scene, const SystemConfig& system) {
+    physics::GasModel m;
+    m.d = system.dimension;
+    m.alpha = system.alpha;
+    try {
+        m.model = physics::parse_transport_model(
+            scene.get_string("continuum.transport", "elastic_enskog"));
+    } catch (const std::invalid_argument& e) {
+        scene.fail("continuum.transport", e.what());
+    }
+    try {
+        m.close_packing =
+            physics::parse_contact_value(scene.get_string("continuum.contact_value", "henderson"));
+    } catch (const std::invalid_argument& e) {
+        scene.fail("continuum.contact_value", e.what());
+    }
+    return m;
+}
+
+// The switches of the equations, into HydroOptions or WallHydroOptions (the same members).
+template <class Options>
+void read_switches(const Scene& scene, Options& h) {
+    h.filter_order = scene.get_double("continuum.filter_order", 36.0);
+    if (!(h.filter_order >= 0)) scene.fail("continuum.filter_order", "must be >= 0 (0: no filter)");
+    h.tc = scene.get_double("continuum.tc", 0.0);
+    if (!(h.tc >= 0))
+        scene.fail("continuum.tc", "TC duration must be >= 0 (mean free times; 0: off)");
+    h.mu_term = scene.get_bool("continuum.mu_term", true);
+    h.viscous_heating = scene.get_bool("continuum.viscous_heating", true);
+    h.cooling = scene.get_bool("continuum.cooling", true);
+    h.energy_equation = scene.get_bool("continuum.energy_equation", true);
+}
+
+// continuum.integrator (as given, or `fallback`); a method that does not exist is named.
+Method read_method(const Scene& scene, const std::string& fallback) {
+    try {
+        return parse_method(scene.get_string("continuum.integrator", fallback));
+    } catch (const std::invalid_argument& e) {
+        scene.fail("continuum.integrator", e.what());
+    }
+}
+
+// continuum.rtol, continuum.atol; a step below 1e-12 is a failure (a collapsing step size).
+void read_tolerances(const Scene& scene, IntegratorConfig& in) {
+    in.rtol = scene.get_double("continuum.rtol", 1e-6);
+    in.atol = scene.get_double("continuum.atol", 1e-9);
+    if (!(in.rtol > 0)) scene.fail("continuum.rtol", "must be positive");
+    if (!(in.atol > 0)) scene.fail("continuum.atol", "must be positive");
+    in.min_step = 1e-12;
+}
+
+// run.tau_end, the [observables] schedule and continuum.max_energy_error.
+void read_schedule(const Scene& scene, RunSettings& c) {
+    c.tau_end = scene.get_double("run.tau_end");
+    if (!(c.tau_end > 0)) scene.fail("run.tau_end", "must be positive");
+    auto taus = scene.get_doubles("observables.fields_tau", {});
+    for (double t : taus)
+        if (!(t >= 0 && t <= c.tau_end))
+            scene.fail("observables.fields_tau", "every tau must lie in [0, run.tau_end]");
+    std::sort(taus.begin(), taus.end());
+    c.fields_tau = taus;
+    c.series_dtau = scene.get_double("observables.series_dtau", std::max(c.tau_end / 200.0, 1e-3));
+    c.max_energy_error = scene.get_double("continuum.max_energy_error", 0.1);
+    if (!(c.max_energy_error > 0))
+        scene.fail("continuum.max_energy_error", "must be positive (a relative energy error)");
+    if (!(c.series_dtau > 0)) scene.fail("observables.series_dtau", "must be positive");
+    c.scene = {scene.text(), scene.effective_text()};
+}
+
+constexpr std::pair<FieldName, const char*> kFields[] = {{FieldName::n, "n"},
+                                                         {FieldName::T, "T"},
+                                                         {FieldName::ux, "ux"},
+                                                         {FieldName::uy, "uy"},
+                                                         {FieldName::uz, "uz"}};
+
+[[noreturn]] void fail_file(const std::string& key, const std::string& path,
+                            const std::string& what) {
+    throw InputError(key + " (" + path + "): " + what);
+}
+
+} // namespace
+
+bool has_walls(const Scene& scene) {
+    return scene.get_string("boundary.kind", "periodic") != "periodic";
+}
+
+ContinuumConfig read_continuum_config(const Scene& scene) {
+    ContinuumConfig c;
+    c.system = read_system(scene, false);
+    read_schedule(scene, c);
+    auto& h = c.hydro;
+    // alpha = 1 is allowed: the HCS units are then fixed (T_H = T(0)), the elastic limit.
+    h.model = read_gas_model(scene, c.system);
+    h.phi0 = c.system.phi;
+    h.L = c.system.L;
+    h.grid = static_cast<int>(scene.get_int("continuum.grid", 64));
+    if (h.grid < 8 || h.grid % 4 || h.grid > 8192)
+        scene.fail("continuum.grid", "must be a multiple of 4 in [8, 8192]");
+    read_switches(scene, h);
+    const std::string eqs = scene.get_string("continuum.equations", "nonlinear");
+    if (eqs != "nonlinear" && eqs != "linearised")
+        scene.fail("continuum.equations", "must be \"nonlinear\" or \"linearised\"");
+    h.linearised = eqs == "linearised";
+    if (h.linearised && h.tc > 0)
+        scene.fail("continuum.tc", "the TC model is for the nonlinear equations");
+    h.threads = static_cast<int>(scene.get_int("continuum.threads", 1));
+    if (h.threads < 1) scene.fail("continuum.threads", "must be >= 1");
+    auto& in = c.integrator;
+    h.fluctuating = scene.get_bool("continuum.fluctuating", false);
+    in.method = read_method(scene, h.fluctuating ? "srk3" : "imex4");
+    if (h.fluctuating) {
+        if (in.method != Method::srk3)
+            scene.fail("continuum.integrator",
+                       "fluctuating hydrodynamics is integrated by \"srk3\" (fixed steps)");
+        if (h.linearised) scene.fail("continuum.fluctuating", "is for the nonlinear equations");
+    } else if (in.method == Method::srk3) {
+        scene.fail("continuum.integrator", "\"srk3\" is for continuum.fluctuating = true");
+    }
+    read_tolerances(scene, in);
+    in.fixed_step = scene.get_double("continuum.fixed_step", 0.0);
+    if (!(in.fixed_step >= 0)) scene.fail("continuum.fixed_step", "must be >= 0 (0: adaptive)");
+    if (h.fluctuating && !(in.fixed_step > 0))
+        scene.fail("continuum.fixed_step", "fluctuating runs need a fixed step (tau_H units)");
+    auto& ic = c.initial;
+    static constexpr std::pair<InitialKind, const char*> kinds[] = {
+        {InitialKind::noise, "noise"},
+        {InitialKind::mode, "mode"},
+        {InitialKind::hcs, "hcs"},
+        {InitialKind::file, "file"},
+        {InitialKind::restart, "restart"}};
+    ic.kind = read_choice(scene, "continuum.initial.kind", "noise", kinds,
+                          "must be \"noise\", \"mode\", \"hcs\", \"file\" or \"restart\"");
+    const bool from_file = ic.kind == InitialKind::file || ic.kind == InitialKind::restart;
+    if (from_file) {
+        ic.path = scene.get_string("continuum.initial.path");
+        ic.frame = scene.get_int("continuum.initial.frame", -1);
+    }
+    ic.amplitude =
+        scene.get_double("continuum.initial.amplitude", ic.kind == InitialKind::mode ? 1e-3 : 1.0);
+    if (!(ic.amplitude >= 0)) scene.fail("continuum.initial.amplitude", "must be >= 0");
+    ic.smoothing = scene.get_double("continuum.initial.smoothing", 0.0);
+    if (!(ic.smoothing >= 0))
+        scene.fail("continuum.initial.smoothing", "must be >= 0 (a length in sigma)");
+    ic.field = read_choice(scene, "continuum.initial.field", "uy", kFields,
+                           "must be one of n, T, ux, uy, uz");
+    if (ic.field == FieldName::uz && c.system.dimension == 2)
+        scene.fail("continuum.initial.field", "uz needs dimension = 3");
+    const auto wv = scene.get_doubles("continuum.initial.wavevector", {1.0, 0.0});
+    ic.wavevector.assign(wv.begin(), wv.end());
+    if (wv.size() != static_cast<std::size_t>(c.system.dimension))
+        scene.fail("continuum.initial.wavevector", "needs one integer per dimension");
+    if (ic.kind == InitialKind::restart && h.fluctuating)
+        scene.fail("continuum.initial.kind", "restarts of fluctuating runs are not supported "
+                                             "(their random numbers are not stored)");
+    if (from_file) check_initial_file(c);
+    return c;
+}
+
+WallContinuumConfig read_wall_continuum_config(const Scene& scene) {
+    WallContinuumConfig c;
+    c.system = read_system(scene, false);
+    if (c.system.dimension != 2)
+        scene.fail("system.dimension", "walls in the continuum are 2D only so far");
+    auto& h = c.hydro;
+    h.model = read_gas_model(scene, c.system);
+    h.phi0 = c.system.phi;
+    h.L = c.system.L;
+    h.walls = read_walls(scene, 2);
+    // One value for both axes or [across x, along y].
+    std::vector<double> g = scene.get_numbers("continuum.grid", {32.0});
+    if (g.size() == 1) g.push_back(g[0]);
+    if (g.size() != 2) scene.fail("continuum.grid", "one value, or [x, y]");
+    for (std::size_t k = 0; k < 2; ++k) {
+        if (!(g[k] >= 4 && g[k] <= 512 && g[k] == std::floor(g[k]) &&
+              static_cast<int>(g[k]) % 2 == 0))
+            scene.fail("continuum.grid",
+                       "with walls: even numbers in [4, 512] (Chebyshev intervals across "
+                       "walls, Fourier points along the channel), got " +
+                           std::to_string(g[k]));
+        h.grid[k] = static_cast<int>(g[k]);
+    }
+    read_switches(scene, h);
+    auto& in = c.integrator;
+    in.method = read_method(scene, "imex4");
+    if (in.method == Method::srk3)
+        scene.fail("continuum.integrator", "\"srk3\" is for fluctuating periodic runs");
+    read_tolerances(scene, in);
+    auto& ic = c.initial;
+    static constexpr std::pair<InitialKind, const char*> kinds[] = {
+        {InitialKind::rest, "rest"}, {InitialKind::mode, "mode"}, {InitialKind::noise, "noise"}};
+    ic.kind = read_choice(scene, "continuum.initial.kind", "rest", kinds,
+                          "with walls: \"rest\", \"mode\" or \"noise\"");
+    ic.amplitude = scene.get_double("continuum.initial.amplitude", 1e-3);
+    if (!(ic.amplitude >= 0 && ic.amplitude < 1))
+        scene.fail("continuum.initial.amplitude", "must lie in [0, 1) (relative perturbation)");
+    if (ic.kind == InitialKind::mode) {
+        static constexpr std::pair<FieldName, const char*> fields[] = {
+            {FieldName::n, "n"}, {FieldName::T, "T"}, {FieldName::ux, "ux"}, {FieldName::uy, "uy"}};
+        ic.field = read_choice(scene, "continuum.initial.field", "uy", fields,
+                               "must be one of n, T, ux, uy");
+        const auto wv = scene.get_doubles("continuum.initial.wavevector", {1.0, 0.0});
+        if (wv.size() != 2) scene.fail("continuum.initial.wavevector", "needs two mode numbers");
+        ic.wavevector.clear();
+        for (double w : wv) {
+            if (w != std::floor(w) || w < 0)
+                scene.fail("continuum.initial.wavevector", "mode numbers are integers >= 0");
+            ic.wavevector.push_back(static_cast<int>(w));
+        }
+    }
+    read_schedule(scene, c);
+    return c;
+}
+
+std::string restart_dynamics(const ContinuumConfig& c) {
+    const auto& h = c.hydro;
+    const auto& in = c.integrator;
+    const nlohmann::json j = {
+        {"system.dimension", c.system.dimension},
+        {"system.L", c.system.L},
+        {"system.phi", c.system.phi},
+        {"system.alpha", c.system.alpha},
+        {"continuum.transport", physics::to_string(h.model.model)},
+        {"continuum.grid", h.grid},
+        {"continuum.filter_order", h.filter_order},
+        {"continuum.mu_term", h.mu_term},
+        {"continuum.viscous_heating", h.viscous_heating},
+        {"continuum.cooling", h.cooling},
+        {"continuum.energy_equation", h.energy_equation},
+        {"continuum.equations", h.linearised ? "linearised" : "nonlinear"},
+        {"continuum.threads", h.threads},
+        {"continuum.integrator", to_string(in.method)},
+        {"continuum.rtol", in.rtol},
+        {"continuum.atol", in.atol},
+        {"continuum.fixed_step", in.fixed_step},
+        {"continuum.fluctuating", h.fluctuating},
+        {"continuum.contact_value", physics::contact_value_name(h.model.close_packing)},
+        {"continuum.tc", h.tc}};
+    return j.dump();
+}
+
+void check_initial_file(ContinuumConfig& c) {
+    auto& ic = c.initial;
+    const std::string key = "continuum.initial.path";
+    if (ic.kind == InitialKind::file) {
+        // The field-file reader of the analysis: fields n, g, e, T of a particle run.
+        const auto f = analysis::open_field_file(ic.path);
+        if (f.kind != "particles") fail_file(key, ic.path, "holds no particle fields");
+        if (f.d != c.system.dimension)
+            fail_file(key, ic.path, "fields of dimension " + std::to_string(f.d));
+        if (f.M != c.hydro.grid)
+            fail_file("continuum.grid", ic.path,
+                      "does not match the file's grid " + std::to_string(f.M));
+        if (std::abs(f.L / c.system.L - 1.0) > 1e-9)
+            fail_file("system.L", ic.path,
+                      "does not match the file's box side " + std::to_string(f.L));
+        const auto frames = static_cast<std::int64_t>(f.frames());
+        const std::int64_t fr = ic.frame < 0 ? frames - 1 : ic.frame;
+        if (fr < 0 || fr >= frames)
+            fail_file("continuum.initial.frame", ic.path,
+                      "the file has " + std::to_string(frames) + " frames");
+        ic.frame = fr;
+        return;
+    }
+    if (ic.kind != InitialKind::restart) return;
+    try {
+        auto file = h5::File::open(ic.path);
+        auto rs = file.root().group("restart");
+        const std::int64_t latest = rs.attribute_integer("latest_frame");
+        const std::int64_t k = ic.frame < 0 ? latest : ic.frame;
+        if (k < 0 || k > latest)
+            fail_file("continuum.initial.frame", ic.path,
+                      "has restart frames 0 to " + std::to_string(latest));
+        ic.frame = k;
+        auto fr = rs.group("frame_" + std::to_string(k));
+        const auto then = nlohmann::json::parse(fr.attribute_string("dynamics"));
+        const auto now = nlohmann::json::parse(restart_dynamics(c));
+        for (const auto& [name, value] : now.items()) {
+            // Files from before the TC model had none: the same as tc = 0.
+            if (name == "continuum.tc" && !then.contains(name) && value == 0.0) continue;
+            if (!then.contains(name) || then[name] != value)
+                throw InputError(name + " is " + value.dump() + " but " + ic.path +
+                                 " was run with " +
+                                 (then.contains(name) ? then[name].dump() : "(none)"));
+        }
+    } catch (const h5::Error& e) {
+        fail_file(key, ic.path, e.what());
+    } catch (const nlohmann::json::exception&) {
+        fail_file(key, ic.path, "unreadable restart settings");
+    }
+}
+
+} // namespace granflow::continuum
