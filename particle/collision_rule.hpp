@@ -1,6 +1,6 @@
 #pragma once
-// Smooth inelastic hard-sphere collision (physics.md section 1) and the TC model of
-// Luding & McNamara (physics.md section 9). Pure functions: no event or cell logic here.
+// Smooth inelastic hard-sphere collision (docs/physics.md section 1) and the TC model of
+// Luding & McNamara (docs/physics.md section 9). Pure functions: no event or cell logic here.
 
 #include "vec.hpp"
 

@@ -1,5 +1,5 @@
 #pragma once
-// Initial configurations (physics.md section 1): non-overlapping random positions and
+// Initial configurations (docs/physics.md section 1): non-overlapping random positions and
 // Maxwellian velocities with zero total momentum and T = 1 exactly. The elastic equilibration
 // that follows is the engine's job (particle_run.cpp).
 

@@ -1,5 +1,5 @@
 #pragma once
-// Observables measured from particle states (physics.md section 3). Pure functions of
+// Observables measured from particle states (docs/physics.md section 3). Pure functions of
 // positions and velocities, so the tests can check them on synthetic states.
 
 #include "vec.hpp"

@@ -171,7 +171,7 @@ void ParticleRun<D>::prepare() {
     }
     auto v = maxwellian_velocities<D>(static_cast<std::size_t>(s.N), 1.0, rng_);
     EngineOptions eq = config_.engine;
-    eq.alpha = 1.0; // equilibrate elastically (physics.md section 1)
+    eq.alpha = 1.0; // equilibrate elastically (docs/physics.md section 1)
     try {
         engine_.emplace(s.L, r, v, eq);
     } catch (const std::invalid_argument& e) {

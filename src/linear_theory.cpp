@@ -12,28 +12,45 @@
 
 namespace granflow {
 
+LinearCoefficients linear_coefficients(const physics::GasModel& model, double phi) {
+    LinearCoefficients c;
+    const double T = 1.0, n = physics::number_density(model.d, phi);
+    const double omega = model.collision_frequency(n, T);
+    const auto tc = model.transport(n, T);
+    c.d = model.d;
+    c.zeta_star = model.cooling_rate(n, T) / omega;
+    c.t0 = 1.0 / omega;
+    c.l0 = physics::thermal_speed(T) / omega;
+    c.nu_hat = tc.eta / (n * omega);
+    c.nu_long = (tc.eta * (2.0 - 2.0 / model.d) + tc.eta_bulk) / (n * omega);
+    c.conduction = 2.0 * tc.kappa / (model.d * n * omega);
+    c.mu_term = 2.0 * tc.mu / (model.d * T * omega);
+    c.p_star = model.reduced_pressure(phi);
+    c.c_n = model.compressibility(phi);
+    c.g_n = model.g_n(phi);
+    return c;
+}
+
 LinearTheory::LinearTheory(const physics::GasModel& model, double phi)
     : model_(model), phi_(phi), n_(physics::number_density(model.d, phi)) {
     if (!(model.alpha > 0 && model.alpha < 1))
         throw std::invalid_argument("the HCS linear theory needs 0 < alpha < 1 (alpha = " +
                                     std::to_string(model.alpha) + ")");
-    const double T = 1.0;
-    const double omega = model.collision_frequency(n_, T);
-    const auto tc = model.transport(n_, T);
-    zeta_star_ = model.cooling_rate(n_, T) / omega;
+    const auto c = linear_coefficients(model, phi);
+    zeta_star_ = c.zeta_star;
     // The HCS rate of the model, zeta*/2: gamma0 itself at the Enskog level, gamma0 (1 + 3 a2/16)
     // with Garzo-Dufty's Sonine-corrected cooling. Scaling q with it keeps z_perp = gamma0 (1 -
     // nu_hat q^2) exact for every model.
     gamma0_ = 0.5 * zeta_star_;
-    t0_ = 1.0 / omega;
-    l0_ = physics::thermal_speed(T) / omega;
-    nu_hat_ = tc.eta / (n_ * omega);
-    nu_long_ = (tc.eta * (2.0 - 2.0 / model.d) + tc.eta_bulk) / (n_ * omega);
-    conduction_ = 2.0 * tc.kappa / (model.d * n_ * omega);
-    mu_term_ = 2.0 * tc.mu / (model.d * T * omega);
-    p_star_ = model.reduced_pressure(phi);
-    c_n_ = model.compressibility(phi);
-    g_n_ = model.g_n(phi);
+    t0_ = c.t0;
+    l0_ = c.l0;
+    nu_hat_ = c.nu_hat;
+    nu_long_ = c.nu_long;
+    conduction_ = c.conduction;
+    mu_term_ = c.mu_term;
+    p_star_ = c.p_star;
+    c_n_ = c.c_n;
+    g_n_ = c.g_n;
 }
 
 double LinearTheory::shear_rate(double k) const {

@@ -18,7 +18,10 @@ add_executable(granflow_unit_tests
   particle/test_initial_state.cpp
   particle/test_observables.cpp
   particle/test_engine.cpp
-  particle/test_cli.cpp)
+  cli/test_cli_particles.cpp
+  cli/test_cli_continuum.cpp
+  cli/test_cli_commands.cpp
+  cli/test_cli_walls.cpp)
 target_link_libraries(granflow_unit_tests PRIVATE granflow_commands GTest::gtest_main
                       nlohmann_json::nlohmann_json)
 target_compile_definitions(granflow_unit_tests PRIVATE

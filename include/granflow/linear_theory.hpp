@@ -1,8 +1,8 @@
 #pragma once
-// Linear theory around the homogeneous cooling state (physics.md section 5), built from the same
-// GasModel the nonlinear solver uses. Fields are scaled by the HCS, delta rho = dn/n,
-// w = u/v0(t), theta = dT/T(t), and time is the collision clock tau, so a Fourier mode of
-// wavenumber k evolves as exp(M(k) tau) with constant M:
+// Linear theory around the homogeneous cooling state (docs/physics.md section 5), built from the
+// same GasModel the nonlinear solver uses. Fields are scaled by the HCS, delta rho = dn/n, w =
+// u/v0(t), theta = dT/T(t), and time is the collision clock tau, so a Fourier mode of wavenumber k
+// evolves as exp(M(k) tau) with constant M:
 //
 //   d(delta rho)/dtau = -i k l0 w_par
 //   d(w_perp)/dtau    = (zeta*/2 - nu_hat k^2) w_perp
@@ -23,6 +23,17 @@
 
 namespace granflow {
 
+// The coefficients of M(k) above at the HCS of `model` at volume fraction phi (time tau, k in
+// 1/sigma; every ratio is independent of T). LinearTheory and the solver's linearised
+// equations (Hydrodynamics, continuum.equations = "linearised") both take them from here.
+struct LinearCoefficients {
+    int d = 2;
+    double zeta_star = 0, nu_hat = 0, nu_long = 0, conduction = 0, mu_term = 0;
+    double p_star = 1, c_n = 1, g_n = 1;
+    double l0 = 1, t0 = 1; // mean free path and time at T = 1
+};
+LinearCoefficients linear_coefficients(const physics::GasModel& model, double phi);
+
 struct ModeRates {
     double q;     // k / sqrt(gamma0)
     double shear; // z_perp
@@ -34,7 +45,7 @@ class LinearTheory {
   public:
     LinearTheory(const physics::GasModel& model, double phi);
 
-    // zeta*/2 of the model: physics.md's gamma0, times (1 + 3 a2/16) for garzo_dufty.
+    // zeta*/2 of the model: docs/physics.md's gamma0, times (1 + 3 a2/16) for garzo_dufty.
     double gamma0() const { return gamma0_; }
     double zeta_star() const { return zeta_star_; }
     double nu_hat() const { return nu_hat_; }     // nu t0 / sigma^2

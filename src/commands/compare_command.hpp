@@ -1,6 +1,6 @@
 #pragma once
 // granflow compare: a particle run and a continuum run of the same gas side by side, at equal
-// collision count tau (physics.md section 6): E(tau) with Haff's line, tau(t), G_perp(r) and
+// collision count tau (docs/physics.md section 6): E(tau) with Haff's line, tau(t), G_perp(r) and
 // G_nn(r) at the common frames, xi(tau), S_perp(k) against the linear theory, the shear
 // indicator and the density contrast. Writes CSVs, PNG plots (scripts/plot_compare.py) and
 // report.md with the numbers and the tau from which the two part.

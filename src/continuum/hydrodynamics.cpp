@@ -1,6 +1,7 @@
 #include "granflow/continuum/hydrodynamics.hpp"
 
 #include "granflow/continuum/local_terms.hpp"
+#include "granflow/linear_theory.hpp"
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -191,33 +192,35 @@ void Hydrodynamics::solve_implicit(double gamma, const double* b, double* x) con
     x[n_unknowns_ - 1] = b[n_unknowns_ - 1];
 }
 
+// M(k) of the linear theory (linear_theory.hpp) on every mode, from the same coefficients;
+// lengths here are in l0, so rates per k^2 carry 1/l0^2 and k l0 is the grid's k. The
+// switches of the equations apply: cooling (zeta*), the mu term, the energy equation.
 void Hydrodynamics::linear_rhs(const double* y, double* ydot) const {
-    const auto& m = o_.model;
-    const auto tc = m.transport(n0_, 1.0);
-    const double p_star = m.reduced_pressure(o_.phi0), c_n = m.compressibility(o_.phi0);
-    const double g_n = m.g_n(o_.phi0);
-    const double eta_b = tc.eta_bulk * eta_scale_;
-    const double mu0 = o_.mu_term ? tc.mu * mu_scale_ : 0.0;
+    auto c = linear_coefficients(o_.model, o_.phi0);
+    const double per_k2 = 1.0 / (c.l0 * c.l0);
+    c.zeta_star = zeta_star_;
+    if (!o_.mu_term) c.mu_term = 0.0;
     const Complex I(0.0, 1.0);
     const Complex* a = field(y, 0);
     const Complex* b = field(y, static_cast<std::size_t>(d_ + 1));
     Complex* da = field(ydot, 0);
     Complex* db = field(ydot, static_cast<std::size_t>(d_ + 1));
     for (std::size_t s = 0; s < spec_; ++s) {
-        const double k2 = grid_->k_squared(s);
+        const double k2 = grid_->k_squared(s) * per_k2;
         Complex kdotu = 0.0;
         for (int j = 0; j < d_; ++j) kdotu += grid_->k(j, s) * field(y, 1 + j)[s];
         da[s] = -I * kdotu;
+        // Transverse parts relax at nu_hat k^2, the longitudinal part at nu_long k^2.
         for (int i = 0; i < d_; ++i) {
             const double ki = grid_->k(i, s);
             const Complex ui = field(y, 1 + i)[s];
-            field(ydot, 1 + i)[s] = 0.5 * zeta_star_ * ui - 0.5 * eta0_tilde_ * k2 * ui -
-                                    0.5 * (eta0_tilde_ * (1.0 - 2.0 / d_) + eta_b) * ki * kdotu -
-                                    0.5 * I * ki * (c_n * a[s] + p_star * b[s]);
+            field(ydot, 1 + i)[s] = (0.5 * c.zeta_star - c.nu_hat * k2) * ui -
+                                    (c.nu_long - c.nu_hat) * per_k2 * ki * kdotu -
+                                    0.5 * I * ki * (c.c_n * a[s] + c.p_star * b[s]);
         }
-        db[s] = o_.energy_equation ? -(2.0 / d_) * p_star * I * kdotu -
-                                         (zeta_star_ * g_n + (2.0 / d_) * mu0 * k2) * a[s] -
-                                         (0.5 * zeta_star_ + (2.0 / d_) * kappa0_tilde_ * k2) * b[s]
+        db[s] = o_.energy_equation ? -(2.0 / d_) * c.p_star * I * kdotu -
+                                         (c.zeta_star * c.g_n + c.mu_term * k2) * a[s] -
+                                         (0.5 * c.zeta_star + c.conduction * k2) * b[s]
                                    : Complex(0.0);
         for (std::size_t f = 0; f < field_count(); ++f) {
             if (grid_->nyquist(s)) field(ydot, f)[s] = 0.0;

@@ -72,7 +72,7 @@ std::optional<double> WallDriver::record_series(double tau_h) {
     s_tau_.push_back(h_.collision_clock(y_.data()));
     s_tau_h_.push_back(tau_h);
     s_lnE_.push_back(std::log(E / energy0_) + lnT);
-    // physics.md section 8 with the walls' heat: (E + W - Q) T_ref = E(0).
+    // docs/physics.md section 8 with the walls' heat: (E + W - Q) T_ref = E(0).
     s_balance_.push_back(((E + W - Q) * std::exp(lnT) - energy0_) / energy0_);
     s_mass_.push_back(h_.mass(y_.data()));
     s_heat_.push_back(Q * std::exp(lnT));

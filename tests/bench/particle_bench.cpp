@@ -3,7 +3,7 @@
 //
 //   particle_bench [--repeat R] [--quick]
 //
-// Systems (physics.md units): the hcs_fig1 system (2D, N = 20000, L = 253, epsilon = 0.025)
+// Systems (docs/physics.md units): the hcs_fig1 system (2D, N = 20000, L = 253, epsilon = 0.025)
 // before clustering (tau 0-100) and after (tau 300-400); 3D, N = 32000, phi = 0.25, elastic;
 // 2D, phi = 0.245, elastic at N = 10^3 ... 10^6.
 

@@ -15,7 +15,9 @@
 #include "granflow/physics/kinetic_theory.hpp"
 
 #include <gtest/gtest.h>
+
 #include <nlohmann/json.hpp>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
@@ -107,7 +109,8 @@ TEST(ContinuumTcModel, WallSolverUsesTheSameFraction) {
 // energy balance, and less energy is lost than without the TC model.
 TEST(ContinuumTcModel, ClusteringRunKeepsItsEnergyBalance) {
     namespace fs = std::filesystem;
-    const fs::path dir = fs::temp_directory_path() / "granflow_tc_model";
+    const fs::path dir =
+        fs::temp_directory_path() / ("granflow_tc_model_" + std::to_string(::getpid()));
     fs::remove_all(dir);
     fs::create_directories(dir);
     double ln_e[2];
@@ -164,7 +167,8 @@ TEST(ContinuumTcModel, ClosureMatchesTheParticlesTcFraction) {
 // collision rate to cap), are refused with one line naming the key.
 TEST(ContinuumTcModel, BadDurationsAreRefused) {
     namespace fs = std::filesystem;
-    const fs::path dir = fs::temp_directory_path() / "granflow_tc_refused";
+    const fs::path dir =
+        fs::temp_directory_path() / ("granflow_tc_refused_" + std::to_string(::getpid()));
     fs::remove_all(dir);
     fs::create_directories(dir);
     const fs::path scene = dir / "s.toml";

@@ -1,4 +1,4 @@
-// Transport coefficients against the forms quoted in physics.md section 4, written out here
+// Transport coefficients against the forms quoted in docs/physics.md section 4, written out here
 // independently of the d-dimensional code in gas_model.hpp.
 
 #include "granflow/physics/gas_model.hpp"
@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <vector>
 
 using namespace granflow::physics;
 constexpr double pi = std::numbers::pi;
@@ -189,4 +190,61 @@ TEST(GasModel, TorquatoContactValueHasItsPoleAtRandomClosePacking) {
             EXPECT_NEAR(m.compressibility(phi) / cn, 1.0, 1e-6);
         }
     }
+}
+
+// The solver's block kernel (GasModel::local_block, what both continuum solvers evaluate at
+// every point) against the reference functions (chi, p*, transport) for every transport
+// model, both contact values, both dimensions, several alpha, densities below and above
+// Torquato's freezing point: they must be the same physics, to round-off.
+TEST(GasModel, SolverBlockAgreesWithTheReferenceFunctions) {
+    for (int d : {2, 3})
+        for (auto model :
+             {TransportModel::elastic_enskog, TransportModel::garzo_dufty, TransportModel::dilute})
+            for (bool torquato : {false, true})
+                for (double alpha : {1.0, 0.9, 0.5}) {
+                    GasModel m{d, alpha, model};
+                    m.close_packing = torquato;
+                    std::vector<double> phi;
+                    for (double f = 0.01; f < torquato_close_packing(d) - 0.01; f += 0.013)
+                        phi.push_back(f);
+                    const std::size_t n = phi.size();
+                    std::vector<double> chi(n), p(n), eta(n), eta_b(n), kappa(n), mu(n);
+                    m.local_block(
+                        m.transport_constants(), phi.data(), n,
+                        {chi.data(), p.data(), eta.data(), eta_b.data(), kappa.data(), mu.data()});
+                    for (std::size_t i = 0; i < n; ++i) {
+                        const double nd = number_density(d, phi[i]);
+                        const auto ref = m.transport(nd, 1.0);
+                        const auto where = ::testing::Message()
+                                           << "d=" << d << " model=" << to_string(model)
+                                           << " torquato=" << torquato << " alpha=" << alpha
+                                           << " phi=" << phi[i];
+                        EXPECT_NEAR(chi[i], m.chi(phi[i]), 1e-13 * m.chi(phi[i])) << where;
+                        EXPECT_NEAR(p[i], m.reduced_pressure(phi[i]),
+                                    1e-13 * m.reduced_pressure(phi[i]))
+                            << where;
+                        EXPECT_NEAR(eta[i], ref.eta, 1e-12 * ref.eta) << where;
+                        EXPECT_NEAR(eta_b[i], ref.eta_bulk, 1e-12 * ref.eta_bulk + 1e-300) << where;
+                        EXPECT_NEAR(kappa[i], ref.kappa, 1e-12 * ref.kappa) << where;
+                        EXPECT_NEAR(mu[i], ref.mu, 1e-12 * std::abs(ref.mu) + 1e-300) << where;
+                    }
+                }
+}
+
+// One cooling rate per model: the continuum's per-collision decay is zeta/omega of its model
+// (2 gamma0 for elastic Enskog and the dilute gas, 2 gamma0 (1 + 3 a2/16) for Garzo-Dufty),
+// and the particles' HCS rate adds the collision frequency's Sonine factor (1 - a2/16).
+TEST(GasModel, CoolingRatesPerCollision) {
+    for (int d : {2, 3})
+        for (double alpha : {0.95, 0.9, 0.6}) {
+            const double g0 = (1 - alpha * alpha) / (2.0 * d), a2 = sonine_a2(d, alpha);
+            EXPECT_NEAR((GasModel{d, alpha, TransportModel::elastic_enskog}.decay_per_collision()),
+                        2 * g0, 1e-15);
+            EXPECT_NEAR((GasModel{d, alpha, TransportModel::dilute}.decay_per_collision()), 2 * g0,
+                        1e-15);
+            EXPECT_NEAR((GasModel{d, alpha, TransportModel::garzo_dufty}.decay_per_collision()),
+                        2 * g0 * (1 + 3 * a2 / 16), 1e-15);
+            EXPECT_NEAR(hcs_decay_per_collision(d, alpha),
+                        2 * g0 * (1 + 3 * a2 / 16) / (1 - a2 / 16), 1e-15);
+        }
 }

@@ -2,13 +2,17 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <filesystem>
 #include <fstream>
 
 using namespace granflow;
 
 TEST(Hdf5, WritesAndReadsBackDatasetsSeriesAndAttributes) {
-    const auto path = (std::filesystem::temp_directory_path() / "granflow_test.h5").string();
+    const auto path = (std::filesystem::temp_directory_path() /
+                       ("granflow_test_" + std::to_string(::getpid()) + ".h5"))
+                          .string();
     {
         auto f = h5::File::create(path);
         auto g = f.root().group("a/b");
@@ -40,7 +44,9 @@ TEST(Hdf5, WritesAndReadsBackDatasetsSeriesAndAttributes) {
 }
 
 TEST(Hdf5, CorruptOrMissingFileIsAnErrorNamingIt) {
-    const auto path = (std::filesystem::temp_directory_path() / "granflow_corrupt.h5").string();
+    const auto path = (std::filesystem::temp_directory_path() /
+                       ("granflow_corrupt_" + std::to_string(::getpid()) + ".h5"))
+                          .string();
     std::ofstream(path) << "not hdf5 at all";
     try {
         h5::File::open(path);

@@ -1,5 +1,5 @@
 // The HCS linear theory: limits, the shear mode in closed form, and the closed-form thresholds
-// of physics.md section 5 against the numerical roots of the eigenvalues.
+// of docs/physics.md section 5 against the numerical roots of the eigenvalues.
 
 #include "granflow/linear_theory.hpp"
 
@@ -49,7 +49,7 @@ TEST(LinearTheory, ClosedFormThresholdsAgreeWithEigenvalueRoots) {
                     const auto qh = lt.q_heat_star(), qh_closed = lt.q_heat_star_closed_form();
                     ASSERT_TRUE(qh && qh_closed) << d << " " << phi << " " << alpha;
                     EXPECT_NEAR(*qh / *qh_closed, 1.0, 1e-9) << d << " " << phi << " " << alpha;
-                    EXPECT_LT(*qh, lt.q_perp_star()); // q_H* < q_perp* (physics.md section 5)
+                    EXPECT_LT(*qh, lt.q_perp_star()); // q_H* < q_perp* (docs/physics.md section 5)
                 }
 }
 

@@ -1,5 +1,5 @@
-// Inelastic disks in the homogeneous cooling state (physics.md section 2), in a box small enough
-// that the HCS is stable: the shear threshold L_perp = 2 pi sqrt(2 eta/(m n zeta)) is about
+// Inelastic disks in the homogeneous cooling state (docs/physics.md section 2), in a box small
+// enough that the HCS is stable: the shear threshold L_perp = 2 pi sqrt(2 eta/(m n zeta)) is about
 // 2500 sigma at phi = 0.005, alpha = 0.9 (Gass eta, Enskog zeta), and the box is L = 500.
 // The gas is dilute so that N = 1600 particles fit; finite-N bias of the moment ratio in a_2 is
 // then O(1/N) = 0.0006, far below the 0.01 tolerance.
@@ -75,7 +75,7 @@ TEST(CoolingValidation, HaffDecayRateAndSonineCoefficientAtAlpha09) {
     const double a2 = a2_sum / count;
     const double a2_theory = physics::sonine_a2(2, alpha);
     const double g0 = physics::gamma0(2, alpha);
-    const double issue_rate = 2 * g0 * (1 + 3 * a2_theory / 16); // physics.md's form
+    const double issue_rate = 2 * g0 * (1 + 3 * a2_theory / 16); // docs/physics.md's form
     const double per_collision_rate = physics::hcs_decay_per_collision(2, alpha);
     std::printf("slope %.6f, -2 gamma0 (1 + 3 a2/16) = %.6f, per-collision form %.6f; "
                 "a2 measured %.5f, van Noije-Ernst %.5f\n",

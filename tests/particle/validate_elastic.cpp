@@ -1,6 +1,6 @@
 // Elastic hard disks and spheres against independent numbers: conservation to round-off,
 // Henderson's and Carnahan-Starling's equations of state from the collision virial, and
-// Enskog's collision frequency (physics.md sections 1-2).
+// Enskog's collision frequency (docs/physics.md sections 1-2).
 
 #include "engine.hpp"
 #include "initial_state.hpp"

@@ -1,5 +1,5 @@
 #pragma once
-// Analysis of one frame of grid fields (physics.md sections 3 and 5), the same code for the
+// Analysis of one frame of grid fields (docs/physics.md sections 3 and 5), the same code for the
 // particles' coarse-grained fields and the continuum's: correlation functions G_ab(r),
 // structure factors S_ab(k), the vortex diameter xi, flow and thermal energy, the density PDF,
 // and the shear-state indicator.

@@ -1,5 +1,5 @@
 #pragma once
-// Shell-averaged structure factors of fields on a periodic grid (physics.md section 3), one
+// Shell-averaged structure factors of fields on a periodic grid (docs/physics.md section 3), one
 // implementation for the particles' coarse-grained fields and the continuum's fields.
 //
 // With a(k) = integral d^d r e^{-ik.r} delta a(r) (a cell sum times the cell volume) and

@@ -1,5 +1,5 @@
 #pragma once
-// Nonlinear granular hydrodynamics (physics.md section 4) in HCS-scaled variables (section 6),
+// Nonlinear granular hydrodynamics (docs/physics.md section 4) in HCS-scaled variables (section 6),
 // pseudo-spectrally on a periodic grid.
 //
 // Unknowns: a = ln(n/n0), u~ = u/v_H, b = ln(T/T_H), kept as Fourier coefficients, as functions
@@ -72,7 +72,7 @@ class Hydrodynamics {
     std::size_t clock_index() const { return n_unknowns_ - 2; }
     // Energy dissipated per particle since tau_H = 0, in units of T_H (so that its equation is
     // autonomous too): dW/dtau_H = (d/2) zeta* <rho^2 theta^{3/2} chi/chi0> + zeta* W. The
-    // balance E(tau_H) + W T_H = E(0) (physics.md section 8) is the run's energy check.
+    // balance E(tau_H) + W T_H = E(0) (docs/physics.md section 8) is the run's energy check.
     double& dissipated(double* state) const { return state[n_unknowns_ - 1]; }
 
     // Physical fields a, u, b on the n-grid from / to the state.
@@ -88,7 +88,7 @@ class Hydrodynamics {
 
     long rhs_evaluations() const { return evaluations_; }
 
-    // Fluctuating hydrodynamics (physics.md section 4, Landau-Lifshitz form). In HCS-scaled
+    // Fluctuating hydrodynamics (docs/physics.md section 4, Landau-Lifshitz form). In HCS-scaled
     // variables the noise amplitudes do not depend on T_H:
     //   <S~_ij S~_kl> = A_eta theta^{3/2} [eta (d_ik d_jl + d_il d_jk - (2/d) d_ij d_kl)
     //                    + eta_b d_ij d_kl] delta(r~) delta(tau_H),  A_eta = 2 omega0/(n0^2 l0^d)

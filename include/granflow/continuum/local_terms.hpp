@@ -178,7 +178,7 @@ bool local_terms(const LocalConstants& k, const LocalBlock<D>& blk, std::size_t 
             adv_a += u[a] * ga[a];
             adv_b += u[a] * gb[a];
         }
-        // Traceless strain S, stress over density F = Pi/rho (physics.md section 4).
+        // Traceless strain S, stress over density F = Pi/rho (docs/physics.md section 4).
         // The random stress (zero without noise): S~ = s_eta (N - tr N/d) + s_b w, with N
         // symmetric, N_aa = sqrt(2) w_aa and N_aj = w_aj, so that <N N> = d d + d d.
         double noise_stress[D][D] = {}, noise_work = 0.0, ito_b = 0.0;

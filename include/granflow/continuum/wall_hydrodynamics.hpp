@@ -4,7 +4,7 @@
 // Chebyshev-Gauss-Lobatto collocation across each axis that has walls and Fourier collocation
 // along the periodic one (spectral/collocation.hpp). The state holds the values at the points.
 //
-// Wall conditions (physics.md section 7), imposed at the boundary points:
+// Wall conditions (docs/physics.md section 7), imposed at the boundary points:
 //   every wall:      normal velocity 0 (value fixed, tendency 0);
 //   specular wall:   zero normal gradients of a, b and the tangential velocity (the gradients
 //                    the pointwise terms see are set to 0 there, so the shear stress and heat

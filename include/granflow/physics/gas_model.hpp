@@ -1,10 +1,10 @@
 #pragma once
-// The constitutive model of the granular fluid in one place (physics.md section 4): equation of
-// state, contact value, cooling rate and transport coefficients, as plain functions of
-// (phi, T, alpha) for a chosen transport model. The continuum solver, the linear theory and the
-// tests all call these, so they can never disagree.
+// The constitutive model of the granular fluid in one place (docs/physics.md section 4): equation
+// of state, contact value, cooling rate and transport coefficients, as plain functions of (phi, T,
+// alpha) for a chosen transport model. The continuum solver, the linear theory and the tests all
+// call these, so they can never disagree.
 //
-// Units sigma = m = k_B = 1. Every coefficient scales with temperature as physics.md says:
+// Units sigma = m = k_B = 1. Every coefficient scales with temperature as docs/physics.md says:
 // eta, eta_b, kappa ~ sqrt(T), mu ~ T^{3/2}, zeta ~ n chi sqrt(T). That holds for all three
 // models, which is why the solver can evaluate them once at T = 1 and rescale.
 
@@ -67,7 +67,7 @@ struct GasModel {
     int d = 2;
     double alpha = 1.0;
     TransportModel model = TransportModel::elastic_enskog;
-    // Contact value: the fluid one of physics.md (Henderson, Carnahan-Starling), or Torquato's
+    // Contact value: the fluid one of docs/physics.md (Henderson, Carnahan-Starling), or Torquato's
     // with its pole at random close packing (kinetic_theory.hpp), for clusters that pack.
     bool close_packing = false;
 
@@ -145,14 +145,14 @@ struct GasModel {
     //              zeta*)
     //   mu*     = mu_k* [1 + 3 2^{d-2}/(d+2) (1+a) phi chi]
     // At alpha = 1 these are the elastic Enskog coefficients (2D Gass, 3D Enskog as quoted in
-    // physics.md; mu = 0), which is how elastic_enskog is evaluated; tests/core/test_gas_model.cpp
-    // checks them against the published forms term by term. At d = 3 they are the 3D form of
-    // MFIX's GD_99 option, with phi d ln chi/d phi where that code has phi d chi/d phi (the
-    // logarithmic derivative is what the Chapman-Enskog expansion produces). The first-order
-    // cooling-rate term zeta_U div u is not included (see ARCHITECTURE.md, continuum limits).
-    // The three Sonine denominators are chi times a function of alpha that stays positive on
-    // (0, 1] in 2D and 3D (the tests scan it). The dilute model keeps only the kinetic parts
-    // at alpha = 1 with chi = 1.
+    // docs/physics.md; mu = 0), which is how elastic_enskog is evaluated;
+    // tests/core/test_gas_model.cpp checks them against the published forms term by term. At d = 3
+    // they are the 3D form of MFIX's GD_99 option, with phi d ln chi/d phi where that code has phi
+    // d chi/d phi (the logarithmic derivative is what the Chapman-Enskog expansion produces). The
+    // first-order cooling-rate term zeta_U div u is not included (see ARCHITECTURE.md, continuum
+    // limits). The three Sonine denominators are chi times a function of alpha that stays positive
+    // on (0, 1] in 2D and 3D (the tests scan it). The dilute model keeps only the kinetic parts at
+    // alpha = 1 with chi = 1.
     //
     // Every chi-dependence is explicit, so one set of alpha-dependent constants serves every
     // point; with X = phi chi:

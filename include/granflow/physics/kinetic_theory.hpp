@@ -1,6 +1,6 @@
 #pragma once
 // Pointwise kinetic theory of smooth inelastic hard disks (d = 2) and spheres (d = 3).
-// Units: sigma = 1, m = 1, k_B = 1 (physics.md section 1). Every formula cites the section of
+// Units: sigma = 1, m = 1, k_B = 1 (docs/physics.md section 1). Every formula cites the section of
 // docs/physics.md it implements. These functions are the single source of truth used by the
 // particle engine's checks, the continuum solver, the linear theory and the tests.
 
@@ -11,7 +11,7 @@
 
 namespace granflow::physics {
 
-// v_d: volume of a particle of unit diameter (physics.md section 1).
+// v_d: volume of a particle of unit diameter (docs/physics.md section 1).
 inline double particle_volume(int d) {
     return d == 2 ? std::numbers::pi / 4.0 : std::numbers::pi / 6.0;
 }

@@ -1,6 +1,6 @@
 #pragma once
 // A periodic box of side L on an n^d grid with its wavenumbers, spectral derivatives and
-// products free of quadratic aliasing (3/2 padding, physics.md section 8).
+// products free of quadratic aliasing (3/2 padding, docs/physics.md section 8).
 //
 // Spectral coefficients follow FFTW's unnormalised convention: f_hat = sum_x f(x) e^{-ikx}.
 

@@ -1,0 +1,245 @@
+// The granflow commands that combine runs: dispersion, coupled runs with their comparison,
+// ensembles against the linear theory, the speed-accuracy trade.
+
+#include "cli.hpp"
+
+#include "granflow/io/hdf5.hpp"
+#include "granflow/linear_theory.hpp"
+#include "granflow/physics/gas_model.hpp"
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <numbers>
+#include <sstream>
+
+using namespace granflow_test;
+
+TEST(CliCommands, DispersionPrintsJsonWithThresholdsAndBoxTimes) {
+    const auto dir = scratch("dispersion");
+    const std::string cmd =
+        std::string(GRANFLOW_EXE) +
+        " dispersion --dim 2 --phi 0.25 --alpha 0.9 --L 500 --json --no-plot --out " +
+        (dir / "d").string() + " > " + (dir / "out.json").string();
+    ASSERT_EQ(std::system(cmd.c_str()), 0);
+    std::ifstream in(dir / "out.json");
+    const auto j = nlohmann::json::parse(in);
+    for (const char* key : {"gamma0", "nu_hat", "l0", "q_perp_star", "q_H_star", "q_m", "tau_perp",
+                            "tau_H", "tau_tr"})
+        EXPECT_TRUE(j.contains(key)) << key;
+    EXPECT_NEAR(j["gamma0"].get<double>(), 0.0475, 1e-12);
+    EXPECT_TRUE(fs::exists(dir / "d" / "dispersion.csv"));
+    const auto bad = run("dispersion --dim 2 --phi 0.25 --alpha 1.0", dir);
+    EXPECT_EQ(bad.code, 2);
+    EXPECT_NE(bad.err.find("--alpha"), std::string::npos) << bad.err;
+    const auto bad_model = run("dispersion --dim 2 --phi 0.25 --alpha 0.9 --transport nope", dir);
+    EXPECT_EQ(bad_model.code, 2);
+    EXPECT_NE(bad_model.err.find("nope"), std::string::npos) << bad_model.err;
+}
+
+// A coupled scene end to end: particles to tau_end, the continuum from their fields at tau_0,
+// the comparison; the hand-over conserves the energy, and bad coupling keys are refused.
+TEST(CliCommands, CoupledSceneRunsBothAndCompares) {
+    const auto dir = scratch("coupled_scene");
+    const std::string text = R"([run]
+kind = "coupled"
+tau_end = 8.0
+[system]
+dimension = 2
+N = 2000
+L = 80.0
+epsilon = 0.1
+[particles]
+equilibration = 2.0
+[coupling]
+tau_0 = 3.0
+[continuum]
+grid = 16
+[observables]
+series_dtau = 1.0
+fields_tau = [8.0]
+)";
+    const auto scene = write_scene(dir, text);
+    const auto r = run("run " + scene.string() + " --out " + (dir / "out").string(), dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    for (const char* p : {"particles/particles.h5", "continuum/continuum.h5", "compare/report.md",
+                          "compare/frames.csv", "summary.json"})
+        EXPECT_TRUE(fs::exists(dir / "out" / p)) << p;
+    const auto s = summary(dir / "out");
+    EXPECT_EQ(s["kind"], "coupled");
+    EXPECT_NEAR(s["continuum"]["tau"].get<double>(), 8.0, 1e-9);
+    EXPECT_NEAR(s["particles"]["tau"].get<double>(), 8.0, 0.01);
+    // Both wrote the hand-over frame and the last; at tau_0 the energies agree exactly.
+    std::ifstream in(dir / "out" / "compare" / "frames.csv");
+    std::string header, first, second;
+    std::getline(in, header);
+    std::getline(in, first);
+    std::getline(in, second);
+    double tau, ep, ec;
+    ASSERT_EQ(std::sscanf(first.c_str(), "%lf,%lf,%lf", &tau, &ep, &ec), 3) << first;
+    EXPECT_NEAR(tau, 3.0, 1e-12);
+    EXPECT_NEAR(ec / ep, 1.0, 1e-10);
+    ASSERT_EQ(std::sscanf(second.c_str(), "%lf,%lf,%lf", &tau, &ep, &ec), 3) << second;
+    EXPECT_NEAR(tau, 8.0, 1e-12);
+    expect_refused("run " + scene.string() + " --out " + (dir / "bad").string() +
+                       " --set continuum.initial.kind=\"noise\"",
+                   dir, "continuum.initial.kind");
+    expect_refused("run " + scene.string() + " --out " + (dir / "bad").string() +
+                       " --set observables.fields_grid=32",
+                   dir, "observables.fields_grid");
+    expect_refused("run " + scene.string() + " --out " + (dir / "bad").string() +
+                       " --set coupling.tau_0=9",
+                   dir, "coupling.tau_0");
+}
+
+// run.realisations: members with consecutive seeds as separate processes, then the ensemble
+// average with standard errors.
+TEST(CliCommands, EnsembleRunsMembersWithTheirOwnSeedsAndAverages) {
+    const auto dir = scratch("ensemble");
+    const auto scene = write_scene(dir, R"([run]
+tau_end = 10.0
+realisations = 3
+parallel = 2
+[system]
+dimension = 2
+N = 1000
+L = 60.0
+epsilon = 0.1
+seed = 7
+[particles]
+equilibration = 1.0
+[observables]
+fields_tau = [0.0, 10.0]
+fields_grid = 16
+)");
+    const auto r = run("run " + scene.string() + " --out " + (dir / "out").string(), dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    std::vector<double> energies;
+    for (const char* m : {"r000", "r001", "r002"}) {
+        const auto s = summary(dir / "out" / m);
+        energies.push_back(s["energy_ratio"].get<double>());
+        auto f = granflow::h5::File::open((dir / "out" / m / "particles.h5").string());
+        EXPECT_NE(f.root().group("parameters").read_string("scene_effective").find("seed = "),
+                  std::string::npos);
+    }
+    EXPECT_NE(energies[0], energies[1]); // different seeds, different histories
+    EXPECT_NE(energies[1], energies[2]);
+    const auto s = summary(dir / "out");
+    EXPECT_EQ(s["realisations"], 3);
+    const auto& last = s["particles"].back();
+    EXPECT_EQ(last["members"], 3);
+    const double mean = (energies[0] + energies[1] + energies[2]) / 3;
+    EXPECT_NEAR(last["energy_ratio"].get<double>(), mean, 1e-6 * mean);
+    EXPECT_GT(last["energy_ratio_err"].get<double>(), 0.0);
+    EXPECT_TRUE(fs::exists(dir / "out" / "ensemble_particles_spectra.csv"));
+    expect_refused("run " + scene.string() + " --out " + (dir / "bad").string() +
+                       " --set run.realisations=0",
+                   dir, "run.realisations");
+}
+
+// The ensemble-averaged S_perp(k, tau) of linearised continuum runs started from equilibrium
+// noise follows the linear theory: each transverse mode grows as exp(z_perp(k) tau), so the
+// shell mean is S_perp(k, 0) times the mean of exp(2 z_perp tau) over the shell's modes
+// (white initial noise weights them equally), within four standard errors of the ensemble.
+TEST(CliCommands, EnsembleTransverseSpectrumFollowsTheLinearTheory) {
+    const auto dir = scratch("ensemble_sperp");
+    const double L = 100.0, phi = 0.25, alpha = 0.9, tau = 20.0;
+    const int M = 32;
+    const auto scene = write_scene(dir, R"([run]
+kind = "continuum"
+tau_end = 20.0
+realisations = 8
+[system]
+dimension = 2
+L = 100.0
+phi = 0.25
+alpha = 0.9
+seed = 11
+[continuum]
+grid = 32
+equations = "linearised"
+rtol = 1e-8
+[continuum.initial]
+kind = "noise"
+amplitude = 0.1
+[observables]
+fields_tau = [0.0, 20.0]
+)");
+    const auto r = run("run " + scene.string() + " --out " + (dir / "out").string(), dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto rows = ensemble_spectra(dir / "out" / "ensemble_continuum_spectra.csv");
+    ASSERT_EQ(rows.size(), 2u);
+    const granflow::LinearTheory lt(
+        granflow::physics::GasModel{2, alpha, granflow::physics::TransportModel::elastic_enskog},
+        phi);
+    const double k1 = 2 * std::numbers::pi / L;
+    int checked = 0;
+    for (std::size_t m = 1; m <= static_cast<std::size_t>(M / 4); ++m) {
+        double growth = 0, modes = 0;
+        for (int kx = -M / 2 + 1; kx < M / 2; ++kx)
+            for (int ky = -M / 2 + 1; ky < M / 2; ++ky) {
+                const double kk = std::hypot(kx, ky);
+                if (std::lround(kk) != static_cast<long>(m)) continue;
+                growth += std::exp(2 * lt.shear_rate(kk * k1) * tau);
+                modes += 1;
+            }
+        const auto& s0 = rows.at(0)[m - 1];
+        const auto& s1 = rows.at(20)[m - 1];
+        const double predicted = s0[1] * growth / modes;
+        const double sigma = std::hypot(s1[2], s0[2] * growth / modes);
+        EXPECT_LT(std::abs(s1[1] - predicted), 4 * sigma)
+            << "m = " << m << ": " << s1[1] << " vs " << predicted << " +- " << sigma;
+        ++checked;
+    }
+    EXPECT_EQ(checked, M / 4);
+}
+
+// granflow tradeoff: one run per setting, cost and error against the finest one, the Pareto
+// front; the reference's own error is zero and a coarser grid's is not.
+TEST(CliCommands, TradeoffMeasuresCostAndErrorPerSetting) {
+    const auto dir = scratch("tradeoff");
+    const auto scene = write_scene(dir, R"([run]
+kind = "continuum"
+tau_end = 20.0
+[system]
+dimension = 2
+L = 120.0
+phi = 0.25
+epsilon = 0.1
+seed = 5
+[continuum]
+grid = 32
+[continuum.initial]
+kind = "noise"
+smoothing = 6.0
+[observables]
+fields_tau = [0.0, 10.0, 20.0]
+)");
+    const auto r = run("tradeoff " + scene.string() + " --out " + (dir / "out").string() +
+                           " --grids 16,32 --rtols 1e-5 --no-plot",
+                       dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    std::ifstream in(dir / "out" / "tradeoff.csv");
+    std::string header, coarse, fine;
+    std::getline(in, header);
+    std::getline(in, coarse);
+    std::getline(in, fine);
+    auto field = [](const std::string& line, int k) {
+        std::stringstream ss(line.substr(line.find("\",") + 2));
+        std::string tok;
+        for (int i = 0; i <= k; ++i) std::getline(ss, tok, ',');
+        return std::stod(tok);
+    };
+    EXPECT_GT(field(coarse, 0), 0.0); // wall seconds
+    EXPECT_GT(field(coarse, 1), 1.0); // peak MB
+    EXPECT_GT(field(coarse, 3), 0.0); // error of E against the 32^2 run
+    EXPECT_LT(field(coarse, 3), 0.5);
+    EXPECT_EQ(field(fine, 3), 0.0); // the reference itself
+    EXPECT_TRUE(fs::exists(dir / "out" / "tradeoff.md"));
+}

@@ -1,0 +1,424 @@
+// The granflow program on periodic continuum scenes: outputs, bitwise restarts, noise starts
+// with equilibrium statistics, fluctuating hydrodynamics, signals, starts from particle fields.
+
+#include "cli.hpp"
+
+#include "granflow/io/hdf5.hpp"
+#include "granflow/linear_theory.hpp"
+#include "granflow/physics/gas_model.hpp"
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <numbers>
+#include <sstream>
+
+using namespace granflow_test;
+
+TEST(CliContinuum, ContinuumSceneWritesFieldsXdmfAndSummary) {
+    const auto dir = scratch("continuum");
+    const std::string text = R"([run]
+kind = "continuum"
+tau_end = 4.0
+[system]
+dimension = 2
+L = 60.0
+phi = 0.2
+epsilon = 0.1
+[continuum]
+grid = 16
+integrator = "imex3"
+rtol = 1e-8
+atol = 1e-14
+[continuum.initial]
+kind = "mode"
+field = "uy"
+wavevector = [1, 0]
+amplitude = 0.01
+[observables]
+series_dtau = 1.0
+fields_tau = [0.0, 4.0]
+)";
+    const auto scene = write_scene(dir, text);
+    const auto r = run("run " + scene.string() + " --out " + (dir / "out").string(), dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto s = summary(dir / "out");
+    for (const char* key :
+         {"tau", "steps", "rhs_evaluations", "wall_seconds", "mass_drift", "momentum_drift"})
+        EXPECT_TRUE(s.contains(key)) << key;
+    EXPECT_NEAR(s["tau"].get<double>(), 4.0, 1e-9);
+    // Mass and momentum exact to round-off (the projection after each step).
+    EXPECT_LT(s["mass_drift"].get<double>(), 1e-12);
+    EXPECT_LT(s["momentum_drift"].get<double>(), 1e-12);
+    // Energy balance of docs/physics.md section 8 within the integrator's tolerance: the residual
+    // scales with rtol (1.4e-7, 1.4e-9, 1.7e-11 at rtol 1e-6, 1e-8, 1e-10 for this scene).
+    EXPECT_LT(s["energy_balance_residual"].get<double>(), 1e-7);
+    EXPECT_TRUE(fs::exists(dir / "out" / "continuum.xdmf"));
+    auto f = granflow::h5::File::open((dir / "out" / "continuum.h5").string());
+    granflow::h5::Dims dims;
+    f.root().group("fields/n").read_doubles("value", &dims);
+    EXPECT_EQ(dims, (granflow::h5::Dims{2, 16, 16}));
+    // A misspelt continuum key is refused; a run whose fields go non-finite stops with exit 1
+    // and keeps what it wrote.
+    std::string bad = text;
+    bad.replace(bad.find("integrator"), 10, "integrater");
+    EXPECT_EQ(
+        run("run " + write_scene(dir, bad).string() + " --out " + (dir / "bad").string(), dir).code,
+        2);
+    std::string blowup = text;
+    blowup.replace(blowup.find("field = \"uy\""), 12, "field = \"n\"");
+    blowup.replace(blowup.find("amplitude = 0.01"), 16, "amplitude = 50.0");
+    const auto fail =
+        run("run " + write_scene(dir, blowup).string() + " --out " + (dir / "fail").string(), dir);
+    EXPECT_EQ(fail.code, 1);
+    EXPECT_NE(fail.err.find("continuum: stopped at tau ="), std::string::npos) << fail.err;
+}
+
+// Every frame is a restart: continuing from the middle frame reproduces the uninterrupted run's
+// later frames bit for bit (noise initial state, ImEx steps with error control, threads = 1).
+TEST(CliContinuum, ContinuumRestartContinuesBitwise) {
+    const auto dir = scratch("continuum_restart");
+    const std::string text = R"([run]
+kind = "continuum"
+tau_end = 30.0
+[system]
+dimension = 2
+L = 120.0
+phi = 0.25
+epsilon = 0.1
+seed = 5
+[continuum]
+grid = 32
+integrator = "imex4"
+rtol = 1e-6
+[continuum.initial]
+kind = "noise"
+smoothing = 4.0
+[observables]
+series_dtau = 2.5
+fields_tau = [0.0, 10.0, 20.0, 30.0]
+)";
+    const auto scene = write_scene(dir, text);
+    ASSERT_EQ(run("run " + scene.string() + " --out " + (dir / "full").string(), dir).code, 0);
+    const std::string from = (dir / "full" / "continuum.h5").string();
+    const auto r =
+        run("run " + scene.string() + " --out " + (dir / "cont").string() +
+                " --set continuum.initial.kind=\"restart\"" + " --set continuum.initial.path=\"" +
+                from + "\"" + " --set continuum.initial.frame=1",
+            dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    auto a = granflow::h5::File::open(from);
+    auto b = granflow::h5::File::open((dir / "cont" / "continuum.h5").string());
+    // The continued run's frames 0, 1, 2 are the full run's frames 1, 2, 3.
+    for (int k = 0; k < 3; ++k) {
+        const auto sa =
+            a.root().group("restart/frame_" + std::to_string(k + 1)).read_doubles("state");
+        const auto sb = b.root().group("restart/frame_" + std::to_string(k)).read_doubles("state");
+        ASSERT_EQ(sa.size(), sb.size());
+        std::size_t differ = 0;
+        for (std::size_t i = 0; i < sa.size(); ++i) differ += sa[i] != sb[i];
+        EXPECT_EQ(differ, 0u) << "frame " << k;
+    }
+    const auto fa = summary(dir / "full"), fb = summary(dir / "cont");
+    EXPECT_EQ(fa["steps"], fb["steps"]);
+    EXPECT_EQ(fa["rhs_evaluations"], fb["rhs_evaluations"]);
+    EXPECT_EQ(fa["tau_H"].get<double>(), fb["tau_H"].get<double>());
+    // A scene whose dynamics differ from the file's is refused, naming the key.
+    for (const std::string set : {"continuum.rtol=1e-7", "continuum.tc=0.1"}) {
+        const auto bad = run("run " + scene.string() + " --out " + (dir / "bad").string() +
+                                 " --set continuum.initial.kind=\"restart\"" +
+                                 " --set continuum.initial.path=\"" + from + "\" --set " + set,
+                             dir);
+        EXPECT_EQ(bad.code, 2) << set;
+        EXPECT_NE(bad.err.find(set.substr(0, set.find('='))), std::string::npos) << bad.err;
+    }
+    const auto missing =
+        run("run " + scene.string() + " --out " + (dir / "bad").string() +
+                " --set continuum.initial.kind=\"restart\"" + " --set continuum.initial.path=\"" +
+                (dir / "nope.h5").string() + "\"",
+            dir);
+    EXPECT_EQ(missing.code, 2);
+    EXPECT_NE(missing.err.find("nope.h5"), std::string::npos) << missing.err;
+}
+
+// Equilibrium noise as the spectra see it: S_nn = 1/C_n (elastic Enskog, Henderson chi) and
+// S_par = S_perp = 1 in units of T_H, within the statistical error of ~2000 modes.
+TEST(CliContinuum, ContinuumNoiseHasTheEquilibriumStructureFactors) {
+    const auto dir = scratch("continuum_noise");
+    const auto scene = write_scene(dir, R"([run]
+kind = "continuum"
+tau_end = 0.01
+[system]
+dimension = 2
+L = 300.0
+phi = 0.25
+epsilon = 0.1
+seed = 9
+[continuum]
+grid = 96
+[continuum.initial]
+kind = "noise"
+[observables]
+fields_tau = [0.0]
+)");
+    ASSERT_EQ(run("run " + scene.string() + " --out " + (dir / "o").string(), dir).code, 0);
+    auto f = granflow::h5::File::open((dir / "o" / "continuum.h5").string());
+    const auto sp = f.root().group("spectra");
+    const auto modes = sp.read_doubles("modes");
+    auto mean = [&](const char* name) {
+        const auto v = sp.group(name).read_doubles("value");
+        double s = 0, w = 0;
+        for (std::size_t b = 0; b < modes.size(); ++b) {
+            s += modes[b] * v[b];
+            w += modes[b];
+        }
+        return std::make_pair(s / w, 4.0 / std::sqrt(w / 2)); // value, 4 sigma
+    };
+    const granflow::physics::GasModel elastic{2, 1.0,
+                                              granflow::physics::TransportModel::elastic_enskog};
+    const double s0 = 1.0 / elastic.compressibility(0.25);
+    const auto [nn, tol] = mean("nn");
+    EXPECT_NEAR(nn / s0, 1.0, tol) << nn << " vs " << s0;
+    EXPECT_NEAR(mean("par").first, 1.0, tol);
+    EXPECT_NEAR(mean("perp").first, 1.0, tol);
+}
+
+namespace {
+std::string fluctuating_scene(double alpha, double tau_end, const std::string& fields) {
+    return R"([run]
+kind = "continuum"
+tau_end = )" +
+           std::to_string(tau_end) +
+           R"(
+realisations = 8
+[system]
+dimension = 2
+L = 400.0
+phi = 0.25
+alpha = )" +
+           std::to_string(alpha) +
+           R"(
+seed = 21
+[continuum]
+grid = 32
+fluctuating = true
+fixed_step = 0.025
+[continuum.initial]
+kind = "noise"
+[observables]
+fields_tau = )" +
+           fields + "\n";
+}
+} // namespace
+
+// Fluctuating hydrodynamics at alpha = 1 keeps the equilibrium statistics (docs/physics.md section
+// 3): S_nn = 1/C_n and S_par = S_perp = 1 (in units of T) at every resolved shell the filter
+// leaves alone, within four standard errors of an 8-member ensemble averaged over two frames.
+TEST(CliContinuum, FluctuatingHydrodynamicsKeepsEquilibriumStatistics) {
+    const auto dir = scratch("fluct_eq");
+    const auto scene = write_scene(dir, fluctuating_scene(1.0, 20.0, "[0.0, 10.0, 20.0]"));
+    const auto r = run("run " + scene.string() + " --out " + (dir / "out").string(), dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto rows = ensemble_spectra(dir / "out" / "ensemble_continuum_spectra.csv");
+    const granflow::physics::GasModel elastic{2, 1.0,
+                                              granflow::physics::TransportModel::elastic_enskog};
+    const double s0 = 1.0 / elastic.compressibility(0.25);
+    // Shells 2-12 (k below 3/4 of k_max: filter factor above 0.998), frames tau = 10 and 20.
+    double nn = 0, perp = 0, var_nn = 0, var_perp = 0, count = 0;
+    for (long t : {10L, 20L})
+        for (std::size_t m = 1; m < 12; ++m) {
+            const auto& row = rows.at(t)[m];
+            perp += row[1];
+            var_perp += row[2] * row[2];
+            nn += row[3];
+            var_nn += row[4] * row[4];
+            count += 1;
+        }
+    EXPECT_NEAR(perp / count, 1.0, 4 * std::sqrt(var_perp) / count);
+    EXPECT_NEAR(nn / count, s0, 4 * std::sqrt(var_nn) / count) << "1/C_n = " << s0;
+}
+
+// In the cooling gas (alpha = 0.975, where the shear threshold k_perp = 0.130 lies at shell
+// 8.2 of this box) the noise keeps S_perp above threshold at the noisy linear theory's
+// S_eq [k^2 - k_perp^2 e^{2 z_perp tau}]/(k^2 - k_perp^2) (docs/physics.md section 5), which
+// saturates above S_eq, where the deterministic solver decays as e^{2 z_perp tau}.
+TEST(CliContinuum, FluctuatingTransverseSpectrumSaturatesAsTheNoisyLinearTheory) {
+    const auto dir = scratch("fluct_cool");
+    const auto scene = write_scene(dir, fluctuating_scene(0.975, 60.0, "[0.0, 60.0]"));
+    ASSERT_EQ(run("run " + scene.string() + " --out " + (dir / "noisy").string(), dir).code, 0);
+    ASSERT_EQ(run("run " + scene.string() + " --out " + (dir / "det").string() +
+                      " --set continuum.fluctuating=false --set continuum.integrator=\"erk3\"" +
+                      " --set continuum.fixed_step=0.0 --set run.realisations=2",
+                  dir)
+                  .code,
+              0);
+    const auto noisy = ensemble_spectra(dir / "noisy" / "ensemble_continuum_spectra.csv");
+    const auto det = ensemble_spectra(dir / "det" / "ensemble_continuum_spectra.csv");
+    const granflow::LinearTheory lt(
+        granflow::physics::GasModel{2, 0.975, granflow::physics::TransportModel::elastic_enskog},
+        0.25);
+    const double kp = lt.q_perp_star() * std::sqrt(lt.gamma0()), tau = 60.0;
+    for (std::size_t m = 9; m <= 12; ++m) {
+        const double k = 2 * std::numbers::pi * m / 400.0;
+        const double decay = std::exp(2 * lt.shear_rate(k) * tau);
+        const double theory = (k * k - kp * kp * decay) / (k * k - kp * kp);
+        const auto& n = noisy.at(60)[m - 1];
+        const auto& d0 = det.at(0)[m - 1];
+        const auto& d1 = det.at(60)[m - 1];
+        EXPECT_NEAR(n[1], theory, 4 * n[2]) << "shell " << m;
+        EXPECT_GT(n[1], 1.0) << "shell " << m;                   // saturates above S_eq
+        EXPECT_LT(d1[1] / d0[1], 0.5 * theory) << "shell " << m; // deterministic: decays
+    }
+}
+
+// The continuum stops on a signal after the step it arrives in, even when the next output is
+// far away, and writes complete outputs up to its last output.
+TEST(CliContinuum, ContinuumInterruptStopsPromptly) {
+    const auto dir = scratch("interrupt_continuum");
+    const auto scene = write_scene(dir, R"([run]
+kind = "continuum"
+tau_end = 100000.0
+[system]
+dimension = 2
+L = 200.0
+phi = 0.25
+epsilon = 0.1
+[continuum]
+grid = 64
+[continuum.initial]
+kind = "noise"
+smoothing = 8.0
+[observables]
+series_dtau = 50000.0
+fields_tau = [0.0]
+)");
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::string cmd = "sh -c '" + std::string(GRANFLOW_EXE) + " run " + scene.string() +
+                            " --out " + (dir / "out").string() +
+                            " --quiet > /dev/null 2>&1 & pid=$!; sleep 1.5; kill -INT $pid; "
+                            "wait $pid'";
+    const int status = std::system(cmd.c_str());
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    EXPECT_EQ(WEXITSTATUS(status), 130);
+    EXPECT_LT(wall, 10.0); // not the hours to the next series point
+    const auto s = summary(dir / "out");
+    EXPECT_EQ(s["status"].get<std::string>(), "interrupted by a signal");
+    EXPECT_TRUE(fs::exists(dir / "out" / "continuum.h5"));
+    expect_no_temporaries(dir / "out");
+}
+
+TEST(CliContinuum, ContinuumStartsFromTheParticlesCoarseGrainedFields) {
+    const auto dir = scratch("coupled");
+    const auto particles = write_scene(dir, R"([run]
+tau_end = 6.0
+[system]
+dimension = 2
+N = 2000
+L = 80.0
+epsilon = 0.1
+[particles]
+equilibration = 2.0
+[observables]
+fields_tau = [6.0]
+fields_grid = 16
+fields_kernel = "cic"
+)");
+    ASSERT_EQ(run("run " + particles.string() + " --out " + (dir / "p").string(), dir).code, 0);
+    const std::string continuum = std::string(R"([run]
+kind = "continuum"
+tau_end = 10.0
+[system]
+dimension = 2
+N = 2000
+L = 80.0
+epsilon = 0.1
+[continuum]
+grid = 16
+[continuum.initial]
+kind = "file"
+smoothing = 4.0
+path = ")") + (dir / "p" / "particles.h5").string() +
+                                  R"("
+[observables]
+series_dtau = 1.0
+fields_tau = [6.0, 10.0]
+)";
+    std::ofstream(dir / "c.toml") << continuum;
+    const auto r = run("run " + (dir / "c.toml").string() + " --out " + (dir / "c").string(), dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto s = summary(dir / "c");
+    EXPECT_NEAR(s["tau"].get<double>(), 10.0, 1e-9); // the clock continued from the particles' 6
+    EXPECT_LT(s["mass_drift"].get<double>(), 1e-12);
+    auto f = granflow::h5::File::open((dir / "c" / "continuum.h5").string());
+    const auto taus = f.root().group("fields").read_doubles("tau");
+    ASSERT_EQ(taus.size(), 2u);
+    EXPECT_NEAR(taus[0], 6.0, 1e-12);
+    // The continuum's first density frame is the (smoothed) particle density: same mean.
+    granflow::h5::Dims dims;
+    const auto n = f.root().group("fields/n").read_doubles("value", &dims);
+    double mean = 0;
+    for (std::size_t i = 0; i < 256; ++i) mean += n[i] / 256;
+    EXPECT_NEAR(mean, 2000.0 / (80.0 * 80.0), 1e-12);
+    // Energy continues from the particles' E/E(0): exactly the same at the hand-over (what
+    // the smoothing takes from grid-scale motion goes back as heat), then falling.
+    auto pf = granflow::h5::File::open((dir / "p" / "particles.h5").string());
+    const double lnE_p = pf.root().group("fields").read_doubles("ln_energy_ratio")[0];
+    const auto lnE_c = f.root().group("fields").read_doubles("ln_energy_ratio");
+    EXPECT_NEAR(lnE_c[0], lnE_p, 1e-12) << lnE_c[0] << " vs " << lnE_p;
+    // Real time continues from the particles' too.
+    EXPECT_DOUBLE_EQ(f.root().group("fields").read_doubles("time")[0],
+                     pf.root().group("fields").read_doubles("time")[0]);
+    EXPECT_LT(lnE_c[1], lnE_c[0]);
+    // One analysis for both representations of the same state: a continuum started without
+    // smoothing holds the particles' fields except the Nyquist modes (31 of the 256 modes of
+    // this 16^2 grid, at most 12% of the variance of white noise), so at the hand-over its
+    // energy agrees exactly and its density contrast lies between sqrt(225/256) = 0.9375 and
+    // 1 times the particles'.
+    ASSERT_EQ(run("run " + (dir / "c.toml").string() + " --out " + (dir / "c0").string() +
+                      " --set continuum.initial.smoothing=0 --set run.tau_end=6.5 --set "
+                      "observables.fields_tau=[6.0]",
+                  dir)
+                  .code,
+              0);
+    const auto jp =
+        nlohmann::json::parse(run_stdout("analyze " + (dir / "p" / "particles.h5").string() +
+                                             " --json --out " + (dir / "ap").string(),
+                                         dir));
+    const auto jc =
+        nlohmann::json::parse(run_stdout("analyze " + (dir / "c0" / "continuum.h5").string() +
+                                             " --tau 6 --json --out " + (dir / "ac").string(),
+                                         dir));
+    ASSERT_EQ(jp["frames"].size(), 1u);
+    ASSERT_EQ(jc["frames"].size(), 1u);
+    const auto &fp = jp["frames"][0], &fc = jc["frames"][0];
+    for (const char* key :
+         {"tau", "energy_ratio", "haff_ratio", "xi", "shear_fraction", "density_contrast"}) {
+        EXPECT_TRUE(fp.contains(key)) << key;
+        EXPECT_TRUE(fc.contains(key)) << key;
+    }
+    EXPECT_NEAR(fc["energy_ratio"].get<double>() / fp["energy_ratio"].get<double>(), 1.0, 1e-10);
+    EXPECT_NEAR(fc["tau"].get<double>(), 6.0, 1e-12);
+    const double ratio =
+        fc["density_contrast"].get<double>() / fp["density_contrast"].get<double>();
+    EXPECT_GT(ratio, 0.9375);
+    EXPECT_LT(ratio, 1.0 + 1e-9);
+    for (const char* out :
+         {"analysis.h5", "analysis.csv", "correlations.csv", "spectra.csv", "density_pdf.csv"})
+        EXPECT_TRUE(fs::exists(dir / "ap" / out)) << out;
+    const auto missing = run("analyze " + (dir / "nothing.h5").string(), dir);
+    EXPECT_EQ(missing.code, 2);
+    EXPECT_NE(missing.err.find("nothing.h5"), std::string::npos) << missing.err;
+    // A grid that does not match the file is refused, naming the key.
+    const auto bad = run("run " + (dir / "c.toml").string() + " --out " + (dir / "bad").string() +
+                             " --set continuum.grid=32",
+                         dir);
+    EXPECT_EQ(bad.code, 2);
+    EXPECT_NE(bad.err.find("continuum.grid"), std::string::npos) << bad.err;
+}
