@@ -3,6 +3,8 @@
 
 #include "cli.hpp"
 
+#include "granflow/analysis/field_file.hpp"
+#include "granflow/analysis/frame_analysis.hpp"
 #include "granflow/io/hdf5.hpp"
 #include "granflow/linear_theory.hpp"
 #include "granflow/physics/gas_model.hpp"
@@ -96,6 +98,82 @@ fields_tau = [8.0]
     expect_refused("run " + scene.string() + " --out " + (dir / "bad").string() +
                        " --set coupling.tau_0=9",
                    dir, "coupling.tau_0");
+}
+
+// compare and analyze take the continuum's gas model from the file's stored settings (not by
+// re-parsing its scene text): a coupled run with the dilute model and Torquato's contact value
+// is compared with that model, its report says so, and a continuum file whose stored settings
+// are gone or name a model granflow does not know is refused with the file's name.
+TEST(CliCommands, CompareUsesTheContinuumsStoredGasModel) {
+    const auto dir = scratch("compare_model");
+    const auto scene = write_scene(dir, R"([run]
+kind = "coupled"
+tau_end = 5.0
+[system]
+dimension = 2
+N = 2000
+L = 80.0
+epsilon = 0.1
+[particles]
+equilibration = 2.0
+[coupling]
+tau_0 = 3.0
+[continuum]
+grid = 16
+transport = "dilute"
+contact_value = "torquato"
+[observables]
+fields_tau = [5.0]
+)");
+    const auto out = dir / "out";
+    const auto r = run("run " + scene.string() + " --out " + out.string(), dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto c =
+        granflow::analysis::open_field_file((out / "continuum" / "continuum.h5").string());
+    EXPECT_EQ(c.model.model, granflow::physics::TransportModel::dilute);
+    EXPECT_TRUE(c.model.close_packing);
+    EXPECT_EQ(c.model.d, 2);
+    const auto p =
+        granflow::analysis::open_field_file((out / "particles" / "particles.h5").string());
+    EXPECT_EQ(p.model.model, granflow::physics::TransportModel::elastic_enskog);
+    EXPECT_FALSE(p.model.close_packing);
+    std::ifstream report(out / "compare" / "report.md");
+    std::stringstream ss;
+    ss << report.rdbuf();
+    EXPECT_NE(ss.str().find("transport dilute"), std::string::npos) << ss.str();
+    // The dilute model's collision clock has chi = 1: the frame analysis' clock ratio of a
+    // uniform frame is 1 with either model, but its mean-field rate is the model's.
+    granflow::analysis::GridFields f;
+    f.d = 2;
+    f.M = 4;
+    f.L = 10.0;
+    f.n.assign(16, 0.3);
+    f.g.assign(32, 0.0);
+    f.energy.assign(16, 0.3);
+    granflow::analysis::AnalysisOptions o;
+    o.model = c.model;
+    EXPECT_NEAR(granflow::analysis::analyse_frame(f, o).clock_ratio, 1.0, 1e-12);
+    o.model.d = 3;
+    EXPECT_THROW(granflow::analysis::analyse_frame(f, o), std::invalid_argument);
+    // Stored settings removed, or naming an unknown model: refused, naming the file.
+    for (const std::string edit :
+         {"del f['restart/frame_0'].attrs['dynamics']",
+          "f['restart/frame_0'].attrs['dynamics'] = numpy.bytes_('{\\\"continuum.transport\\\": "
+          "\\\"magic\\\"}')"}) {
+        const auto copy = dir / "edited.h5";
+        fs::copy_file(out / "continuum" / "continuum.h5", copy,
+                      fs::copy_options::overwrite_existing);
+        const std::string py = "/usr/bin/python3 -c \"import h5py, numpy; f = h5py.File('" +
+                               copy.string() + "', 'r+'); " + edit + "; f.close()\"";
+        ASSERT_EQ(std::system(py.c_str()), 0) << py;
+        const auto refused =
+            run("compare " + (out / "particles" / "particles.h5").string() + " " + copy.string() +
+                    " --out " + (dir / "cmp").string() + " --no-plot",
+                dir);
+        EXPECT_EQ(refused.code, 2) << edit;
+        EXPECT_NE(refused.err.find("edited.h5"), std::string::npos) << refused.err;
+        EXPECT_EQ(lines(refused.err), 1u) << refused.err;
+    }
 }
 
 // run.realisations: members with consecutive seeds as separate processes, then the ensemble
