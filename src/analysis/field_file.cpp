@@ -43,10 +43,9 @@ FieldFile open_field_file(const std::string& path) {
                              "scripts/wall_profiles.py)");
         auto fl = root.group("fields");
         // What the file holds decides how to read it (a coupled scene writes both kinds).
-        const std::string kind = fl.exists("g")       ? "particles"
-                                 : fl.exists("theta") ? "continuum"
-                                                      : "";
-        if (kind.empty()) throw InputError(path + ": no particle or continuum fields");
+        if (!fl.exists("g") && !fl.exists("theta"))
+            throw InputError(path + ": no particle or continuum fields");
+        const FieldSource kind = fl.exists("g") ? FieldSource::particles : FieldSource::continuum;
         f.kind = kind;
         f.d = sys.dimension;
         f.L = sys.L;
@@ -61,11 +60,11 @@ FieldFile open_field_file(const std::string& path) {
         f.tau = fl.read_doubles("tau");
         f.ln_energy_ratio = fl.read_doubles("ln_energy_ratio");
         f.time = fl.read_doubles("time");
-        if (kind == "particles") {
+        if (kind == FieldSource::particles) {
             f.a_ = fl.group("g").read_doubles("value");
             f.b_ = fl.group("e").read_doubles("value");
             f.T_ = fl.group("T").read_doubles("value");
-        } else if (kind == "continuum") {
+        } else if (kind == FieldSource::continuum) {
             f.a_ = fl.group("theta").read_doubles("value");
             for (int i = 0; i < f.d; ++i) {
                 const auto u = fl.group(std::string("u") + char('x' + i)).read_doubles("value");
@@ -76,7 +75,7 @@ FieldFile open_field_file(const std::string& path) {
         // otherwise be read past its end).
         const std::size_t values = f.n_.size(), dd = static_cast<std::size_t>(f.d);
         const bool shapes =
-            kind == "particles"
+            kind == FieldSource::particles
                 ? f.a_.size() == values * dd && f.b_.size() == values && f.T_.size() == values
                 : f.a_.size() == values && f.c_.size() == values * dd;
         if (!shapes)
@@ -85,7 +84,7 @@ FieldFile open_field_file(const std::string& path) {
             if (dims[k] != dims[1]) throw InputError(path + ": fields/n is not on a square grid");
         f.model.d = f.d;
         f.model.alpha = f.alpha;
-        if (kind == "continuum") {
+        if (kind == FieldSource::continuum) {
             // The settings every continuum frame stores (config.hpp, restart_dynamics).
             if (!root.exists("restart/frame_0") ||
                 !root.group("restart/frame_0").has_attribute("dynamics"))
@@ -130,7 +129,7 @@ GridFields FieldFile::frame(std::size_t k) const {
                n_.begin() + static_cast<std::ptrdiff_t>(off + np));
     g.g.resize(np * dd);
     g.energy.resize(np);
-    if (kind == "particles") {
+    if (kind == FieldSource::particles) {
         // g = n u (interleaved), e = kinetic energy per particle.
         for (std::size_t i = 0; i < np * dd; ++i) g.g[i] = a_[off * dd + i];
         for (std::size_t p = 0; p < np; ++p) g.energy[p] = g.n[p] * b_[off + p];

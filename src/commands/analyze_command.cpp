@@ -62,7 +62,7 @@ int run_analyze(const AnalyzeOptions& o) {
     auto h5file = h5::File::create(pending.temporary().string());
     auto root = h5file.root();
     root.attribute("source", o.file);
-    root.attribute("kind", file.kind);
+    root.attribute("kind", std::string(analysis::to_string(file.kind)));
     root.attribute("bin", ao.dr);
     root.attribute("dense_threshold", ao.dense_threshold);
 
@@ -154,9 +154,11 @@ int run_analyze(const AnalyzeOptions& o) {
     write_text_file(out / "correlations.csv", corr.str());
     write_text_file(out / "spectra.csv", spec.str());
     write_text_file(out / "density_pdf.csv", pdf.str());
-    const nlohmann::json summary = {{"file", o.file}, {"kind", file.kind},   {"dimension", file.d},
-                                    {"grid", file.M}, {"L", file.L},         {"alpha", file.alpha},
-                                    {"bin", ao.dr},   {"out", out.string()}, {"frames", jframes}};
+    const nlohmann::json summary = {{"file", o.file},      {"kind", analysis::to_string(file.kind)},
+                                    {"dimension", file.d}, {"grid", file.M},
+                                    {"L", file.L},         {"alpha", file.alpha},
+                                    {"bin", ao.dr},        {"out", out.string()},
+                                    {"frames", jframes}};
     if (o.json)
         std::cout << summary.dump() << "\n";
     else if (!o.quiet)

@@ -80,8 +80,10 @@ std::string run_compare(const CompareOptions& o) {
         if (!std::filesystem::exists(p)) throw InputError(p + ": no such file");
     const auto P = analysis::open_field_file(o.particles);
     const auto C = analysis::open_field_file(o.continuum);
-    if (P.kind != "particles") throw InputError(o.particles + ": not a particle run");
-    if (C.kind != "continuum") throw InputError(o.continuum + ": not a continuum run");
+    if (P.kind != analysis::FieldSource::particles)
+        throw InputError(o.particles + ": not a particle run");
+    if (C.kind != analysis::FieldSource::continuum)
+        throw InputError(o.continuum + ": not a continuum run");
     if (P.d != C.d || std::abs(P.L / C.L - 1) > 1e-9 || std::abs(P.alpha - C.alpha) > 1e-12 ||
         std::abs(P.phi / C.phi - 1) > 1e-6)
         throw InputError(o.continuum + ": a different gas from " + o.particles +

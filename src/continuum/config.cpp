@@ -306,7 +306,8 @@ void check_initial_file(ContinuumConfig& c) {
     if (ic.kind == InitialKind::file) {
         // The field-file reader of the analysis: fields n, g, e, T of a particle run.
         const auto f = analysis::open_field_file(ic.path);
-        if (f.kind != "particles") fail_file(key, ic.path, "holds no particle fields");
+        if (f.kind != analysis::FieldSource::particles)
+            fail_file(key, ic.path, "holds no particle fields");
         if (f.d != c.system.dimension)
             fail_file(key, ic.path, "fields of dimension " + std::to_string(f.d));
         if (f.M != c.hydro.grid)

@@ -107,7 +107,8 @@ ParticleFrame particle_fields(const Hydrodynamics& hydro, const ContinuumConfig&
     const std::size_t np = hydro.grid().real_size();
     const auto file = analysis::open_field_file(ic.path);
     const auto k = static_cast<std::size_t>(ic.frame);
-    if (file.kind != "particles" || file.M != hydro.grid().points_per_side() || k >= file.frames())
+    if (file.kind != analysis::FieldSource::particles || file.M != hydro.grid().points_per_side() ||
+        k >= file.frames())
         bad_file(ic.path, "not the particle frame the configuration checked");
     const auto fields = file.frame(k);
     const auto T = file.cell_temperature(k);

@@ -13,9 +13,15 @@
 
 namespace granflow::analysis {
 
+// Which instrument wrote a field file.
+enum class FieldSource { particles, continuum };
+inline const char* to_string(FieldSource s) {
+    return s == FieldSource::particles ? "particles" : "continuum";
+}
+
 struct FieldFile {
     std::string path;
-    std::string kind; // "particles" or "continuum"
+    FieldSource kind = FieldSource::particles;
     int d = 2, M = 0;
     double L = 0.0, alpha = 1.0, phi = 0.0;
     long long N = 0; // particles (0 if the scene gave none)
