@@ -51,7 +51,7 @@ add_library(granflow_io STATIC
 target_include_directories(granflow_io PUBLIC include)
 target_include_directories(granflow_io SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(granflow_io PUBLIC granflow_warnings granflow_optimise
-                      PRIVATE toml11::toml11 ${HDF5_C_LIBRARIES})
+                      PRIVATE toml11::toml11 ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json)
 
 # physics: kinetic theory and the gas model (header-only), the linear theory (Eigen).
 add_library(granflow_physics STATIC src/linear_theory.cpp)

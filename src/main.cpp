@@ -5,6 +5,7 @@
 #include "compare_command.hpp"
 #include "dispersion_command.hpp"
 #include "granflow/interrupt.hpp"
+#include "granflow/output.hpp"
 #include "granflow/scene.hpp"
 #include "granflow/version.hpp"
 
@@ -21,13 +22,26 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 #include <thread>
 
 namespace {
 
+// A restart or a particle frame must not be read from the directory the run replaces.
+void refuse_source_inside(const std::filesystem::path& out, const std::string& source) {
+    std::error_code ec;
+    const auto o = std::filesystem::weakly_canonical(out, ec).string() + "/";
+    const auto f = std::filesystem::weakly_canonical(source, ec).string();
+    if (!ec && f.compare(0, o.size(), o) == 0)
+        throw granflow::InputError("continuum.initial.path = \"" + source +
+                                   "\": lies inside --out " + out.string() +
+                                   ", which the run would replace: choose another --out");
+}
+
 int run_scene(const std::string& scene_path, const std::string& out_dir,
               const std::vector<std::string>& overrides, bool quiet) {
+    namespace continuum = granflow::continuum;
     const granflow::Scene scene = granflow::Scene::from_file(scene_path, overrides);
     const std::string kind = scene.get_string("run.kind", "particles");
     std::filesystem::path out =
@@ -39,14 +53,16 @@ int run_scene(const std::string& scene_path, const std::string& out_dir,
     const auto cores = static_cast<std::int64_t>(std::max(1u, std::thread::hardware_concurrency()));
     const auto parallel = scene.get_int("run.parallel", cores);
     if (parallel < 1) scene.fail("run.parallel", "must be >= 1");
+    // The whole scene is read and checked before any work starts; `work` then runs it.
+    std::function<std::string()> work;
     if (realisations > 1) {
         // Check the whole scene here once, then run the members as separate processes.
         if (kind == "particles")
             (void)granflow::particle::read_particle_config(scene);
-        else if (kind == "continuum" && granflow::continuum::has_walls(scene))
-            (void)granflow::continuum::read_wall_continuum_config(scene);
+        else if (kind == "continuum" && continuum::has_walls(scene))
+            (void)continuum::read_wall_continuum_config(scene);
         else if (kind == "continuum")
-            (void)granflow::continuum::read_continuum_config(scene);
+            (void)continuum::read_continuum_config(scene);
         else if (kind == "coupled")
             (void)granflow::run_coupled(scene, out, false, true);
         else
@@ -61,11 +77,8 @@ int run_scene(const std::string& scene_path, const std::string& out_dir,
         q.parallel = parallel;
         q.seed = static_cast<std::uint64_t>(scene.get_int("system.seed", 1));
         q.progress = !quiet;
-        const std::string summary = granflow::run_ensemble(q);
-        if (!quiet) std::cout << summary;
-        return 0;
-    }
-    if (kind == "particles") {
+        work = [q] { return granflow::run_ensemble(q); };
+    } else if (kind == "particles") {
         const auto config = granflow::particle::read_particle_config(scene);
         scene.finish();
         if (!quiet)
@@ -74,13 +87,11 @@ int run_scene(const std::string& scene_path, const std::string& out_dir,
                 "granflow: particles d=%d N=%lld L=%.6g phi=%.4g alpha=%.6g to tau=%.6g -> %s\n",
                 config.system.dimension, static_cast<long long>(config.system.N), config.system.L,
                 config.system.phi, config.system.alpha, config.tau_end, out.string().c_str());
-        granflow::particle::RunOptions options{out, !quiet};
-        const std::string summary = granflow::particle::run_particles(scene, config, options);
-        if (!quiet) std::cout << summary;
-        return 0;
-    }
-    if (kind == "continuum" && granflow::continuum::has_walls(scene)) {
-        const auto config = granflow::continuum::read_wall_continuum_config(scene);
+        work = [&scene, config, out, quiet] {
+            return granflow::particle::run_particles(scene, config, {out, !quiet});
+        };
+    } else if (kind == "continuum" && continuum::has_walls(scene)) {
+        const auto config = continuum::read_wall_continuum_config(scene);
         scene.finish();
         if (!quiet)
             std::fprintf(
@@ -89,33 +100,51 @@ int run_scene(const std::string& scene_path, const std::string& out_dir,
                 "%s to tau=%.6g -> %s\n",
                 config.hydro.walls.kind.c_str(), config.system.L, config.system.phi,
                 config.system.alpha, config.hydro.grid[0], config.hydro.grid[1],
-                granflow::continuum::to_string(config.integrator.method).c_str(), config.tau_end,
+                continuum::to_string(config.integrator.method).c_str(), config.tau_end,
                 out.string().c_str());
-        const std::string summary = granflow::continuum::run_wall_continuum(config, out, !quiet);
-        if (!quiet) std::cout << summary;
-        return 0;
-    }
-    if (kind == "continuum") {
-        const auto config = granflow::continuum::read_continuum_config(scene);
+        work = [config, out, quiet] { return continuum::run_wall_continuum(config, out, !quiet); };
+    } else if (kind == "continuum") {
+        const auto config = continuum::read_continuum_config(scene);
         scene.finish();
+        if (!config.initial.path.empty()) refuse_source_inside(out, config.initial.path);
         if (!quiet)
             std::fprintf(stderr,
                          "granflow: continuum d=%d L=%.6g phi=%.4g alpha=%.6g grid=%d %s to "
                          "tau=%.6g -> %s\n",
                          config.system.dimension, config.system.L, config.system.phi,
                          config.system.alpha, config.hydro.grid,
-                         granflow::continuum::to_string(config.integrator.method).c_str(),
-                         config.tau_end, out.string().c_str());
-        const std::string summary = granflow::continuum::run_continuum(config, out, !quiet);
-        if (!quiet) std::cout << summary;
-        return 0;
+                         continuum::to_string(config.integrator.method).c_str(), config.tau_end,
+                         out.string().c_str());
+        work = [config, out, quiet] { return continuum::run_continuum(config, out, !quiet); };
+    } else if (kind == "coupled") {
+        (void)granflow::run_coupled(scene, out, false, true);
+        work = [&scene, out, quiet] { return granflow::run_coupled(scene, out, !quiet); };
+    } else {
+        scene.fail("run.kind", "unknown kind of run (known: particles, continuum, coupled)");
     }
-    if (kind == "coupled") {
-        const std::string summary = granflow::run_coupled(scene, out, !quiet);
-        if (!quiet) std::cout << summary;
-        return 0;
+    // The last complete output in `out` survives a run that stops early or is killed.
+    granflow::OutputGuard guard(out);
+    auto keep_previous = [&] {
+        const auto partial = guard.finish(false);
+        if (!partial.empty())
+            std::fprintf(stderr,
+                         "granflow: the run did not reach its end: its outputs are in %s; %s "
+                         "keeps the previous complete output\n",
+                         partial.string().c_str(), out.string().c_str());
+    };
+    std::string summary;
+    try {
+        summary = work();
+    } catch (...) {
+        keep_previous();
+        throw;
     }
-    scene.fail("run.kind", "unknown kind of run (known: particles, continuum, coupled)");
+    if (granflow::interrupted())
+        keep_previous();
+    else
+        (void)guard.finish(true);
+    if (!quiet) std::cout << summary;
+    return 0;
 }
 
 } // namespace

@@ -20,7 +20,8 @@ hid_t id_of(const std::shared_ptr<void>& p) {
 std::shared_ptr<void> own(hid_t id, herr_t (*closer)(hid_t)) {
     return std::shared_ptr<void>(new hid_t(id), [closer](void* p) {
         auto* h = static_cast<hid_t*>(p);
-        if (*h >= 0) closer(*h);
+        // A file closed with H5F_CLOSE_STRONG has closed its objects already.
+        if (*h >= 0 && H5Iis_valid(*h) > 0) closer(*h);
         delete h;
     });
 }
@@ -57,9 +58,13 @@ std::string join(const std::string& a, const std::string& b) {
 File File::create(const std::string& filename) {
     File f;
     f.name_ = filename;
-    hid_t id = check(H5Fcreate(filename.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), filename,
-                     "cannot create HDF5 file");
-    f.id_ = own(id, H5Fclose);
+    // Closing the file closes every object still open in it (strong close degree): close()
+    // then leaves a complete file on disk, whoever still holds a group or a series.
+    const hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+    H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG);
+    const hid_t id = H5Fcreate(filename.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+    H5Pclose(fapl);
+    f.id_ = own(check(id, filename, "cannot create HDF5 file"), H5Fclose);
     return f;
 }
 
@@ -86,7 +91,12 @@ void File::flush() const {
 }
 
 void File::close() {
+    if (!id_) return;
+    auto* h = static_cast<hid_t*>(id_.get());
+    const herr_t status = *h >= 0 && H5Iis_valid(*h) > 0 ? H5Fclose(*h) : 0;
+    *h = -1;
     id_.reset();
+    check_status(status, name_, "cannot close the file (is the disk full?)");
 }
 
 Group Group::group(const std::string& path) const {

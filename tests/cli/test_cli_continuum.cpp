@@ -3,6 +3,8 @@
 
 #include "cli.hpp"
 
+#include "granflow/output.hpp"
+
 #include "granflow/io/hdf5.hpp"
 #include "granflow/linear_theory.hpp"
 #include "granflow/physics/gas_model.hpp"
@@ -421,4 +423,86 @@ fields_tau = [6.0, 10.0]
                          dir);
     EXPECT_EQ(bad.code, 2);
     EXPECT_NE(bad.err.find("continuum.grid"), std::string::npos) << bad.err;
+}
+
+namespace {
+// Every continuum.h5 and summary.json in `out` opens and reads: nothing half-written.
+void expect_readable_output(const fs::path& out) {
+    const auto s = summary(out); // throws if missing or half-written
+    EXPECT_TRUE(s.contains("tau")) << out;
+    auto f = granflow::h5::File::open((out / "continuum.h5").string());
+    EXPECT_FALSE(f.root().group("observables/tau_H").read_doubles("value").empty()) << out;
+}
+} // namespace
+
+// A run killed (SIGKILL) at any instant, or stopped by SIGTERM, never loses the last complete
+// output of its --out: it stays in OUT or, while a new run is under way, in OUT.previous; a
+// SIGTERM'd run puts its partial outputs in OUT.partial and gives OUT back; the next run
+// cleans up what the killed ones left (temporaries of dead processes). A restart whose source
+// lies inside its --out is refused: the run would replace the file it continues.
+TEST(CliContinuum, KilledRunsKeepTheLastCompleteOutput) {
+    const auto dir = scratch("kill_outputs");
+    const auto scene = write_scene(dir, R"([run]
+kind = "continuum"
+tau_end = 6.0
+[system]
+dimension = 2
+L = 100.0
+phi = 0.25
+epsilon = 0.1
+[continuum]
+grid = 32
+[continuum.initial]
+kind = "noise"
+smoothing = 6.0
+[observables]
+series_dtau = 0.5
+fields_tau = [0.0, 2.0, 4.0, 6.0]
+)");
+    const auto out = dir / "out";
+    const std::string base = std::string(GRANFLOW_EXE) + " run " + scene.string() + " --out " +
+                             out.string() + " --quiet";
+    ASSERT_EQ(std::system((base + " > /dev/null 2>&1").c_str()), 0);
+    ASSERT_TRUE(granflow::complete_output(out));
+    const double tau_complete = summary(out)["tau"].get<double>();
+    // Longer runs killed at different moments: while creating, writing frames, finishing.
+    for (const char* delay : {"0.05", "0.2", "0.4", "0.8", "1.5"}) {
+        const std::string cmd = "timeout -s KILL " + std::string(delay) + " " + base +
+                                " --set run.tau_end=400 --set observables.fields_tau=[0.0,1.0,2.0,"
+                                "3.0,4.0,400.0] > /dev/null 2>&1";
+        (void)std::system(cmd.c_str());
+        fs::path previous = out;
+        previous += ".previous";
+        const fs::path kept = granflow::complete_output(out) ? out : previous;
+        ASSERT_TRUE(granflow::complete_output(kept)) << "killed after " << delay << " s";
+        expect_readable_output(kept);
+        EXPECT_DOUBLE_EQ(summary(kept)["tau"].get<double>(), tau_complete);
+    }
+    // SIGTERM: exit 130, OUT is the previous complete output, the partial one beside it.
+    const std::string term = "sh -c '" + base +
+                             " --set run.tau_end=400 > /dev/null 2>&1 & pid=$!; sleep 1.0; kill "
+                             "-TERM $pid; wait $pid'";
+    EXPECT_EQ(WEXITSTATUS(std::system(term.c_str())), 130);
+    ASSERT_TRUE(granflow::complete_output(out));
+    EXPECT_DOUBLE_EQ(summary(out)["tau"].get<double>(), tau_complete);
+    fs::path partial = out;
+    partial += ".partial";
+    EXPECT_EQ(summary(partial)["status"].get<std::string>(), "interrupted by a signal");
+    expect_readable_output(partial);
+    // A run to its end replaces OUT and leaves nothing else behind.
+    ASSERT_EQ(std::system((base + " --set run.tau_end=4 --set observables.fields_tau=[0.0,4.0] > "
+                                  "/dev/null 2>&1")
+                              .c_str()),
+              0);
+    EXPECT_NEAR(summary(out)["tau"].get<double>(), 4.0, 1e-9);
+    fs::path previous = out;
+    previous += ".previous";
+    EXPECT_FALSE(fs::exists(previous));
+    expect_no_temporaries(out);
+    // Restarting from a frame inside --out itself is refused before anything is touched.
+    expect_refused("run " + scene.string() + " --out " + out.string() +
+                       " --set continuum.initial.kind=\"restart\" --set continuum.initial.path=\"" +
+                       (out / "continuum.h5").string() + "\"",
+                   dir, "continuum.initial.path");
+    EXPECT_NEAR(summary(out)["tau"].get<double>(), 4.0, 1e-9);
 }
