@@ -25,7 +25,6 @@ target_compile_options(granflow_optimise INTERFACE -fno-math-errno)
 
 set(HDF5_PREFER_PARALLEL FALSE)
 find_package(HDF5 REQUIRED COMPONENTS C)
-find_package(toml11 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -40,7 +39,7 @@ find_package(benchmark QUIET)
 # One library per module (ARCHITECTURE.md); each foreign library is linked by the one module
 # whose adapter uses it.
 
-# io: scenes (toml11), the HDF5 layer, outputs written then renamed, progress, signals.
+# io: scenes (toml++, header-only inside src/scene.cpp), the HDF5 layer, outputs written then renamed, progress, signals.
 add_library(granflow_io STATIC
   src/scene.cpp
   src/system_config.cpp
@@ -51,7 +50,7 @@ add_library(granflow_io STATIC
 target_include_directories(granflow_io PUBLIC include)
 target_include_directories(granflow_io SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(granflow_io PUBLIC granflow_warnings granflow_optimise
-                      PRIVATE toml11::toml11 ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json)
+                      PRIVATE ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json)
 
 # physics: kinetic theory and the gas model (header-only), the linear theory (Eigen).
 add_library(granflow_physics STATIC src/linear_theory.cpp)

@@ -7,7 +7,7 @@ packages=(
   build-essential cmake pkg-config
   libfftw3-dev libsundials-dev libeigen3-dev libhdf5-dev hdf5-tools
   libgtest-dev libgmock-dev libbenchmark-dev
-  libtoml11-dev libcli11-dev libfmt-dev nlohmann-json3-dev
+  libtomlplusplus-dev libcli11-dev libfmt-dev nlohmann-json3-dev
   python3-numpy python3-matplotlib python3-h5py
 )
 

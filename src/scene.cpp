@@ -1,8 +1,16 @@
 #include "granflow/scene.hpp"
 
-#include <toml.hpp>
+// toml++ compiled into this file (header-only mode), so that sanitizer and fuzzing builds
+// instrument the parser too. It bounds the nesting depth and reports every error's position.
+#define TOML_HEADER_ONLY 1
+#define TOML_EXCEPTIONS 1
+#include <toml++/toml.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -13,11 +21,14 @@ struct Scene::Impl {
     std::string name;
     std::string text;
     std::vector<std::string> overrides;
-    toml::value root;
+    toml::table root;
     mutable std::set<std::string> used;
 };
 
 namespace {
+
+// Scene files are small; a larger one is not a scene (and would only cost time to parse).
+constexpr std::size_t kMaxSceneBytes = 1 << 20;
 
 std::vector<std::string> split_key(const std::string& key) {
     std::vector<std::string> parts;
@@ -27,88 +38,125 @@ std::vector<std::string> split_key(const std::string& key) {
     return parts;
 }
 
-const toml::value* lookup(const toml::value& root, const std::string& key) {
-    const toml::value* v = &root;
+const toml::node* lookup(const toml::table& root, const std::string& key) {
+    const toml::node* v = &root;
     for (const auto& part : split_key(key)) {
-        if (!v->is_table()) return nullptr;
-        const auto& t = v->as_table();
-        auto it = t.find(part);
-        if (it == t.end()) return nullptr;
-        v = &it->second;
+        const auto* t = v->as_table();
+        if (!t) return nullptr;
+        v = t->get(part);
+        if (!v) return nullptr;
     }
     return v;
 }
 
-std::string location_of(const Scene::Impl& s, const toml::value& v) {
-    const auto loc = v.location();
-    if (loc.line() == 0 || loc.file_name() == "unknown file") return s.name;
-    if (loc.file_name().rfind("--set", 0) == 0) return "--set";
-    return s.name + ":" + std::to_string(loc.line());
+std::string location_of(const Scene::Impl& s, const toml::node& v) {
+    const auto& src = v.source();
+    const std::string file = src.path ? std::string(*src.path) : std::string();
+    if (file.rfind("--set", 0) == 0) return "--set";
+    if (src.begin.line == 0) return s.name;
+    return s.name + ":" + std::to_string(src.begin.line);
 }
 
-std::string one_line(std::string s) {
-    // toml11 explains parse errors over several lines; keep the first meaningful ones joined.
-    std::replace(s.begin(), s.end(), '\n', ' ');
+// Printable and on one line: control characters and bytes that are not printable ASCII are
+// shown as \xHH (a binary file given as a scene must not be echoed raw).
+std::string printable(const std::string& s) {
     std::string out;
-    bool space = false;
-    for (char c : s) {
-        if (c == ' ') {
-            if (!space) out += c;
-            space = true;
+    for (unsigned char c : s) {
+        if (c == '\n' || c == '\r' || c == '\t') {
+            if (out.empty() || out.back() != ' ') out += ' ';
+        } else if (c < 0x20 || c >= 0x7f) {
+            char buf[8];
+            std::snprintf(buf, sizeof buf, "\\x%02X", c);
+            out += buf;
         } else {
-            out += c;
-            space = false;
+            out += static_cast<char>(c);
         }
     }
+    if (out.size() > 200) out = out.substr(0, 200) + "...";
     return out;
 }
 
-std::string show(const toml::value& v) {
-    std::ostringstream os;
+// A value as the scene would write it: strings in double quotes, numbers in their shortest
+// round-trip form, arrays element by element.
+std::string show(const toml::node& v) {
     if (v.is_table()) return "(table)";
-    os << v;
-    std::string s = one_line(os.str()); // arrays print over several lines
-    while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
-    return s;
+    if (const auto* a = v.as_array()) {
+        std::string out = "[";
+        for (std::size_t i = 0; i < a->size(); ++i) {
+            if (i) out += ", ";
+            out += show(*a->get(i));
+            if (out.size() > 200) return out + ", ...]";
+        }
+        return out + "]";
+    }
+    if (const auto str = v.value_exact<std::string>()) return "\"" + printable(*str) + "\"";
+    if (const auto d = v.value_exact<double>()) {
+        char buf[40];
+        for (int digits = 6; digits <= 17; ++digits) {
+            std::snprintf(buf, sizeof buf, "%.*g", digits, *d);
+            if (std::strtod(buf, nullptr) == *d || std::isnan(*d)) break;
+        }
+        return buf;
+    }
+    std::ostringstream os;
+    v.visit([&os](const auto& x) { os << x; });
+    return printable(os.str());
 }
 
-void apply_override(toml::value& root, const std::string& assignment) {
+toml::table parse_text(const std::string& text, const std::string& name) {
+    if (text.size() > kMaxSceneBytes)
+        throw InputError(name + ": " + std::to_string(text.size()) +
+                         " bytes is not a scene (at most 1 MiB)");
+    try {
+        return toml::parse(std::string_view(text), std::string_view(name));
+    } catch (const toml::parse_error& e) {
+        const auto& b = e.source().begin;
+        throw InputError(name + ":" + std::to_string(b.line) + ":" + std::to_string(b.column) +
+                         ": " + printable(std::string(e.description())));
+    }
+}
+
+void apply_override(toml::table& root, const std::string& assignment) {
     const auto eq = assignment.find('=');
     if (eq == std::string::npos || eq == 0)
-        throw InputError("--set " + assignment + ": expected section.key=value");
+        throw InputError("--set " + printable(assignment) + ": expected section.key=value");
     const std::string key = assignment.substr(0, eq);
     const std::string value_text = assignment.substr(eq + 1);
-    toml::value parsed;
+    toml::table parsed;
     try {
-        std::istringstream is("x = " + value_text);
-        parsed = toml::parse(is, "--set " + key).at("x");
-    } catch (const std::exception&) {
-        std::istringstream is("x = \"" + value_text + "\"");
+        parsed = toml::parse("x = " + value_text, "--set " + key);
+    } catch (const toml::parse_error&) {
         try {
-            parsed = toml::parse(is, "--set " + key).at("x");
-        } catch (const std::exception&) {
-            throw InputError("--set " + assignment + ": value is not valid TOML");
+            parsed = toml::parse("x = \"" + value_text + "\"", "--set " + key);
+        } catch (const toml::parse_error&) {
+            throw InputError("--set " + printable(assignment) + ": value is not valid TOML");
         }
     }
     auto parts = split_key(key);
-    toml::value* v = &root;
+    if (parts.empty()) throw InputError("--set " + printable(assignment) + ": empty key");
+    toml::table* t = &root;
     for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
-        if (!v->is_table())
-            throw InputError("--set " + assignment + ": " + parts[i] + " is not a table");
-        auto& t = v->as_table();
-        if (t.find(parts[i]) == t.end()) t[parts[i]] = toml::table{};
-        v = &t[parts[i]];
+        toml::node* child = t->get(parts[i]);
+        if (!child) {
+            t->insert(parts[i], toml::table{});
+            child = t->get(parts[i]);
+        }
+        t = child->as_table();
+        if (!t)
+            throw InputError("--set " + printable(assignment) + ": " + parts[i] +
+                             " is not a table");
     }
-    if (!v->is_table()) throw InputError("--set " + assignment + ": parent of key is not a table");
-    v->as_table()[parts.back()] = parsed;
+    t->insert_or_assign(parts.back(), std::move(*parsed.get("x")));
 }
 
-void collect_leaves(const toml::value& v, const std::string& prefix,
-                    std::vector<std::pair<std::string, const toml::value*>>& out) {
-    if (v.is_table()) {
-        for (const auto& [k, child] : v.as_table())
-            collect_leaves(child, prefix.empty() ? k : prefix + "." + k, out);
-        if (v.as_table().empty() && !prefix.empty()) out.emplace_back(prefix, &v);
+void collect_leaves(const toml::node& v, const std::string& prefix,
+                    std::vector<std::pair<std::string, const toml::node*>>& out) {
+    if (const auto* t = v.as_table()) {
+        for (const auto& [k, child] : *t)
+            collect_leaves(
+                child, prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str()),
+                out);
+        if (t->empty() && !prefix.empty()) out.emplace_back(prefix, &v);
     } else {
         out.emplace_back(prefix, &v);
     }
@@ -123,19 +171,15 @@ Scene Scene::from_string(const std::string& text, const std::string& name,
     s.impl_->name = name;
     s.impl_->text = text;
     s.impl_->overrides = overrides;
-    try {
-        std::istringstream is(text);
-        s.impl_->root = toml::parse(is, name);
-    } catch (const toml::syntax_error& e) {
-        throw InputError(one_line(e.what()));
-    } catch (const std::exception& e) {
-        throw InputError(name + ": " + one_line(e.what()));
-    }
+    s.impl_->root = parse_text(text, name);
     for (const auto& o : overrides) apply_override(s.impl_->root, o);
     return s;
 }
 
 Scene Scene::from_file(const std::string& path, const std::vector<std::string>& overrides) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec))
+        throw InputError(path + ": is a directory, not a scene file");
     std::ifstream in(path, std::ios::binary);
     if (!in) throw InputError(path + ": cannot read scene file");
     std::stringstream buffer;
@@ -148,10 +192,29 @@ bool Scene::has(const std::string& key) const {
 }
 
 namespace {
+// An integer or a float as a double.
+double number(const toml::node& v) {
+    if (const auto i = v.value_exact<std::int64_t>()) return static_cast<double>(*i);
+    if (const auto d = v.value_exact<double>()) return *d;
+    throw std::invalid_argument("not a number");
+}
+// An array of numbers (or, with scalar_too, a single number).
+std::vector<double> numbers(const toml::node& v, bool scalar_too) {
+    const auto* a = v.as_array();
+    if (!a) {
+        if (scalar_too) return {number(v)};
+        throw std::invalid_argument("not an array");
+    }
+    std::vector<double> out;
+    out.reserve(a->size());
+    for (const auto& x : *a) out.push_back(number(x));
+    return out;
+}
+
 template <class F>
 auto typed(const Scene& scene, const Scene::Impl& impl, const std::string& key, const char* type,
            F convert) {
-    const toml::value* v = lookup(impl.root, key);
+    const toml::node* v = lookup(impl.root, key);
     if (!v) scene.fail(key, "missing required key");
     impl.used.insert(key);
     try {
@@ -163,10 +226,7 @@ auto typed(const Scene& scene, const Scene::Impl& impl, const std::string& key, 
 } // namespace
 
 double Scene::get_double(const std::string& key) const {
-    return typed(*this, *impl_, key, "a number", [](const toml::value& v) -> double {
-        if (v.is_integer()) return static_cast<double>(v.as_integer());
-        return v.as_floating();
-    });
+    return typed(*this, *impl_, key, "a number", [](const toml::node& v) { return number(v); });
 }
 
 double Scene::get_double(const std::string& key, double fallback) const {
@@ -174,8 +234,10 @@ double Scene::get_double(const std::string& key, double fallback) const {
 }
 
 std::int64_t Scene::get_int(const std::string& key) const {
-    return typed(*this, *impl_, key, "an integer",
-                 [](const toml::value& v) -> std::int64_t { return v.as_integer(); });
+    return typed(*this, *impl_, key, "an integer", [](const toml::node& v) -> std::int64_t {
+        if (const auto i = v.value_exact<std::int64_t>()) return *i;
+        throw std::invalid_argument("not an integer");
+    });
 }
 
 std::int64_t Scene::get_int(const std::string& key, std::int64_t fallback) const {
@@ -184,13 +246,17 @@ std::int64_t Scene::get_int(const std::string& key, std::int64_t fallback) const
 
 bool Scene::get_bool(const std::string& key, bool fallback) const {
     if (!has(key)) return fallback;
-    return typed(*this, *impl_, key, "true or false",
-                 [](const toml::value& v) -> bool { return v.as_boolean(); });
+    return typed(*this, *impl_, key, "true or false", [](const toml::node& v) -> bool {
+        if (const auto b = v.value_exact<bool>()) return *b;
+        throw std::invalid_argument("not a boolean");
+    });
 }
 
 std::string Scene::get_string(const std::string& key) const {
-    return typed(*this, *impl_, key, "a string",
-                 [](const toml::value& v) -> std::string { return v.as_string().str; });
+    return typed(*this, *impl_, key, "a string", [](const toml::node& v) -> std::string {
+        if (const auto s = v.value_exact<std::string>()) return *s;
+        throw std::invalid_argument("not a string");
+    });
 }
 
 std::string Scene::get_string(const std::string& key, const std::string& fallback) const {
@@ -201,29 +267,14 @@ std::vector<double> Scene::get_doubles(const std::string& key,
                                        const std::vector<double>& fallback) const {
     if (!has(key)) return fallback;
     return typed(*this, *impl_, key, "an array of numbers",
-                 [](const toml::value& v) -> std::vector<double> {
-                     std::vector<double> out;
-                     for (const auto& x : v.as_array())
-                         out.push_back(x.is_integer() ? static_cast<double>(x.as_integer())
-                                                      : x.as_floating());
-                     return out;
-                 });
+                 [](const toml::node& v) { return numbers(v, false); });
 }
 
 std::vector<double> Scene::get_numbers(const std::string& key,
                                        const std::vector<double>& fallback) const {
     if (!has(key)) return fallback;
     return typed(*this, *impl_, key, "a number or an array of numbers",
-                 [](const toml::value& v) -> std::vector<double> {
-                     auto number = [](const toml::value& x) {
-                         return x.is_integer() ? static_cast<double>(x.as_integer())
-                                               : x.as_floating();
-                     };
-                     if (!v.is_array()) return {number(v)};
-                     std::vector<double> out;
-                     for (const auto& x : v.as_array()) out.push_back(number(x));
-                     return out;
-                 });
+                 [](const toml::node& v) { return numbers(v, true); });
 }
 
 std::string Scene::require_one_of(const std::string& a, const std::string& b) const {
@@ -235,17 +286,17 @@ std::string Scene::require_one_of(const std::string& a, const std::string& b) co
 }
 
 void Scene::fail(const std::string& key, const std::string& message) const {
-    const toml::value* v = lookup(impl_->root, key);
+    const toml::node* v = lookup(impl_->root, key);
     if (!v) throw InputError(impl_->name + ": " + key + ": " + message);
     throw InputError(location_of(*impl_, *v) + ": " + key + " = " + show(*v) + ": " + message);
 }
 
 void Scene::finish() const {
-    std::vector<std::pair<std::string, const toml::value*>> leaves;
+    std::vector<std::pair<std::string, const toml::node*>> leaves;
     collect_leaves(impl_->root, "", leaves);
     std::vector<std::pair<std::size_t, std::string>> unused;
     for (const auto& [key, v] : leaves)
-        if (!impl_->used.count(key)) unused.emplace_back(v->location().line(), key);
+        if (!impl_->used.count(key)) unused.emplace_back(v->source().begin.line, key);
     if (unused.empty()) return;
     std::sort(unused.begin(), unused.end());
     fail(unused.front().second, "unknown key (misspelt, or not used by this kind of run)");

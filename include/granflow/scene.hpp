@@ -2,7 +2,7 @@
 // A scene: one TOML file describing one run, read strictly. Every key a module reads is marked
 // as used; finish() then rejects any key nobody read (a misspelt key is an error, never
 // silently ignored). Errors are one line: "file:line: key = value: what is wrong".
-// This file and src/scene.cpp are the only users of toml11.
+// This file and src/scene.cpp are the only users of toml++.
 
 #include "granflow/input_error.hpp"
 

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <functional>
 
 using granflow::InputError;
@@ -87,4 +88,41 @@ TEST(Scene, SystemValidationNamesTheKeyAndValue) {
     const auto ok = granflow::read_system(Scene::from_string(kScene), true);
     EXPECT_NEAR(ok.phi, 100 * 0.785398163397448 / 400, 1e-12);
     EXPECT_DOUBLE_EQ(ok.alpha, 0.9);
+}
+
+// Inputs that crashed, hung or echoed garbage with the previous parser: each is a one-line
+// InputError naming the scene and the position, quickly.
+TEST(Scene, HostileInputsAreOneLineErrors) {
+    auto refused = [](const std::string& text) {
+        const auto m = message_of([&] { (void)Scene::from_string(text, "bad.toml"); });
+        EXPECT_EQ(m.rfind("bad.toml", 0), 0u) << m;
+        EXPECT_EQ(m.find('\n'), std::string::npos) << m;
+        for (unsigned char c : m) EXPECT_TRUE(c >= 0x20 && c < 0x7f) << m; // escaped, printable
+        return m;
+    };
+    // A 3-byte literal string holding an invalid UTF-8 byte (a heap overflow in toml11 3.7).
+    EXPECT_NE(refused("'\xA0'").find("utf-8"), std::string::npos);
+    // Nesting deeper than the parser allows: arrays and inline tables (stack overflows before).
+    EXPECT_NE(refused("a = " + std::string(20000, '[') + std::string(20000, ']')).find("depth"),
+              std::string::npos);
+    std::string tables;
+    for (int i = 0; i < 5000; ++i) tables += "x = {";
+    refused(tables);
+    // Binary garbage is shown escaped, never raw.
+    std::string binary = "a = \"";
+    for (int c = 1; c < 256; ++c) binary += static_cast<char>(c);
+    refused(binary);
+    // More than a scene could ever hold.
+    refused(std::string(2u << 20, '#'));
+    // 100000 array entries parse in linear time (16 s before): well under a second here.
+    std::string many = "[observables]\nfields_tau = [";
+    for (int i = 0; i < 100000; ++i) many += std::to_string(i) + ".5,";
+    many += "1.0]\n";
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto s = Scene::from_string(many, "many.toml");
+    EXPECT_EQ(s.get_doubles("observables.fields_tau", {}).size(), 100001u);
+    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5.0);
+    // A directory given as the scene.
+    EXPECT_NE(message_of([] { (void)Scene::from_file("/tmp"); }).find("is a directory"),
+              std::string::npos);
 }
