@@ -96,7 +96,9 @@ std::string show(const toml::node& v) {
             std::snprintf(buf, sizeof buf, "%.*g", digits, *d);
             if (std::strtod(buf, nullptr) == *d || std::isnan(*d)) break;
         }
-        return buf;
+        std::string text = buf;
+        if (text.find_first_of(".eni") == std::string::npos) text += ".0"; // a float stays one
+        return text;
     }
     std::ostringstream os;
     v.visit([&os](const auto& x) { os << x; });
