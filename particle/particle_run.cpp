@@ -37,11 +37,11 @@ std::vector<double> sorted_tau_list(const Scene& scene, const std::string& key, 
 ParticleConfig read_particle_config(const Scene& scene) {
     ParticleConfig c;
     c.system = read_system(scene, true);
-    c.tau_end = scene.get_double("run.tau_end");
-    if (!(c.tau_end > 0)) scene.fail("run.tau_end", "must be positive");
+    c.tau_end = read_tau_end(scene);
 
     c.equilibration = scene.get_double("particles.equilibration", 10.0);
-    if (!(c.equilibration >= 0)) scene.fail("particles.equilibration", "must be >= 0");
+    if (!(c.equilibration >= 0 && c.equilibration <= 1e6))
+        scene.fail("particles.equilibration", "must lie in [0, 1e6] collisions per particle");
     c.engine.alpha = c.system.alpha;
     c.engine.tc = scene.get_double("particles.tc", 0.0);
     if (!(c.engine.tc >= 0)) scene.fail("particles.tc", "TC duration must be >= 0 (0: off)");
@@ -60,7 +60,7 @@ ParticleConfig read_particle_config(const Scene& scene) {
 
     auto& o = c.observables;
     o.series_dtau = scene.get_double("observables.series_dtau", std::max(c.tau_end / 200.0, 1e-3));
-    if (!(o.series_dtau > 0)) scene.fail("observables.series_dtau", "must be positive");
+    check_series_spacing(scene, c.tau_end, o.series_dtau);
     o.histogram_tau = sorted_tau_list(scene, "observables.histogram_tau", c.tau_end);
     o.histogram_bins = static_cast<int>(scene.get_int("observables.histogram_bins", 100));
     if (o.histogram_bins < 1 || o.histogram_bins > 100000)
@@ -71,6 +71,26 @@ ParticleConfig read_particle_config(const Scene& scene) {
     o.fields_grid = static_cast<int>(scene.get_int("observables.fields_grid", 32));
     if (o.fields_grid < 1 || o.fields_grid > 8192)
         scene.fail("observables.fields_grid", "must lie in [1, 8192]");
+    // The periodic analysis (structure factors, correlations) needs the Nyquist mode.
+    if (!c.walls.any() && o.fields_grid % 2)
+        scene.fail("observables.fields_grid",
+                   "must be even in a periodic box (the analysis needs the Nyquist mode)");
+    // Cells far below sigma hold no particle; and the frames must fit in memory.
+    if (c.system.L / o.fields_grid < 0.25)
+        scene.fail(
+            "observables.fields_grid",
+            "cells of " + std::to_string(c.system.L / o.fields_grid) +
+                " sigma: coarse-graining needs cells of at least sigma/4 (L/4 cells a side)");
+    {
+        double points = 1.0;
+        for (int k = 0; k < c.system.dimension; ++k) points *= o.fields_grid;
+        const double bytes =
+            points * (c.system.dimension + 3) * 8.0 * static_cast<double>(o.fields_tau.size() + 1);
+        if (bytes > 8.0 * (1u << 30))
+            scene.fail("observables.fields_grid", "the field frames would take " +
+                                                      std::to_string(bytes / (1u << 30)) +
+                                                      " GiB (at most 8)");
+    }
     o.fields_kernel = scene.get_string("observables.fields_kernel", "bin");
     if (o.fields_kernel != "bin" && o.fields_kernel != "cic")
         scene.fail("observables.fields_kernel", "must be \"bin\" or \"cic\"");
@@ -179,8 +199,14 @@ void ParticleRun<D>::prepare() {
     }
     const auto eq_collisions = static_cast<std::uint64_t>(
         std::llround(config_.equilibration * static_cast<double>(s.N) / 2.0));
-    if (eq_collisions > 0 && !engine_->run_until_collisions(eq_collisions))
-        throw std::runtime_error("equilibration: no collisions happen (particles at rest?)");
+    // In chunks of one collision per particle, so that a signal is honoured during a long
+    // equilibration too.
+    const auto chunk = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(s.N) / 2);
+    for (std::uint64_t done = 0; done < eq_collisions && !interrupted();) {
+        done = std::min(eq_collisions, done + chunk);
+        if (!engine_->run_until_collisions(done))
+            throw std::runtime_error("equilibration: no collisions happen (particles at rest?)");
+    }
     engine_->set_alpha(s.alpha);
     engine_->reset_clock(); // t = 0, tau = 0, E(0) = E
 }

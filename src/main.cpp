@@ -239,7 +239,12 @@ int main(int argc, char** argv) {
             }
             return code;
         }
-        if (*analyze) return granflow::run_analyze(an);
+        if (*analyze) {
+            if (analyze->count("--bin") && !(an.bin > 0))
+                throw granflow::InputError("--bin " + std::to_string(an.bin) +
+                                           ": must be a positive width in sigma");
+            return granflow::run_analyze(an);
+        }
         if (*tradeoff) {
             tr.plot = !tr_no_plot;
             const std::string table = granflow::run_tradeoff(tr);

@@ -44,6 +44,11 @@ SystemConfig read_system(const Scene& scene, bool need_particle_count) {
         s.L = std::pow(static_cast<double>(s.N) / s.n, 1.0 / s.dimension);
     }
 
+    // A box no particle simulation or grid could hold (and inf, nan): refused here, before any
+    // size derived from it overflows.
+    if (!(s.L <= 1e7))
+        scene.fail(size_key == "system.phi" ? "system.phi" : "system.L",
+                   "box side " + std::to_string(s.L) + " sigma: at most 1e7");
     const std::string r = scene.require_one_of("system.alpha", "system.epsilon");
     if (r == "system.alpha") {
         s.alpha = scene.get_double("system.alpha");
@@ -59,6 +64,22 @@ SystemConfig read_system(const Scene& scene, bool need_particle_count) {
     if (seed < 0) scene.fail("system.seed", "must be non-negative");
     s.seed = static_cast<std::uint64_t>(seed);
     return s;
+}
+
+double read_tau_end(const Scene& scene) {
+    const double tau_end = scene.get_double("run.tau_end");
+    // 1e9 collisions per particle is far beyond any run (the longest measured are 1e4).
+    if (!(tau_end > 0 && tau_end <= 1e9))
+        scene.fail("run.tau_end", "must lie in (0, 1e9] (collisions per particle)");
+    return tau_end;
+}
+
+void check_series_spacing(const Scene& scene, double tau_end, double series_dtau) {
+    if (!(series_dtau > 0)) scene.fail("observables.series_dtau", "must be positive");
+    if (tau_end / series_dtau > kMaxSeriesPoints)
+        scene.fail("observables.series_dtau", "gives " + std::to_string(tau_end / series_dtau) +
+                                                  " series points to tau_end (at most " +
+                                                  std::to_string(kMaxSeriesPoints) + ")");
 }
 
 WallConfig read_walls(const Scene& scene, int dimension) {
@@ -87,11 +108,7 @@ WallConfig read_walls(const Scene& scene, int dimension) {
     }
     std::vector<double> tw{0.0};
     if (scene.has("boundary.wall_temperature")) {
-        try {
-            tw = {scene.get_double("boundary.wall_temperature")};
-        } catch (const InputError&) { // an array
-            tw = scene.get_doubles("boundary.wall_temperature", {});
-        }
+        tw = scene.get_numbers("boundary.wall_temperature", {0.0});
     }
     if (tw.size() == 1) tw.assign(static_cast<std::size_t>(walls), tw[0]);
     if (tw.size() != static_cast<std::size_t>(walls))

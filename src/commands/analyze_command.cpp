@@ -25,7 +25,11 @@ nlohmann::json number(double x) {
 
 int run_analyze(const AnalyzeOptions& o) {
     if (!std::filesystem::exists(o.file)) throw InputError(o.file + ": no such file");
-    if (o.bin < 0) throw InputError("--bin " + std::to_string(o.bin) + ": must be positive");
+    // --bin 0 (the default) means the grid spacing; nan, inf and negative widths mean nothing.
+    if (!(o.bin >= 0 && o.bin < 1e7))
+        throw InputError("--bin " + std::to_string(o.bin) + ": must be a positive width in sigma");
+    for (double t : o.taus)
+        if (!std::isfinite(t)) throw InputError("--tau " + std::to_string(t) + ": not a tau");
     if (!(o.dense_threshold > 0))
         throw InputError("--dense-threshold " + std::to_string(o.dense_threshold) +
                          ": must be positive");

@@ -2,6 +2,7 @@
 
 #include "compare_command.hpp"
 #include "granflow/continuum/continuum_run.hpp"
+#include "granflow/interrupt.hpp"
 #include "granflow/io/hdf5.hpp"
 #include "granflow/output.hpp"
 
@@ -27,6 +28,11 @@ std::string run_coupled(const Scene& scene, const std::filesystem::path& out, bo
                    "have no walls so far: run kind particles and kind continuum separately "
                    "(scripts/wall_profiles.py compares channels)");
     auto cc = continuum::read_continuum_config(scene);
+    // The comparison is of cooling gases (the linear theory, Haff's law): checked now, not
+    // after both instruments have run.
+    if (!(pc.system.alpha < 1))
+        scene.fail(scene.has("system.alpha") ? "system.alpha" : "system.epsilon",
+                   "a coupled run compares cooling gases: alpha < 1");
     if (scene.has("continuum.initial.kind"))
         scene.fail("continuum.initial.kind",
                    "a coupled run starts the continuum from the particles (leave it out)");
@@ -39,8 +45,28 @@ std::string run_coupled(const Scene& scene, const std::filesystem::path& out, bo
     if (scene.has("observables.fields_grid") && pc.observables.fields_grid != cc.hydro.grid)
         scene.fail("observables.fields_grid",
                    "must equal continuum.grid in a coupled run (or be left out)");
+    // The hand-over coarse-grains the particles on the continuum's grid: with fewer particles
+    // than cells there is no field to hand over (and a near-empty box runs on crossings).
+    {
+        double cells = 1.0;
+        for (int k = 0; k < pc.system.dimension; ++k) cells *= cc.hydro.grid;
+        if (static_cast<double>(pc.system.N) < cells)
+            scene.fail("continuum.grid", std::to_string(cells) + " cells for " +
+                                             std::to_string(pc.system.N) +
+                                             " particles: a coupled run needs at least one "
+                                             "particle per cell on average");
+    }
     // The particles coarse-grain on the continuum's grid at every field tau and at tau_0.
     pc.observables.fields_grid = cc.hydro.grid;
+    {
+        double bytes = 8.0 * (pc.system.dimension + 3) *
+                       static_cast<double>(pc.observables.fields_tau.size() + 2);
+        for (int k = 0; k < pc.system.dimension; ++k) bytes *= cc.hydro.grid;
+        if (bytes > 8.0 * (1u << 30))
+            scene.fail("continuum.grid", "the particles' field frames on this grid would take " +
+                                             std::to_string(bytes / (1u << 30)) +
+                                             " GiB (at most 8)");
+    }
     auto& ft = pc.observables.fields_tau;
     ft.push_back(tau0);
     std::sort(ft.begin(), ft.end());
@@ -65,6 +91,8 @@ std::string run_coupled(const Scene& scene, const std::filesystem::path& out, bo
                      out.string().c_str());
     const auto p_summary =
         particle::run_particles(scene, pc, particle::RunOptions{out / "particles", progress});
+    // Interrupted during the particle phase: stop here (exit 130), nothing to hand over.
+    if (interrupted()) return p_summary;
     // The particles reach tau_0 to within one collision: the continuum's first frame is
     // where they actually coarse-grained.
     try {

@@ -27,13 +27,16 @@ nlohmann::json optional_number(const std::optional<double>& x) {
 int run_dispersion(const DispersionOptions& o) {
     if (o.dimension != 2 && o.dimension != 3)
         throw InputError("--dim " + std::to_string(o.dimension) + ": must be 2 or 3");
-    if (!(o.phi > 0 && o.phi < 0.9))
+    // Enskog's fluid ends at random close packing; below 1e-6 the mean free path exceeds any box.
+    if (!(o.phi >= 1e-6 && o.phi < physics::torquato_close_packing(o.dimension)))
         throw InputError("--phi " + std::to_string(o.phi) +
-                         ": volume fraction must lie in (0, 0.9)");
+                         ": volume fraction must lie in [1e-6, random close packing " +
+                         std::to_string(physics::torquato_close_packing(o.dimension)) + ")");
     if (!(o.alpha > 0 && o.alpha < 1))
         throw InputError("--alpha " + std::to_string(o.alpha) +
                          ": must lie in (0, 1) (the HCS cools)");
-    if (o.L && !(*o.L > 0)) throw InputError("--L " + std::to_string(*o.L) + ": must be positive");
+    if (o.L && !(*o.L >= 1 && *o.L <= 1e7))
+        throw InputError("--L " + std::to_string(*o.L) + ": must lie in [1, 1e7] sigma");
     physics::GasModel model;
     model.d = o.dimension;
     model.alpha = o.alpha;

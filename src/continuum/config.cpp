@@ -2,6 +2,7 @@
 
 #include "granflow/analysis/field_file.hpp"
 #include "granflow/io/hdf5.hpp"
+#include "granflow/physics/kinetic_theory.hpp"
 #include "granflow/scene.hpp"
 #include "granflow/system_config.hpp"
 
@@ -83,10 +84,11 @@ physics::GasModel read_gas_model(const Scene& scene, const SystemConfig& system)
 template <class Options>
 void read_switches(const Scene& scene, Options& h) {
     h.filter_order = scene.get_double("continuum.filter_order", 36.0);
-    if (!(h.filter_order >= 0)) scene.fail("continuum.filter_order", "must be >= 0 (0: no filter)");
+    if (!(h.filter_order >= 0 && h.filter_order <= 100))
+        scene.fail("continuum.filter_order", "must lie in [0, 100] (0: no filter)");
     h.tc = scene.get_double("continuum.tc", 0.0);
-    if (!(h.tc >= 0))
-        scene.fail("continuum.tc", "TC duration must be >= 0 (mean free times; 0: off)");
+    if (!(h.tc >= 0 && h.tc <= 1e3))
+        scene.fail("continuum.tc", "TC duration must lie in [0, 1e3] mean free times (0: off)");
     h.mu_term = scene.get_bool("continuum.mu_term", true);
     h.viscous_heating = scene.get_bool("continuum.viscous_heating", true);
     h.cooling = scene.get_bool("continuum.cooling", true);
@@ -106,15 +108,15 @@ Method read_method(const Scene& scene, const std::string& fallback) {
 void read_tolerances(const Scene& scene, IntegratorConfig& in) {
     in.rtol = scene.get_double("continuum.rtol", 1e-6);
     in.atol = scene.get_double("continuum.atol", 1e-9);
-    if (!(in.rtol > 0)) scene.fail("continuum.rtol", "must be positive");
-    if (!(in.atol > 0)) scene.fail("continuum.atol", "must be positive");
+    // Below 1e-13 no step meets the tolerance in double precision; 1 or more controls nothing.
+    if (!(in.rtol >= 1e-13 && in.rtol < 1)) scene.fail("continuum.rtol", "must lie in [1e-13, 1)");
+    if (!(in.atol >= 1e-300 && in.atol < 1)) scene.fail("continuum.atol", "must lie in (0, 1)");
     in.min_step = 1e-12;
 }
 
 // run.tau_end, the [observables] schedule and continuum.max_energy_error.
 void read_schedule(const Scene& scene, RunSettings& c) {
-    c.tau_end = scene.get_double("run.tau_end");
-    if (!(c.tau_end > 0)) scene.fail("run.tau_end", "must be positive");
+    c.tau_end = read_tau_end(scene);
     auto taus = scene.get_doubles("observables.fields_tau", {});
     for (double t : taus)
         if (!(t >= 0 && t <= c.tau_end))
@@ -125,7 +127,7 @@ void read_schedule(const Scene& scene, RunSettings& c) {
     c.max_energy_error = scene.get_double("continuum.max_energy_error", 0.1);
     if (!(c.max_energy_error > 0))
         scene.fail("continuum.max_energy_error", "must be positive (a relative energy error)");
-    if (!(c.series_dtau > 0)) scene.fail("observables.series_dtau", "must be positive");
+    check_series_spacing(scene, c.tau_end, c.series_dtau);
     c.scene = {scene.text(), scene.effective_text()};
 }
 
@@ -158,6 +160,18 @@ ContinuumConfig read_continuum_config(const Scene& scene) {
     h.grid = static_cast<int>(scene.get_int("continuum.grid", 64));
     if (h.grid < 8 || h.grid % 4 || h.grid > 8192)
         scene.fail("continuum.grid", "must be a multiple of 4 in [8, 8192]");
+    // Hydrodynamics describes averages over many particles: cells far below sigma are not a
+    // continuum (and L/grid is what the stiffness of the diffusion scales with).
+    if (c.system.L / h.grid < 0.25)
+        scene.fail("continuum.grid", "cells of " + std::to_string(c.system.L / h.grid) +
+                                         " sigma: at least sigma/4 (L/4 points a side)");
+    // Enskog's equation of state holds up to random close packing.
+    if (!(c.system.phi < physics::torquato_close_packing(c.system.dimension)))
+        scene.fail(scene.has("system.phi") ? "system.phi" : "system.N",
+                   "volume fraction " + std::to_string(c.system.phi) +
+                       " at or above random close packing (" +
+                       std::to_string(physics::torquato_close_packing(c.system.dimension)) +
+                       "): no fluid to describe");
     read_switches(scene, h);
     const std::string eqs = scene.get_string("continuum.equations", "nonlinear");
     if (eqs != "nonlinear" && eqs != "linearised")
@@ -166,7 +180,7 @@ ContinuumConfig read_continuum_config(const Scene& scene) {
     if (h.linearised && h.tc > 0)
         scene.fail("continuum.tc", "the TC model is for the nonlinear equations");
     h.threads = static_cast<int>(scene.get_int("continuum.threads", 1));
-    if (h.threads < 1) scene.fail("continuum.threads", "must be >= 1");
+    if (h.threads < 1 || h.threads > 256) scene.fail("continuum.threads", "must lie in [1, 256]");
     auto& in = c.integrator;
     h.fluctuating = scene.get_bool("continuum.fluctuating", false);
     in.method = read_method(scene, h.fluctuating ? "srk3" : "imex4");
@@ -180,7 +194,12 @@ ContinuumConfig read_continuum_config(const Scene& scene) {
     }
     read_tolerances(scene, in);
     in.fixed_step = scene.get_double("continuum.fixed_step", 0.0);
-    if (!(in.fixed_step >= 0)) scene.fail("continuum.fixed_step", "must be >= 0 (0: adaptive)");
+    if (!(in.fixed_step >= 0 && in.fixed_step < 1e3))
+        scene.fail("continuum.fixed_step", "must lie in [0, 1e3) (0: adaptive)");
+    // tau_H runs at least as fast as tau/10 in any state that does not stop (docs/physics.md
+    // section 6); more steps than this cannot finish.
+    if (in.fixed_step > 0 && 10.0 * c.tau_end / in.fixed_step > 1e9)
+        scene.fail("continuum.fixed_step", "needs more than 1e9 steps to run.tau_end");
     if (h.fluctuating && !(in.fixed_step > 0))
         scene.fail("continuum.fixed_step", "fluctuating runs need a fixed step (tau_H units)");
     auto& ic = c.initial;
@@ -196,6 +215,8 @@ ContinuumConfig read_continuum_config(const Scene& scene) {
     if (from_file) {
         ic.path = scene.get_string("continuum.initial.path");
         ic.frame = scene.get_int("continuum.initial.frame", -1);
+        if (ic.frame < -1)
+            scene.fail("continuum.initial.frame", "must be a frame index >= 0 (or -1: the last)");
     }
     ic.amplitude =
         scene.get_double("continuum.initial.amplitude", ic.kind == InitialKind::mode ? 1e-3 : 1.0);
@@ -207,10 +228,19 @@ ContinuumConfig read_continuum_config(const Scene& scene) {
                            "must be one of n, T, ux, uy, uz");
     if (ic.field == FieldName::uz && c.system.dimension == 2)
         scene.fail("continuum.initial.field", "uz needs dimension = 3");
-    const auto wv = scene.get_doubles("continuum.initial.wavevector", {1.0, 0.0});
-    ic.wavevector.assign(wv.begin(), wv.end());
+    // A mode's wavevector: integers (mode numbers) that the grid resolves below its Nyquist
+    // mode; the default is (1, 0[, 0]) in every dimension.
+    std::vector<double> wv(static_cast<std::size_t>(c.system.dimension), 0.0);
+    wv[0] = 1.0;
+    wv = scene.get_doubles("continuum.initial.wavevector", wv);
     if (wv.size() != static_cast<std::size_t>(c.system.dimension))
         scene.fail("continuum.initial.wavevector", "needs one integer per dimension");
+    for (double m : wv)
+        if (!(m == std::floor(m) && std::abs(m) < h.grid / 2))
+            scene.fail("continuum.initial.wavevector",
+                       "mode numbers must be integers below grid/2 = " +
+                           std::to_string(h.grid / 2) + " in magnitude");
+    ic.wavevector.assign(wv.begin(), wv.end());
     if (ic.kind == InitialKind::restart && h.fluctuating)
         scene.fail("continuum.initial.kind", "restarts of fluctuating runs are not supported "
                                              "(their random numbers are not stored)");

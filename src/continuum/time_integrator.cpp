@@ -165,6 +165,10 @@ TimeIntegrator::TimeIntegrator(std::size_t n, const IntegratorConfig& config, Rh
         ARKStepCreate(Impl::explicit_rhs, m.imex ? Impl::implicit_rhs : nullptr, 0.0, s.y, s.ctx);
     if (!s.ark) throw std::runtime_error("ARKStepCreate failed");
     ARKStepSetUserData(s.ark, &s);
+    // ARKODE's own messages would print on stderr beside ours (a signal, for one, ends the
+    // integration through the post-step hook): every failure is reported by the caller.
+    ARKStepSetErrHandlerFn(
+        s.ark, [](int, const char*, const char*, char*, void*) {}, nullptr);
     if (m.imex) {
         ARKStepSetTableNum(s.ark, m.dirk, m.erk);
         s.ls = SUNLinSolNewEmpty(s.ctx);

@@ -321,3 +321,40 @@ fields_tau = [0.0, 10.0, 20.0]
     EXPECT_EQ(field(fine, 3), 0.0); // the reference itself
     EXPECT_TRUE(fs::exists(dir / "out" / "tradeoff.md"));
 }
+
+// Command arguments that produced nan or ran on garbage before: exit 2, one line naming the
+// argument.
+TEST(CliCommands, ArgumentsThatMeanNothingAreRefused) {
+    const auto dir = scratch("bad_arguments");
+    const auto scene = write_scene(dir, R"([run]
+kind = "continuum"
+tau_end = 1.0
+[system]
+dimension = 2
+L = 60.0
+phi = 0.25
+epsilon = 0.1
+[continuum]
+grid = 16
+[continuum.initial]
+smoothing = 8.0
+[observables]
+fields_tau = [1.0]
+)");
+    ASSERT_EQ(run("run " + scene.string() + " --out " + (dir / "c").string(), dir).code, 0);
+    const std::string file = (dir / "c" / "continuum.h5").string();
+    for (const auto& [args, key] : std::vector<std::pair<std::string, std::string>>{
+             {"dispersion --dim 3 --phi 0.85 --alpha 0.9", "--phi"},
+             {"dispersion --dim 2 --phi 1e-300 --alpha 0.9", "--phi"},
+             {"dispersion --dim 2 --phi 0.2 --alpha 0.9 --L inf", "--L"},
+             {"dispersion --dim 2 --phi 0.2 --alpha 0.9 --L 1e300", "--L"},
+             {"dispersion --dim 2 --phi 0.2 --alpha 0.9 --L 1e-300", "--L"},
+             {"analyze " + file + " --bin nan", "--bin"},
+             {"analyze " + file + " --bin 0", "--bin"},
+             {"analyze " + file + " --tau nan", "--tau"}}) {
+        const auto r = run(args, dir);
+        EXPECT_EQ(r.code, 2) << args << ": " << r.err;
+        EXPECT_EQ(lines(r.err), 1u) << r.err;
+        EXPECT_NE(r.err.find(key), std::string::npos) << r.err;
+    }
+}

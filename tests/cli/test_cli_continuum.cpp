@@ -506,3 +506,93 @@ fields_tau = [0.0, 2.0, 4.0, 6.0]
                    dir, "continuum.initial.path");
     EXPECT_NEAR(summary(out)["tau"].get<double>(), 4.0, 1e-9);
 }
+
+// Values that once crashed, hung or ran silently: each is refused at once, exit 2, one line
+// naming the key, before any output is written (the audit's cases, one per class).
+TEST(CliContinuum, ValuesThatCannotFinishOrMeanNothingAreRefused) {
+    const auto dir = scratch("limits");
+    const auto continuum = write_scene(dir, R"([run]
+kind = "continuum"
+tau_end = 2.0
+[system]
+dimension = 2
+L = 100.0
+phi = 0.25
+epsilon = 0.1
+[continuum]
+grid = 16
+)");
+    const fs::path particles = dir / "p.toml";
+    std::ofstream(particles) << kTiny;
+    const fs::path coupled = dir / "c.toml";
+    std::ofstream(coupled) << R"([run]
+kind = "coupled"
+tau_end = 4.0
+[system]
+dimension = 2
+N = 2000
+L = 80.0
+epsilon = 0.1
+[coupling]
+tau_0 = 1.0
+[continuum]
+grid = 16
+)";
+    struct Case {
+        const fs::path* scene;
+        std::string set, key;
+    };
+    const std::vector<Case> cases = {
+        // crashes
+        {&particles, "system.L=inf", "system.L"},
+        {&coupled, "system.L=inf", "system.L"},
+        {&continuum, "continuum.threads=100000", "continuum.threads"},
+        // schedules and steps that cannot finish
+        {&particles, "observables.series_dtau=1e-300", "observables.series_dtau"},
+        {&continuum, "observables.series_dtau=1e-300", "observables.series_dtau"},
+        {&coupled, "observables.series_dtau=1e-300", "observables.series_dtau"},
+        {&particles, "particles.equilibration=1e9", "particles.equilibration"},
+        {&particles, "observables.fields_grid=8192", "observables.fields_grid"},
+        {&particles, "observables.fields_grid=1000", "observables.fields_grid"},
+        {&particles, "observables.fields_grid=15", "observables.fields_grid"},
+        {&particles, "run.tau_end=inf", "run.tau_end"},
+        {&continuum, "run.tau_end=inf", "run.tau_end"},
+        {&continuum, "continuum.fixed_step=1e-300", "continuum.fixed_step"},
+        {&coupled, "system.N=2", "continuum.grid"},
+        // accepted silently before
+        {&continuum, "system.phi=0.9", "system.phi"},
+        {&continuum, "system.L=1 --set continuum.grid=16", "continuum.grid"},
+        {&continuum, "system.L=1e300", "system.L"},
+        {&continuum, "continuum.rtol=1e-300", "continuum.rtol"},
+        {&continuum, "continuum.rtol=10", "continuum.rtol"},
+        {&continuum, "continuum.filter_order=1e9", "continuum.filter_order"},
+        {&continuum, "continuum.initial.kind=\"mode\" --set continuum.initial.wavevector=[1.5,0]",
+         "continuum.initial.wavevector"},
+        {&continuum, "continuum.initial.kind=\"mode\" --set continuum.initial.wavevector=[1000,0]",
+         "continuum.initial.wavevector"},
+        {&continuum,
+         "continuum.initial.kind=\"restart\" --set continuum.initial.path=\"x.h5\" --set "
+         "continuum.initial.frame=-7",
+         "continuum.initial.frame"},
+        {&coupled, "system.epsilon=0", "system.epsilon"},
+    };
+    for (const auto& c : cases) {
+        const auto out = dir / "out";
+        fs::remove_all(out);
+        const auto t0 = std::chrono::steady_clock::now();
+        const auto r =
+            run("run " + c.scene->string() + " --out " + out.string() + " --set " + c.set, dir);
+        const double seconds =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        EXPECT_EQ(r.code, 2) << c.set << ": " << r.err;
+        EXPECT_EQ(lines(r.err), 1u) << c.set << ": " << r.err;
+        EXPECT_NE(r.err.find(c.key), std::string::npos) << c.set << ": " << r.err;
+        EXPECT_LT(seconds, 5.0) << c.set; // at once (well under a second here)
+        EXPECT_FALSE(fs::exists(out)) << c.set;
+    }
+    // A 3D noise start needs no wavevector (the 2D default was checked in 3D before).
+    const auto r = run("run " + continuum.string() + " --out " + (dir / "noise3d").string() +
+                           " --set system.dimension=3 --set system.L=40 --set run.tau_end=0.5",
+                       dir);
+    EXPECT_EQ(r.code, 0) << r.err;
+}
