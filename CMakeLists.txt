@@ -33,7 +33,6 @@ pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 find_library(FFTW3_THREADS_LIBRARY NAMES fftw3_threads REQUIRED)
 find_package(SUNDIALS REQUIRED CONFIG)
 find_package(GTest REQUIRED)
-find_package(OpenMP REQUIRED COMPONENTS CXX) # GCC's libgomp: threads the continuum's pointwise terms
 find_package(benchmark QUIET)
 
 # One library per module (ARCHITECTURE.md); each foreign library is linked by the one module
@@ -74,6 +73,15 @@ add_library(granflow_analysis STATIC
   src/analysis/field_file.cpp)
 target_link_libraries(granflow_analysis PUBLIC granflow_spectral granflow_physics granflow_io
                       PRIVATE nlohmann_json::nlohmann_json)
+
+# Fuzzing build (scripts/fuzz.sh, clang): the parsers and readers only, instrumented.
+option(GRANFLOW_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang) and nothing else" OFF)
+if(GRANFLOW_FUZZ)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
+
+find_package(OpenMP REQUIRED COMPONENTS CXX) # GCC's libgomp: threads the continuum's pointwise terms
 
 # continuum: the solvers, their integrators (the SUNDIALS adapter), configuration, initial
 # fields and the run loop of both drivers.

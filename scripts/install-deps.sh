@@ -8,6 +8,7 @@ packages=(
   libfftw3-dev libsundials-dev libeigen3-dev libhdf5-dev hdf5-tools
   libgtest-dev libgmock-dev libbenchmark-dev
   libtomlplusplus-dev libcli11-dev libfmt-dev nlohmann-json3-dev
+  clang libclang-rt-14-dev
   python3-numpy python3-matplotlib python3-h5py
 )
 

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -105,10 +106,66 @@ std::string show(const toml::node& v) {
     return printable(os.str());
 }
 
+// TOML allows characters beyond ASCII only inside strings and comments. toml++ 3.3 reaches
+// __builtin_unreachable (undefined behaviour, found by tests/fuzz) classifying some of them
+// as whitespace elsewhere, so they are refused here first, with their line.
+void check_non_ascii_placement(const std::string& text, const std::string& name) {
+    enum { bare, comment, basic, literal, basic3, literal3 } state = bare;
+    std::size_t line = 1;
+    auto at = [&](std::size_t i, const char* t) { return text.compare(i, std::strlen(t), t) == 0; };
+    // A byte-order mark may open the file.
+    for (std::size_t i = at(0, "\xEF\xBB\xBF") ? 3 : 0; i < text.size(); ++i) {
+        const char c = text[i];
+        if (c == '\n') {
+            ++line;
+            if (state == comment) state = bare;
+            continue;
+        }
+        switch (state) {
+        case bare:
+            if (static_cast<unsigned char>(c) >= 0x80)
+                throw InputError(name + ":" + std::to_string(line) +
+                                 ": a character beyond ASCII outside a string or comment");
+            if (c == '#')
+                state = comment;
+            else if (at(i, "\"\"\""))
+                state = basic3, i += 2;
+            else if (at(i, "'''"))
+                state = literal3, i += 2;
+            else if (c == '"')
+                state = basic;
+            else if (c == '\'')
+                state = literal;
+            break;
+        case comment:
+            break;
+        case basic:
+            if (c == '\\')
+                ++i;
+            else if (c == '"')
+                state = bare;
+            break;
+        case literal:
+            if (c == '\'') state = bare;
+            break;
+        case basic3:
+            if (c == '\\')
+                ++i;
+            else if (at(i, "\"\"\""))
+                state = bare, i += 2;
+            break;
+        case literal3:
+            if (at(i, "'''")) state = bare, i += 2;
+            break;
+        }
+    }
+}
+
 toml::table parse_text(const std::string& text, const std::string& name) {
     if (text.size() > kMaxSceneBytes)
         throw InputError(name + ": " + std::to_string(text.size()) +
                          " bytes is not a scene (at most 1 MiB)");
+    check_non_ascii_placement(text, name);
     try {
         return toml::parse(std::string_view(text), std::string_view(name));
     } catch (const toml::parse_error& e) {
@@ -126,11 +183,13 @@ void apply_override(toml::table& root, const std::string& assignment) {
     const std::string value_text = assignment.substr(eq + 1);
     toml::table parsed;
     try {
+        check_non_ascii_placement("x = " + value_text, "--set " + key);
         parsed = toml::parse("x = " + value_text, "--set " + key);
-    } catch (const toml::parse_error&) {
+    } catch (const std::exception&) {
         try {
+            check_non_ascii_placement("x = \"" + value_text + "\"", "--set " + key);
             parsed = toml::parse("x = \"" + value_text + "\"", "--set " + key);
-        } catch (const toml::parse_error&) {
+        } catch (const std::exception&) {
             throw InputError("--set " + printable(assignment) + ": value is not valid TOML");
         }
     }

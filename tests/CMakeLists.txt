@@ -69,3 +69,9 @@ add_test(NAME wall_profiles
           --granflow $<TARGET_FILE:granflow> --out ${CMAKE_BINARY_DIR}/wall_profiles
           --check --max-n-error 0.06 --max-T-error 0.15)
 set_tests_properties(wall_profiles PROPERTIES LABELS validation TIMEOUT 600)
+
+# Bounded libFuzzer runs (clang, ASan + UBSan) of the scene parser and the field-file reader:
+# scripts/fuzz.sh builds them in build-fuzz/ and runs each for 60 s; any crash, sanitizer
+# report or exception other than InputError fails.
+add_test(NAME fuzz_parsers COMMAND ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh --seconds 60)
+set_tests_properties(fuzz_parsers PROPERTIES LABELS validation TIMEOUT 900)

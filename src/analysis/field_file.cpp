@@ -68,6 +68,9 @@ FieldFile open_field_file(const std::string& path) {
             f.a_ = fl.group("theta").read_doubles("value");
             for (int i = 0; i < f.d; ++i) {
                 const auto u = fl.group(std::string("u") + char('x' + i)).read_doubles("value");
+                if (u.size() != f.n_.size())
+                    throw InputError(path + ": fields/u" + char('x' + i) +
+                                     " does not hold the frames and grid of fields/n");
                 f.c_.insert(f.c_.end(), u.begin(), u.end());
             }
         }

@@ -108,6 +108,14 @@ TEST(Scene, HostileInputsAreOneLineErrors) {
     std::string tables;
     for (int i = 0; i < 5000; ++i) tables += "x = {";
     refused(tables);
+    // A character beyond ASCII outside strings and comments: toml++ 3.3 reached
+    // __builtin_unreachable classifying it (found by tests/fuzz/fuzz_scene).
+    EXPECT_NE(refused("\xEF\xBB\x9F# a comment\nx = 1").find("beyond ASCII"), std::string::npos);
+    // ... which strings, comments and a leading byte-order mark may hold.
+    EXPECT_EQ(
+        Scene::from_string("\xEF\xBB\xBF# \xC3\xA9\nx = \"\xC3\xA9\"\ny = '\xC3\xA9'\n", "ok.toml")
+            .get_string("x"),
+        "\xC3\xA9");
     // Binary garbage is shown escaped, never raw.
     std::string binary = "a = \"";
     for (int c = 1; c < 256; ++c) binary += static_cast<char>(c);
