@@ -56,6 +56,21 @@ ParticleConfig read_particle_config(const Scene& scene) {
     c.engine.cell_width = scene.get_double("particles.cell_width", 0.0);
     if (!(c.engine.cell_width == 0 || c.engine.cell_width >= 1))
         scene.fail("particles.cell_width", "must be 0 (automatic) or >= 1 (sigma)");
+    {
+        // The neighbour cells the engine starts with (about sqrt(2) sigma wide in 2D, sigma in
+        // 3D, or the given width) must fit in memory: a gas this dilute is refused, not
+        // allocated.
+        const double width = c.engine.cell_width > 0
+                                 ? c.engine.cell_width
+                                 : (c.system.dimension == 2 ? std::sqrt(2.0) : 1.0);
+        const double cells = std::pow(c.system.L / width, c.system.dimension);
+        if (cells > 3e8)
+            scene.fail(scene.has("system.phi") ? "system.phi" : "system.L",
+                       "a box of " + std::to_string(c.system.L) + " sigma needs " +
+                           std::to_string(cells) +
+                           " neighbour cells (at most 3e8): too dilute for this engine (raise "
+                           "phi or N, or set particles.cell_width)");
+    }
     c.engine.sort_interval = scene.get_double("particles.sort_interval", 0.0);
 
     auto& o = c.observables;

@@ -358,3 +358,54 @@ fields_tau = [1.0]
         EXPECT_NE(r.err.find(key), std::string::npos) << r.err;
     }
 }
+
+// Field files with datasets of the wrong shape (crafted, or from another program) were read
+// past their ends: every reader refuses them, exit 2, one line naming the file.
+TEST(CliCommands, FieldFilesOfTheWrongShapeAreRefused) {
+    const auto dir = scratch("bad_shapes");
+    const auto scene = write_scene(dir, R"([run]
+kind = "coupled"
+tau_end = 3.0
+[system]
+dimension = 2
+N = 2000
+L = 80.0
+epsilon = 0.1
+[particles]
+equilibration = 1.0
+[coupling]
+tau_0 = 1.0
+[continuum]
+grid = 16
+[observables]
+fields_tau = [2.0, 3.0]
+)");
+    ASSERT_EQ(run("run " + scene.string() + " --out " + (dir / "out").string(), dir).code, 0);
+    const auto particles = dir / "out" / "particles" / "particles.h5";
+    const auto continuum = dir / "out" / "continuum" / "continuum.h5";
+    const std::vector<std::pair<fs::path, std::string>> edits = {
+        {continuum, "v = f['fields/ux/value'][:-1]; del f['fields/ux/value']; "
+                    "f['fields/ux/value'] = v"},
+        {continuum, "v = f['fields/theta/value'][:-1]; del f['fields/theta/value']; "
+                    "f['fields/theta/value'] = v"},
+        {continuum, "v = f['fields/n/value'][:, :8, :]; del f['fields/n/value']; "
+                    "f['fields/n/value'] = v"},
+        {continuum, "del f['fields/ln_energy_ratio']; f['fields/ln_energy_ratio'] = "
+                    "numpy.zeros(0)"},
+        {particles, "v = f['fields/g/value'][:-1]; del f['fields/g/value']; "
+                    "f['fields/g/value'] = v"},
+        {particles, "v = f['fields/T/value'][:-1]; del f['fields/T/value']; "
+                    "f['fields/T/value'] = v"}};
+    int k = 0;
+    for (const auto& [source, edit] : edits) {
+        const auto copy = dir / ("edited_" + std::to_string(k++) + ".h5");
+        fs::copy_file(source, copy, fs::copy_options::overwrite_existing);
+        const std::string py = "/usr/bin/python3 -c \"import h5py, numpy; f = h5py.File('" +
+                               copy.string() + "', 'r+'); " + edit + "; f.close()\"";
+        ASSERT_EQ(std::system(py.c_str()), 0) << py;
+        const auto r = run("analyze " + copy.string() + " --out " + (dir / "a").string(), dir);
+        EXPECT_EQ(r.code, 2) << edit << ": " << r.err;
+        EXPECT_EQ(lines(r.err), 1u) << r.err;
+        EXPECT_NE(r.err.find(copy.filename().string()), std::string::npos) << r.err;
+    }
+}

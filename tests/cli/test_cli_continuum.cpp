@@ -302,14 +302,20 @@ fields_tau = [0.0]
 )");
     const auto t0 = std::chrono::steady_clock::now();
     const std::string cmd = "sh -c '" + std::string(GRANFLOW_EXE) + " run " + scene.string() +
-                            " --out " + (dir / "out").string() +
-                            " --quiet > /dev/null 2>&1 & pid=$!; sleep 1.5; kill -INT $pid; "
-                            "wait $pid'";
+                            " --out " + (dir / "out").string() + " --quiet > /dev/null 2> " +
+                            (dir / "err.txt").string() +
+                            " & pid=$!; sleep 1.5; kill -TERM $pid; wait $pid'";
     const int status = std::system(cmd.c_str());
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     EXPECT_EQ(WEXITSTATUS(status), 130);
     EXPECT_LT(wall, 10.0); // not the hours to the next series point
+    // One line saying so, and nothing of ARKODE's own ("step postprocessing routine failed").
+    std::ifstream err_in(dir / "err.txt");
+    std::stringstream err;
+    err << err_in.rdbuf();
+    EXPECT_EQ(lines(err.str()), 1u) << err.str();
+    EXPECT_NE(err.str().find("interrupted"), std::string::npos) << err.str();
     const auto s = summary(dir / "out");
     EXPECT_EQ(s["status"].get<std::string>(), "interrupted by a signal");
     EXPECT_TRUE(fs::exists(dir / "out" / "continuum.h5"));
@@ -575,6 +581,7 @@ grid = 16
          "continuum.initial.frame=-7",
          "continuum.initial.frame"},
         {&coupled, "system.epsilon=0", "system.epsilon"},
+        {&particles, "system.phi=1e-10", "system.phi"},
     };
     for (const auto& c : cases) {
         const auto out = dir / "out";
@@ -590,6 +597,14 @@ grid = 16
         EXPECT_LT(seconds, 5.0) << c.set; // at once (well under a second here)
         EXPECT_FALSE(fs::exists(out)) << c.set;
     }
+    // A coupled run interrupted in its particle phase exits 130 (not 1 with "missing group
+    // /fields") and hands nothing over.
+    const std::string cmd = "sh -c '" + std::string(GRANFLOW_EXE) + " run " + coupled.string() +
+                            " --out " + (dir / "coupled").string() +
+                            " --quiet --set run.tau_end=100000 --set coupling.tau_0=99999 "
+                            "> /dev/null 2>&1 & pid=$!; sleep 1.0; kill -TERM $pid; wait $pid'";
+    EXPECT_EQ(WEXITSTATUS(std::system(cmd.c_str())), 130);
+    EXPECT_FALSE(fs::exists(dir / "coupled" / "continuum"));
     // A 3D noise start needs no wavevector (the 2D default was checked in 3D before).
     const auto r = run("run " + continuum.string() + " --out " + (dir / "noise3d").string() +
                            " --set system.dimension=3 --set system.L=40 --set run.tau_end=0.5",
