@@ -7,6 +7,7 @@
 #include <toml++/toml.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -373,9 +374,73 @@ const std::vector<std::string>& Scene::overrides() const {
     return impl_->overrides;
 }
 
+namespace {
+// TOML text of the scene after --set, written here rather than by toml++'s formatter (whose
+// width estimate for arrays of small floats is undefined behaviour in 3.3, found by
+// tests/fuzz). Keys bare where TOML allows, strings escaped, floats round-trip.
+std::string toml_key(std::string_view k) {
+    const bool bare = !k.empty() && std::all_of(k.begin(), k.end(), [](char c) {
+        return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-';
+    });
+    if (bare) return std::string(k);
+    std::string out = "\"";
+    for (char c : k) {
+        if (c == '"' || c == '\\') out += '\\';
+        out += c;
+    }
+    return out + "\"";
+}
+
+std::string toml_value(const toml::node& v) {
+    if (const auto str = v.value_exact<std::string>()) {
+        std::string out = "\"";
+        for (unsigned char c : *str) {
+            if (c == '"' || c == '\\') {
+                out += '\\';
+                out += static_cast<char>(c);
+            } else if (c < 0x20 || c == 0x7f) {
+                char buf[8];
+                std::snprintf(buf, sizeof buf, "\\u%04X", c);
+                out += buf;
+            } else {
+                out += static_cast<char>(c);
+            }
+        }
+        return out + "\"";
+    }
+    if (const auto* a = v.as_array()) {
+        std::string out = "[";
+        for (std::size_t i = 0; i < a->size(); ++i) out += (i ? ", " : "") + toml_value(*a->get(i));
+        return out + "]";
+    }
+    if (const auto* t = v.as_table()) {
+        std::string out = "{";
+        bool first = true;
+        for (const auto& [k, child] : *t) {
+            out += (first ? " " : ", ") + toml_key(k.str()) + " = " + toml_value(child);
+            first = false;
+        }
+        return out + (first ? "}" : " }");
+    }
+    return show(v); // numbers, booleans, dates and times
+}
+
+void write_table(std::ostringstream& os, const toml::table& t, const std::string& prefix) {
+    for (const auto& [k, v] : t)
+        if (!v.is_table()) os << toml_key(k.str()) << " = " << toml_value(v) << "\n";
+    for (const auto& [k, v] : t)
+        if (const auto* sub = v.as_table()) {
+            const std::string name =
+                prefix.empty() ? toml_key(k.str()) : prefix + "." + toml_key(k.str());
+            os << "\n[" << name << "]\n";
+            write_table(os, *sub, name);
+        }
+}
+} // namespace
+
 std::string Scene::effective_text() const {
     std::ostringstream os;
-    os << impl_->root;
+    write_table(os, impl_->root, "");
     return os.str();
 }
 

@@ -71,7 +71,8 @@ add_test(NAME wall_profiles
 set_tests_properties(wall_profiles PROPERTIES LABELS validation TIMEOUT 600)
 
 # Bounded libFuzzer runs (clang, ASan + UBSan) of the scene parser and the field-file reader:
-# scripts/fuzz.sh builds them in build-fuzz/ and runs each for 60 s; any crash, sanitizer
-# report or exception other than InputError fails.
-add_test(NAME fuzz_parsers COMMAND ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh --seconds 60)
+# scripts/fuzz.sh builds them in build-fuzz/ and runs 40000 scene inputs and 2000 field files
+# from a fixed seed (repeatable); any crash, sanitizer report or exception other than
+# InputError fails.
+add_test(NAME fuzz_parsers COMMAND ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh --runs 40000)
 set_tests_properties(fuzz_parsers PROPERTIES LABELS validation TIMEOUT 900)

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <functional>
 
 using granflow::InputError;
@@ -133,4 +134,32 @@ TEST(Scene, HostileInputsAreOneLineErrors) {
     // A directory given as the scene.
     EXPECT_NE(message_of([] { (void)Scene::from_file("/tmp"); }).find("is a directory"),
               std::string::npos);
+}
+
+// The effective scene (stored in every output, read back by the analysis) is TOML that parses
+// to the same values: small and extreme floats in arrays, escaped strings, nested tables,
+// --set overrides.
+TEST(Scene, EffectiveTextRoundTrips) {
+    const auto s = Scene::from_string(R"(top = 1
+[observables]
+fields_tau = [0.0, 0.05, 1e-300, 2.5, inf]
+[continuum]
+transport = "a \"quoted\" \\ name"
+[continuum.initial]
+kind = "noise"
+smoothing = 8.0
+)",
+                                      "rt.toml", {"system.alpha=0.9", "run.kind=continuum"});
+    const auto t = Scene::from_string(s.effective_text(), "effective.toml");
+    EXPECT_EQ(t.get_int("top"), 1);
+    const auto taus = t.get_doubles("observables.fields_tau", {});
+    ASSERT_EQ(taus.size(), 5u);
+    EXPECT_EQ(taus[1], 0.05);
+    EXPECT_EQ(taus[2], 1e-300);
+    EXPECT_TRUE(std::isinf(taus[4]));
+    EXPECT_EQ(t.get_string("continuum.transport"), "a \"quoted\" \\ name");
+    EXPECT_EQ(t.get_string("continuum.initial.kind"), "noise");
+    EXPECT_EQ(t.get_double("continuum.initial.smoothing"), 8.0);
+    EXPECT_EQ(t.get_double("system.alpha"), 0.9);
+    EXPECT_EQ(t.get_string("run.kind"), "continuum");
 }

@@ -1,6 +1,7 @@
 // libFuzzer harness: any bytes as a scene, with and without a --set override, read by the
-// strict scene reader and the [system] / [boundary] readers. Bad input must end in InputError;
-// anything else (a crash, a sanitizer report, another exception) is a defect.
+// strict scene reader, its effective text read back, and the [system] / [boundary] readers. Bad
+// input must end in InputError; anything else (a crash, a sanitizer report, another exception) is a
+// defect.
 
 #include "granflow/scene.hpp"
 #include "granflow/system_config.hpp"
@@ -18,7 +19,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     for (const auto& o : {std::vector<std::string>{}, overrides}) {
         try {
             const auto scene = granflow::Scene::from_string(text, "fuzz.toml", o);
-            (void)scene.effective_text();
+            // What every output stores must parse again.
+            (void)granflow::Scene::from_string(scene.effective_text(), "effective.toml");
             (void)scene.get_string("run.kind", "particles");
             (void)scene.get_numbers("continuum.grid", {32.0});
             (void)scene.get_doubles("observables.fields_tau", {});
