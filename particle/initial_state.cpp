@@ -13,7 +13,11 @@ namespace {
 
 template <int D>
 std::vector<Vec<D>> sequential_addition(std::size_t n, double L, Random& rng) {
-    const int nc = std::max(1, static_cast<int>(std::floor(L / 1.0000001)));
+    // Cells at least sigma wide (the 3^d neighbourhood then sees every overlap), and no more
+    // than about 4 per particle: a dilute box does not allocate (L/sigma)^d of them. The
+    // accepted positions do not depend on the cells.
+    const double most = std::ceil(std::pow(4.0 * static_cast<double>(n) + 1.0, 1.0 / D));
+    const int nc = std::max(1, static_cast<int>(std::min(std::floor(L / 1.0000001), most)));
     const double w = L / nc;
     std::size_t ncell = 1;
     for (int k = 0; k < D; ++k) ncell *= static_cast<std::size_t>(nc);

@@ -64,11 +64,11 @@ ParticleConfig read_particle_config(const Scene& scene) {
                                  ? c.engine.cell_width
                                  : (c.system.dimension == 2 ? std::sqrt(2.0) : 1.0);
         const double cells = std::pow(c.system.L / width, c.system.dimension);
-        if (cells > 3e8)
+        if (cells > 1e8)
             scene.fail(scene.has("system.phi") ? "system.phi" : "system.L",
                        "a box of " + std::to_string(c.system.L) + " sigma needs " +
                            std::to_string(cells) +
-                           " neighbour cells (at most 3e8): too dilute for this engine (raise "
+                           " neighbour cells (at most 1e8): too dilute for this engine (raise "
                            "phi or N, or set particles.cell_width)");
     }
     c.engine.sort_interval = scene.get_double("particles.sort_interval", 0.0);

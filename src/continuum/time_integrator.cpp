@@ -6,6 +6,7 @@
 #include <sundials/sundials_linearsolver.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <exception>
 #include <map>
@@ -228,7 +229,10 @@ double evolve(TimeIntegrator::Impl& s, double t_out, double* y_out) {
         std::rethrow_exception(e);
     }
     if (flag < 0) {
-        std::string why = ARKStepGetReturnFlagName(flag);
+        // ARKODE allocates the name; the caller frees it.
+        char* name = ARKStepGetReturnFlagName(flag);
+        std::string why = name ? name : "unknown flag";
+        std::free(name);
         if (flag == ARK_TOO_MUCH_WORK) {
             // Not a failed step: the steps shrank until one output interval needed more than
             // the budget (a slow collapse, or an interval too long for the flow).
