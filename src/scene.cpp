@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -107,68 +108,68 @@ std::string show(const toml::node& v) {
     return printable(os.str());
 }
 
-// TOML allows characters beyond ASCII only inside strings and comments. toml++ 3.3 reaches
-// __builtin_unreachable (undefined behaviour, found by tests/fuzz) classifying some of them
-// as whitespace elsewhere, so they are refused here first, with their line.
-void check_non_ascii_placement(const std::string& text, const std::string& name) {
-    enum { bare, comment, basic, literal, basic3, literal3 } state = bare;
+// toml++ 3.3 classifies some characters beyond ASCII as whitespace through a table whose
+// gaps reach __builtin_unreachable (undefined behaviour, found by tests/fuzz): every code
+// point c in [U+00A0, U+FEFF] whose bucket (c - 0xA0)/0x3FA is 0, 11 or 63 and that is not
+// U+00A0, U+3000 or U+FEFF (so U+00A1-U+0499, the block around U+3000, U+FB26-U+FEFE; Latin-1
+// accents, Greek and Cyrillic among them). Such characters in comments are replaced by '?'
+// before parsing (comments carry nothing); anywhere else they are refused.
+bool parser_unsafe(char32_t c) {
+    if (c < 0xA0 || c > 0xFEFF || c == 0xA0 || c == 0x3000 || c == 0xFEFF) return false;
+    const auto bucket = (static_cast<std::uint64_t>(c) - 0xA0) / 0x3FA;
+    return bucket == 0 || bucket == 11 || bucket == 63;
+}
+
+std::string parser_safe_text(const std::string& text, const std::string& name) {
+    std::string out = text;
     std::size_t line = 1;
-    auto at = [&](std::size_t i, const char* t) { return text.compare(i, std::strlen(t), t) == 0; };
-    // A byte-order mark may open the file.
-    for (std::size_t i = at(0, "\xEF\xBB\xBF") ? 3 : 0; i < text.size(); ++i) {
-        const char c = text[i];
-        if (c == '\n') {
+    bool comment = false, in_basic = false, in_literal = false;
+    for (std::size_t i = 0; i < out.size(); ++i) {
+        const auto b = static_cast<unsigned char>(out[i]);
+        if (b == '\n') {
             ++line;
-            if (state == comment) state = bare;
+            comment = false;
             continue;
         }
-        switch (state) {
-        case bare:
-            if (static_cast<unsigned char>(c) >= 0x80)
-                throw InputError(name + ":" + std::to_string(line) +
-                                 ": a character beyond ASCII outside a string or comment");
-            if (c == '#')
-                state = comment;
-            else if (at(i, "\"\"\""))
-                state = basic3, i += 2;
-            else if (at(i, "'''"))
-                state = literal3, i += 2;
-            else if (c == '"')
-                state = basic;
-            else if (c == '\'')
-                state = literal;
-            break;
-        case comment:
-            break;
-        case basic:
-            if (c == '\\')
-                ++i;
-            else if (c == '"')
-                state = bare;
-            break;
-        case literal:
-            if (c == '\'') state = bare;
-            break;
-        case basic3:
-            if (c == '\\')
-                ++i;
-            else if (at(i, "\"\"\""))
-                state = bare, i += 2;
-            break;
-        case literal3:
-            if (at(i, "'''")) state = bare, i += 2;
-            break;
+        if (b < 0x80) {
+            // A rough view of where comments are: outside quotes, from # to the line's end.
+            // Only what it calls a comment is rewritten, so its mistakes are harmless.
+            if (!comment && !in_literal && b == '"' && (i == 0 || out[i - 1] != '\\'))
+                in_basic = !in_basic;
+            else if (!comment && !in_basic && b == '\'')
+                in_literal = !in_literal;
+            else if (!in_basic && !in_literal && b == '#')
+                comment = true;
+            continue;
         }
+        // A UTF-8 sequence: its code point (invalid sequences are toml++'s to report).
+        const int len = b >= 0xF0 ? 4 : b >= 0xE0 ? 3 : b >= 0xC0 ? 2 : 1;
+        if (len == 1 || i + static_cast<std::size_t>(len) > out.size()) continue;
+        char32_t c = b & (0x7F >> len);
+        for (int k = 1; k < len; ++k)
+            c = (c << 6) | (static_cast<unsigned char>(out[i + k]) & 0x3F);
+        if (parser_unsafe(c)) {
+            if (!comment) {
+                char buf[16];
+                std::snprintf(buf, sizeof buf, "U+%04X", static_cast<unsigned>(c));
+                throw InputError(name + ":" + std::to_string(line) + ": character " + buf +
+                                 " outside a comment: not accepted (the TOML parser, toml++ "
+                                 "3.3, mishandles it)");
+            }
+            for (int k = 0; k < len; ++k) out[i + k] = '?';
+        }
+        i += static_cast<std::size_t>(len - 1);
     }
+    return out;
 }
 
 toml::table parse_text(const std::string& text, const std::string& name) {
     if (text.size() > kMaxSceneBytes)
         throw InputError(name + ": " + std::to_string(text.size()) +
                          " bytes is not a scene (at most 1 MiB)");
-    check_non_ascii_placement(text, name);
+    const std::string safe = parser_safe_text(text, name);
     try {
-        return toml::parse(std::string_view(text), std::string_view(name));
+        return toml::parse(std::string_view(safe), std::string_view(name));
     } catch (const toml::parse_error& e) {
         const auto& b = e.source().begin;
         throw InputError(name + ":" + std::to_string(b.line) + ":" + std::to_string(b.column) +
@@ -184,12 +185,11 @@ void apply_override(toml::table& root, const std::string& assignment) {
     const std::string value_text = assignment.substr(eq + 1);
     toml::table parsed;
     try {
-        check_non_ascii_placement("x = " + value_text, "--set " + key);
-        parsed = toml::parse("x = " + value_text, "--set " + key);
+        parsed = toml::parse(parser_safe_text("x = " + value_text, "--set " + key), "--set " + key);
     } catch (const std::exception&) {
         try {
-            check_non_ascii_placement("x = \"" + value_text + "\"", "--set " + key);
-            parsed = toml::parse("x = \"" + value_text + "\"", "--set " + key);
+            parsed = toml::parse(parser_safe_text("x = \"" + value_text + "\"", "--set " + key),
+                                 "--set " + key);
         } catch (const std::exception&) {
             throw InputError("--set " + printable(assignment) + ": value is not valid TOML");
         }

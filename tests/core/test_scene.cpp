@@ -109,14 +109,16 @@ TEST(Scene, HostileInputsAreOneLineErrors) {
     std::string tables;
     for (int i = 0; i < 5000; ++i) tables += "x = {";
     refused(tables);
-    // A character beyond ASCII outside strings and comments: toml++ 3.3 reached
-    // __builtin_unreachable classifying it (found by tests/fuzz/fuzz_scene).
-    EXPECT_NE(refused("\xEF\xBB\x9F# a comment\nx = 1").find("beyond ASCII"), std::string::npos);
-    // ... which strings, comments and a leading byte-order mark may hold.
-    EXPECT_EQ(
-        Scene::from_string("\xEF\xBB\xBF# \xC3\xA9\nx = \"\xC3\xA9\"\ny = '\xC3\xA9'\n", "ok.toml")
-            .get_string("x"),
-        "\xC3\xA9");
+    // Characters toml++ 3.3 classifies through undefined behaviour (found by
+    // tests/fuzz/fuzz_scene): refused outside comments, with their code point.
+    EXPECT_NE(refused("\xEF\xBB\x9F# a comment\nx = 1").find("U+FEDF"), std::string::npos);
+    EXPECT_NE(refused("L = 126\"0\"\"0\xC3\xA9 \n").find("U+00E9"), std::string::npos);
+    // In comments they are harmless (phi, accents); other characters pass in strings; a
+    // leading byte-order mark is fine.
+    EXPECT_EQ(Scene::from_string("\xEF\xBB\xBF# \xCF\x86 = 0.25, \xC3\xA9\nx = \"\xE2\x82\xAC\"\n",
+                                 "ok.toml")
+                  .get_string("x"),
+              "\xE2\x82\xAC");
     // Binary garbage is shown escaped, never raw.
     std::string binary = "a = \"";
     for (int c = 1; c < 256; ++c) binary += static_cast<char>(c);
