@@ -188,6 +188,7 @@ nlohmann::json loop_summary(const LoopResult& r, const Stepper& stepper, double 
                         {"tau_H", r.tau_h},
                         {"steps", stepper.steps()},
                         {"rhs_evaluations", stepper.rhs_evaluations()},
+                        {"error_test_failures", stepper.error_test_failures()},
                         {"wall_seconds", seconds},
                         {"integrator", to_string(method)}};
     if (!r.failure.empty()) j["error"] = r.failure;

@@ -44,6 +44,8 @@ class Stepper {
     virtual double next_step() const = 0;
     virtual long steps() const = 0;
     virtual long rhs_evaluations() const = 0;
+    // Steps rejected by the error test in this process (0 for fixed steps).
+    virtual long error_test_failures() const { return 0; }
 };
 
 // Thrown from a stepper when SIGINT/SIGTERM arrived (after the step it arrived in).
@@ -69,6 +71,7 @@ class ArkodeStepper final : public Stepper {
     double next_step() const override { return integ_.next_step(); }
     long steps() const override { return integ_.steps(); }
     long rhs_evaluations() const override { return integ_.rhs_evaluations(); }
+    long error_test_failures() const override { return integ_.error_test_failures(); }
     // Counts done before (a run continued from a restart frame); they count as taken before
     // the last restart.
     void add_counts(long steps, long rhs) {

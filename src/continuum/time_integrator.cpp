@@ -6,8 +6,8 @@
 #include <sundials/sundials_linearsolver.h>
 
 #include <cmath>
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <map>
 
@@ -91,7 +91,7 @@ struct TimeIntegrator::Impl {
     std::function<void(double, double*)> project;
     std::size_t root_index = 0;
     double root_value = 0.0;
-    long steps_before = 0, rhs_before = 0; // totals before the last reset
+    long steps_before = 0, rhs_before = 0, failures_before = 0; // totals before the last reset
 
     static int post_step(realtype t, N_Vector y, void* data) {
         auto* self = static_cast<Impl*>(data);
@@ -202,6 +202,7 @@ void TimeIntegrator::reset(double t0, const double* y0, double h0) {
     auto& s = *impl_;
     // ReInit zeroes ARKODE's counters: keep the totals.
     const long steps_so_far = steps(), rhs_so_far = rhs_evaluations();
+    s.failures_before = error_test_failures();
     s.steps_before = steps_so_far;
     s.rhs_before = rhs_so_far;
     double* y = N_VGetArrayPointer(s.y);
@@ -285,6 +286,12 @@ long TimeIntegrator::rhs_evaluations() const {
     long fe = 0, fi = 0;
     ARKStepGetNumRhsEvals(impl_->ark, &fe, &fi);
     return impl_->rhs_before + fe + fi;
+}
+
+long TimeIntegrator::error_test_failures() const {
+    long n = 0;
+    ARKStepGetNumErrTestFails(impl_->ark, &n);
+    return impl_->failures_before + n;
 }
 
 double TimeIntegrator::next_step() const {

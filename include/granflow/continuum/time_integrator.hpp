@@ -71,6 +71,9 @@ class TimeIntegrator {
 
     long steps() const;
     long rhs_evaluations() const; // explicit plus implicit evaluations
+    // Steps rejected by the error test (since construction): an adaptive explicit method held
+    // at its stability limit rejects many; one limited by accuracy, few.
+    long error_test_failures() const;
     double last_step() const;
     double next_step() const; // the step size ARKODE will try next
     double current_time() const;
