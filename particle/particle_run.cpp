@@ -34,6 +34,15 @@ std::vector<double> sorted_tau_list(const Scene& scene, const std::string& key, 
 
 } // namespace
 
+void check_field_frame_memory(const Scene& scene, const std::string& key, int dimension, int grid,
+                              std::size_t frames) {
+    double bytes = 8.0 * (dimension + 3) * static_cast<double>(frames);
+    for (int k = 0; k < dimension; ++k) bytes *= grid;
+    if (bytes > 8.0 * (1u << 30))
+        scene.fail(key, "the field frames on this grid would take " +
+                            std::to_string(bytes / (1u << 30)) + " GiB (at most 8)");
+}
+
 ParticleConfig read_particle_config(const Scene& scene) {
     ParticleConfig c;
     c.system = read_system(scene, true);
@@ -96,16 +105,8 @@ ParticleConfig read_particle_config(const Scene& scene) {
             "observables.fields_grid",
             "cells of " + std::to_string(c.system.L / o.fields_grid) +
                 " sigma: coarse-graining needs cells of at least sigma/4 (L/4 cells a side)");
-    {
-        double points = 1.0;
-        for (int k = 0; k < c.system.dimension; ++k) points *= o.fields_grid;
-        const double bytes =
-            points * (c.system.dimension + 3) * 8.0 * static_cast<double>(o.fields_tau.size() + 1);
-        if (bytes > 8.0 * (1u << 30))
-            scene.fail("observables.fields_grid", "the field frames would take " +
-                                                      std::to_string(bytes / (1u << 30)) +
-                                                      " GiB (at most 8)");
-    }
+    check_field_frame_memory(scene, "observables.fields_grid", c.system.dimension, o.fields_grid,
+                             o.fields_tau.size() + 1);
     o.fields_kernel = scene.get_string("observables.fields_kernel", "bin");
     if (o.fields_kernel != "bin" && o.fields_kernel != "cic")
         scene.fail("observables.fields_kernel", "must be \"bin\" or \"cic\"");

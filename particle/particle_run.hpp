@@ -42,6 +42,11 @@ struct ParticleConfig {
 // Reads and validates (InputError naming the key on bad input). Does not call scene.finish().
 ParticleConfig read_particle_config(const Scene& scene);
 
+// The coarse-grained field frames (n, g, e, T) of `frames` frames on a grid^d grid must fit in
+// memory (at most 8 GiB): InputError on `key` otherwise.
+void check_field_frame_memory(const Scene& scene, const std::string& key, int dimension, int grid,
+                              std::size_t frames);
+
 struct RunOptions {
     std::filesystem::path out_dir;
     bool progress = true;

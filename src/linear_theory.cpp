@@ -32,29 +32,19 @@ LinearCoefficients linear_coefficients(const physics::GasModel& model, double ph
 }
 
 LinearTheory::LinearTheory(const physics::GasModel& model, double phi)
-    : model_(model), phi_(phi), n_(physics::number_density(model.d, phi)) {
+    : model_(model), n_(physics::number_density(model.d, phi)) {
     if (!(model.alpha > 0 && model.alpha < 1))
         throw std::invalid_argument("the HCS linear theory needs 0 < alpha < 1 (alpha = " +
                                     std::to_string(model.alpha) + ")");
-    const auto c = linear_coefficients(model, phi);
-    zeta_star_ = c.zeta_star;
+    c_ = linear_coefficients(model, phi);
     // The HCS rate of the model, zeta*/2: gamma0 itself at the Enskog level, gamma0 (1 + 3 a2/16)
     // with Garzo-Dufty's Sonine-corrected cooling. Scaling q with it keeps z_perp = gamma0 (1 -
     // nu_hat q^2) exact for every model.
-    gamma0_ = 0.5 * zeta_star_;
-    t0_ = c.t0;
-    l0_ = c.l0;
-    nu_hat_ = c.nu_hat;
-    nu_long_ = c.nu_long;
-    conduction_ = c.conduction;
-    mu_term_ = c.mu_term;
-    p_star_ = c.p_star;
-    c_n_ = c.c_n;
-    g_n_ = c.g_n;
+    gamma0_ = 0.5 * c_.zeta_star;
 }
 
 double LinearTheory::shear_rate(double k) const {
-    return 0.5 * zeta_star_ - nu_hat_ * k * k;
+    return 0.5 * c_.zeta_star - c_.nu_hat * k * k;
 }
 
 namespace {
@@ -80,8 +70,8 @@ std::vector<std::complex<double>> LinearTheory::longitudinal_eigenvalues(double 
 }
 
 std::vector<LinearTheory::Mode> LinearTheory::longitudinal_modes(double k) const {
-    const auto M = longitudinal_matrix(k, l0_, c_n_, p_star_, g_n_, zeta_star_, nu_long_,
-                                       conduction_, mu_term_, model_.d);
+    const auto M = longitudinal_matrix(k, c_.l0, c_.c_n, c_.p_star, c_.g_n, c_.zeta_star,
+                                       c_.nu_long, c_.conduction, c_.mu_term, model_.d);
     Eigen::ComplexEigenSolver<Eigen::Matrix3cd> solver(M, true);
     std::vector<Mode> modes(3);
     for (int i = 0; i < 3; ++i) {
@@ -165,8 +155,8 @@ double LinearTheory::q_perp_star_closed_form() const {
 std::optional<double> LinearTheory::q_heat_star_closed_form() const {
     const auto tc = model_.transport(n_, 1.0);
     const double zeta = model_.cooling_rate(n_, 1.0);
-    const double num = model_.d * n_ * zeta / 4.0 * (2.0 * g_n_ * p_star_ - c_n_);
-    const double den = c_n_ * tc.kappa - n_ * p_star_ * tc.mu;
+    const double num = model_.d * n_ * zeta / 4.0 * (2.0 * c_.g_n * c_.p_star - c_.c_n);
+    const double den = c_.c_n * tc.kappa - n_ * c_.p_star * tc.mu;
     if (!(num > 0 && den > 0)) return std::nullopt;
     return std::sqrt(num / den / gamma0_);
 }
@@ -174,7 +164,7 @@ std::optional<double> LinearTheory::q_heat_star_closed_form() const {
 LinearTheory::Box LinearTheory::box(double L) const {
     const double km = 2.0 * std::numbers::pi / L;
     const ModeRates r = rates_at_q(km / std::sqrt(gamma0_));
-    Box b{r.q, std::nullopt, std::nullopt, L * L / (64.0 * nu_hat_)};
+    Box b{r.q, std::nullopt, std::nullopt, L * L / (64.0 * c_.nu_hat)};
     if (r.shear > 0) b.tau_perp = 1.0 / r.shear;
     if (r.heat > 0) b.tau_heat = 1.0 / r.heat;
     return b;

@@ -47,10 +47,10 @@ class LinearTheory {
 
     // zeta*/2 of the model: docs/physics.md's gamma0, times (1 + 3 a2/16) for garzo_dufty.
     double gamma0() const { return gamma0_; }
-    double zeta_star() const { return zeta_star_; }
-    double nu_hat() const { return nu_hat_; }     // nu t0 / sigma^2
-    double mean_free_path() const { return l0_; } // l0 = v0 t0
-    double mean_free_time() const { return t0_; } // t0 = 1/omega at T = 1
+    double zeta_star() const { return c_.zeta_star; }
+    double nu_hat() const { return c_.nu_hat; }     // nu t0 / sigma^2
+    double mean_free_path() const { return c_.l0; } // l0 = v0 t0
+    double mean_free_time() const { return c_.t0; } // t0 = 1/omega at T = 1
 
     // The 3x3 longitudinal block for (delta rho, w_par, theta) and the shear rate, per tau.
     std::vector<std::complex<double>> longitudinal_eigenvalues(double k) const;
@@ -81,9 +81,9 @@ class LinearTheory {
 
   private:
     physics::GasModel model_;
-    double phi_, n_;
-    double gamma0_, zeta_star_, nu_hat_, nu_long_, conduction_, mu_term_, l0_, t0_;
-    double p_star_, c_n_, g_n_;
+    double n_;
+    LinearCoefficients c_;
+    double gamma0_;
 };
 
 } // namespace granflow

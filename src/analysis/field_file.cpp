@@ -12,16 +12,20 @@
 namespace granflow::analysis {
 
 namespace {
-// A string value of the stored settings, a flat JSON object of scene keys (restart_dynamics);
-// `fallback` where the key is absent (files written before the setting existed).
-std::string stored_setting(const std::string& json, const std::string& key,
-                           const std::string& fallback) {
+// The gas model of the stored settings, a flat JSON object of scene keys (restart_dynamics);
+// the defaults where a key is absent (files written before the setting existed).
+void read_stored_model(const std::string& json, physics::GasModel& model) {
     const auto settings = nlohmann::json::parse(json, nullptr, false);
     if (settings.is_discarded() || !settings.is_object())
         throw std::invalid_argument("unreadable stored settings");
-    if (!settings.contains(key)) return fallback;
-    if (!settings[key].is_string()) throw std::invalid_argument(key + " is not a name");
-    return settings[key].get<std::string>();
+    auto name = [&](const std::string& key, const std::string& fallback) {
+        if (!settings.contains(key)) return fallback;
+        if (!settings[key].is_string()) throw std::invalid_argument(key + " is not a name");
+        return settings[key].get<std::string>();
+    };
+    model.model = physics::parse_transport_model(name("continuum.transport", "elastic_enskog"));
+    model.close_packing =
+        physics::parse_contact_value(name("continuum.contact_value", "henderson"));
 }
 } // namespace
 
@@ -95,10 +99,7 @@ FieldFile open_field_file(const std::string& path) {
                                         "cannot tell which gas model made it");
             const std::string dynamics = root.group("restart/frame_0").attribute_string("dynamics");
             try {
-                f.model.model = physics::parse_transport_model(
-                    stored_setting(dynamics, "continuum.transport", "elastic_enskog"));
-                f.model.close_packing = physics::parse_contact_value(
-                    stored_setting(dynamics, "continuum.contact_value", "henderson"));
+                read_stored_model(dynamics, f.model);
             } catch (const std::invalid_argument& e) {
                 throw InputError(path + ": restart/frame_0/dynamics: " + e.what());
             }

@@ -58,15 +58,8 @@ std::string run_coupled(const Scene& scene, const std::filesystem::path& out, bo
     }
     // The particles coarse-grain on the continuum's grid at every field tau and at tau_0.
     pc.observables.fields_grid = cc.hydro.grid;
-    {
-        double bytes = 8.0 * (pc.system.dimension + 3) *
-                       static_cast<double>(pc.observables.fields_tau.size() + 2);
-        for (int k = 0; k < pc.system.dimension; ++k) bytes *= cc.hydro.grid;
-        if (bytes > 8.0 * (1u << 30))
-            scene.fail("continuum.grid", "the particles' field frames on this grid would take " +
-                                             std::to_string(bytes / (1u << 30)) +
-                                             " GiB (at most 8)");
-    }
+    particle::check_field_frame_memory(scene, "continuum.grid", pc.system.dimension, cc.hydro.grid,
+                                       pc.observables.fields_tau.size() + 2);
     auto& ft = pc.observables.fields_tau;
     ft.push_back(tau0);
     std::sort(ft.begin(), ft.end());

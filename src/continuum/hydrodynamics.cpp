@@ -1,7 +1,6 @@
 #include "granflow/continuum/hydrodynamics.hpp"
 
 #include "granflow/continuum/local_terms.hpp"
-#include "granflow/linear_theory.hpp"
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -20,19 +19,11 @@ using Complex = std::complex<double>;
 Hydrodynamics::Hydrodynamics(const HydroOptions& options) : o_(options), d_(options.model.d) {
     if (d_ != 2 && d_ != 3) throw std::invalid_argument("dimension must be 2 or 3");
     const auto& m = o_.model;
-    const auto units = reduced_units(m, o_.phi0, o_.cooling);
-    n0_ = units.n0;
-    omega0_ = units.omega0;
-    l0_ = units.l0;
-    chi0_ = units.chi0;
-    zeta_star_ = units.zeta_star;
-    eta_scale_ = units.eta_scale;
-    kappa_scale_ = units.kappa_scale;
-    mu_scale_ = units.mu_scale;
-    const auto tc = m.transport(n0_, 1.0);
-    eta0_tilde_ = tc.eta * eta_scale_;
-    kappa0_tilde_ = tc.kappa * kappa_scale_;
-    grid_ = std::make_unique<spectral::PeriodicGrid>(d_, o_.grid, o_.L / l0_, o_.threads);
+    units_ = reduced_units(m, o_.phi0, o_.cooling);
+    const auto tc = m.transport(units_.n0, 1.0);
+    eta0_tilde_ = tc.eta * units_.eta_scale;
+    kappa0_tilde_ = tc.kappa * units_.kappa_scale;
+    grid_ = std::make_unique<spectral::PeriodicGrid>(d_, o_.grid, o_.L / units_.l0, o_.threads);
     spec_ = grid_->spectral_size();
     n_unknowns_ = field_count() * spec_ * 2 + 2;
     filter_.assign(spec_, 1.0);
@@ -43,8 +34,8 @@ Hydrodynamics::Hydrodynamics(const HydroOptions& options) : o_(options), d_(opti
                 std::exp(-36.0 * std::pow(std::sqrt(grid_->k_squared(s)) / kmax, o_.filter_order));
     }
     constants_ = m.transport_constants();
-    a_eta_ = 2.0 * omega0_ / (n0_ * n0_ * std::pow(l0_, d_));
-    a_kappa_ = 2.0 / (n0_ * n0_ * omega0_ * std::pow(l0_, d_ + 2));
+    a_eta_ = 2.0 * units_.omega0 / (units_.n0 * units_.n0 * std::pow(units_.l0, d_));
+    a_kappa_ = 2.0 / (units_.n0 * units_.n0 * units_.omega0 * std::pow(units_.l0, d_ + 2));
     // (1/V) sum over the resolved modes of k^2 f(k)^2: the point variance rate of the
     // divergence of unit white noise after truncation and filtering (the Ito terms below).
     {
@@ -59,7 +50,12 @@ Hydrodynamics::Hydrodynamics(const HydroOptions& options) : o_(options), d_(opti
         }
         divergence_variance_ = sum / V;
     }
-    local_ = local_constants(o_, units, 1.0);
+    local_ = local_constants(o_, units_, 1.0);
+    if (o_.linearised) {
+        linear_ = linear_coefficients(m, o_.phi0);
+        linear_.zeta_star = units_.zeta_star; // the cooling switch
+        if (!o_.mu_term) linear_.mu_term = 0.0;
+    }
     local_.a_eta = a_eta_;
     local_.a_kappa = a_kappa_;
     local_.divergence_variance = divergence_variance_;
@@ -192,14 +188,12 @@ void Hydrodynamics::solve_implicit(double gamma, const double* b, double* x) con
     x[n_unknowns_ - 1] = b[n_unknowns_ - 1];
 }
 
-// M(k) of the linear theory (linear_theory.hpp) on every mode, from the same coefficients;
-// lengths here are in l0, so rates per k^2 carry 1/l0^2 and k l0 is the grid's k. The
-// switches of the equations apply: cooling (zeta*), the mu term, the energy equation.
+// M(k) of the linear theory (linear_theory.hpp) on every mode, from the same coefficients
+// (set once, with the switches: cooling, the mu term; the energy equation below); lengths here
+// are in l0, so rates per k^2 carry 1/l0^2 and k l0 is the grid's k.
 void Hydrodynamics::linear_rhs(const double* y, double* ydot) const {
-    auto c = linear_coefficients(o_.model, o_.phi0);
+    const auto& c = linear_;
     const double per_k2 = 1.0 / (c.l0 * c.l0);
-    c.zeta_star = zeta_star_;
-    if (!o_.mu_term) c.mu_term = 0.0;
     const Complex I(0.0, 1.0);
     const Complex* a = field(y, 0);
     const Complex* b = field(y, static_cast<std::size_t>(d_ + 1));
@@ -351,8 +345,8 @@ void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
     }
     ydot[n_unknowns_ - 2] = clock / static_cast<double>(np);
     ydot[n_unknowns_ - 1] = o_.cooling && o_.energy_equation
-                                ? 0.5 * d_ * zeta_star_ * loss / static_cast<double>(np) +
-                                      zeta_star_ * y[n_unknowns_ - 1]
+                                ? 0.5 * d_ * units_.zeta_star * loss / static_cast<double>(np) +
+                                      units_.zeta_star * y[n_unknowns_ - 1]
                                 : 0.0;
 }
 

@@ -24,12 +24,11 @@ ArkodeStepper::ArkodeStepper(std::size_t n, const IntegratorConfig& config, Spli
     });
 }
 
-double ArkodeStepper::advance(double target, double tau_h, double t_max) {
+double ArkodeStepper::advance(double target, double /*tau_h*/, double t_max) {
     // Stop exactly where the collision clock reaches the target (root finding).
     const double t = integ_.advance_until(clock_, target, t_max, y_);
     // The state at the root is ARKODE's interpolant between projected steps: project it too.
     project_(t, y_);
-    (void)tau_h;
     return t;
 }
 

@@ -32,13 +32,9 @@ WallHydrodynamics::WallHydrodynamics(const WallHydroOptions& options) : o_(optio
         throw std::invalid_argument(
             "walls in the continuum are 2D only so far (dimension = " + std::to_string(m.d) + ")");
     if (!o_.walls.any()) throw std::invalid_argument("WallHydrodynamics needs walls");
-    const auto units = reduced_units(m, o_.phi0, o_.cooling);
-    n0_ = units.n0;
-    omega0_ = units.omega0;
-    l0_ = units.l0;
+    units_ = reduced_units(m, o_.phi0, o_.cooling);
     hcs_ = !o_.walls.any_thermal();
-    zeta_star_ = units.zeta_star;
-    const double length = o_.L / l0_;
+    const double length = o_.L / units_.l0;
     for (int k = 0; k < 2; ++k)
         axis_[static_cast<std::size_t>(k)] =
             o_.walls.axes[static_cast<std::size_t>(k)]
@@ -53,7 +49,7 @@ WallHydrodynamics::WallHydrodynamics(const WallHydroOptions& options) : o_(optio
     for (std::size_t w = 0; w < 4; ++w)
         wall_b_[w] = o_.walls.thermal(w) ? std::log(o_.walls.temperature[w]) : 0.0;
 
-    local_ = local_constants(o_, units, hcs_ ? 1.0 : 0.0);
+    local_ = local_constants(o_, units_, hcs_ ? 1.0 : 0.0);
 
     wxy_.resize(np_);
     for (std::size_t j = 0; j < ny_; ++j)
@@ -251,7 +247,7 @@ void WallHydrodynamics::rhs(const double* y, double* ydot) const {
     ydot[4 * np_] = clock;
     ydot[4 * np_ + 1] =
         o_.cooling && o_.energy_equation
-            ? 0.5 * 2 * zeta_star_ * loss + (hcs_ ? zeta_star_ * y[4 * np_ + 1] : 0.0)
+            ? 0.5 * 2 * units_.zeta_star * loss + (hcs_ ? units_.zeta_star * y[4 * np_ + 1] : 0.0)
             : 0.0;
     ydot[4 * np_ + 2] = heat;
 }
@@ -262,7 +258,7 @@ void WallHydrodynamics::rhs(const double* y, double* ydot) const {
 // kappa(n, T) = kappa(n, 1) sqrt(T) and p = n T p*, zeta_T = 2 sqrt(pi/2) kappa(n, 1)/((d+1) n
 // p*) does not depend on T. Imposed as the normal gradient of b the pointwise terms see.
 double WallHydrodynamics::jump_length(double rho) const {
-    const double n = n0_ * rho, phi = o_.phi0 * rho;
+    const double n = units_.n0 * rho, phi = o_.phi0 * rho;
     return 2.0 * std::sqrt(kPi / 2.0) * o_.model.transport(n, 1.0).kappa /
            (3.0 * n * o_.model.reduced_pressure(phi)); // d = 2, in sigma
 }
@@ -280,7 +276,7 @@ void WallHydrodynamics::jump_gradient(const double* y, int axis, std::size_t sid
         const std::size_t p = axis == 0 ? line + nx_ * t : t + nx_ * line;
         const double theta = std::exp(b[p]);
         // d b/dx~ = l0 (dT/dx)/T with dT/dn = (T - T_w)/zeta_T.
-        grad_b[p] = inward * l0_ * (theta - tw) / (jump_length(std::exp(a[p])) * theta);
+        grad_b[p] = inward * units_.l0 * (theta - tw) / (jump_length(std::exp(a[p])) * theta);
     }
 }
 
@@ -387,7 +383,7 @@ void WallHydrodynamics::build_implicit(const double* y) {
                             const double rho = y ? std::exp(field(y, kA)[p]) : 1.0;
                             zeta += jump_length(rho) / static_cast<double>(along);
                         }
-                        r(i) = (side == 0 ? 1.0 : -1.0) * l0_ / zeta;
+                        r(i) = (side == 0 ? 1.0 : -1.0) * units_.l0 / zeta;
                     }
                 }
             }
@@ -427,7 +423,7 @@ void WallHydrodynamics::set_implicit_coefficients(const double* y) {
     double cu = 0.0, cb = 0.0;
     for (std::size_t p = 0; p < np_; ++p) {
         const double rho = std::exp(a[p]), s = std::exp(0.5 * b[p]);
-        const auto tc = o_.model.transport(n0_ * rho, 1.0);
+        const auto tc = o_.model.transport(units_.n0 * rho, 1.0);
         cu = std::max(cu, 0.5 * tc.eta * s * local_.eta_scale / rho);
         cb = std::max(cb, tc.kappa * s * local_.kappa_scale / rho); // (2/d) kappa~/rho, d = 2
     }

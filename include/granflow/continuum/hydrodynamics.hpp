@@ -25,6 +25,7 @@
 // in the implicit part; the rest (including its variable-coefficient remainder) is explicit.
 
 #include "granflow/continuum/local_terms.hpp"
+#include "granflow/linear_theory.hpp"
 #include "granflow/physics/gas_model.hpp"
 #include "granflow/spectral/grid.hpp"
 
@@ -60,8 +61,8 @@ class Hydrodynamics {
 
     int dimension() const { return d_; }
     const spectral::PeriodicGrid& grid() const { return *grid_; }
-    double length_unit() const { return l0_; } // l0 in sigma
-    double zeta_star() const { return zeta_star_; }
+    double length_unit() const { return units_.l0; } // l0 in sigma
+    double zeta_star() const { return units_.zeta_star; }
     std::size_t size() const { return n_unknowns_; } // real unknowns (for the integrator)
     std::size_t field_count() const { return static_cast<std::size_t>(d_ + 2); }
 
@@ -137,7 +138,9 @@ class Hydrodynamics {
     int d_;
     std::unique_ptr<spectral::PeriodicGrid> grid_;
     std::size_t spec_, n_unknowns_;
-    double l0_, omega0_, n0_, chi0_, zeta_star_, eta_scale_, kappa_scale_, mu_scale_;
+    ReducedUnits units_; // n0, omega0, l0 and the coefficient scales (local_terms.hpp)
+    // The linear theory's M(k) coefficients with this run's switches (linearised equations).
+    LinearCoefficients linear_;
     double eta0_tilde_, kappa0_tilde_;
     std::vector<double> filter_;
     mutable long evaluations_ = 0;

@@ -58,8 +58,8 @@ class WallHydrodynamics {
 
     static constexpr int kDimension = 2;
     bool hcs_scaling() const { return hcs_; }
-    double length_unit() const { return l0_; } // l0 in sigma
-    double zeta_star() const { return zeta_star_; }
+    double length_unit() const { return units_.l0; } // l0 in sigma
+    double zeta_star() const { return units_.zeta_star; }
     const spectral::CollocationAxis& axis(int k) const {
         return axis_[static_cast<std::size_t>(k)];
     }
@@ -109,7 +109,8 @@ class WallHydrodynamics {
     std::array<spectral::CollocationAxis, 2> axis_;
     std::size_t nx_, ny_, np_;
     bool hcs_;
-    double l0_, omega0_, n0_, zeta_star_, volume_;
+    ReducedUnits units_; // n0, omega0, l0 and the coefficient scales (local_terms.hpp)
+    double volume_;
     std::array<double, 4> wall_b_{};
     mutable LocalConstants local_; // tc_rate follows the state (the TC model)
     std::vector<double> wxy_;      // quadrature weight of each point
