@@ -172,17 +172,51 @@ ContinuumConfig read_continuum_config(const Scene& scene) {
                        " at or above random close packing (" +
                        std::to_string(physics::torquato_close_packing(c.system.dimension)) +
                        "): no fluid to describe");
-    read_switches(scene, h);
     const std::string eqs = scene.get_string("continuum.equations", "nonlinear");
     if (eqs != "nonlinear" && eqs != "linearised")
         scene.fail("continuum.equations", "must be \"nonlinear\" or \"linearised\"");
     h.linearised = eqs == "linearised";
+    h.fluctuating = scene.get_bool("continuum.fluctuating", false);
+    read_switches(scene, h);
+    // The cluster closure's defaults apply to deterministic nonlinear runs; elsewhere the
+    // shock viscosity is off and refused: the linearised equations have no compressions to
+    // capture, and in fluctuating runs it would damp the noise that fluctuation-dissipation
+    // balance sets.
+    const bool closure = !h.linearised && !h.fluctuating;
+    h.shock_viscosity =
+        scene.get_double("continuum.shock_viscosity", closure ? kDefaultShockViscosity : 0.0);
+    if (!(h.shock_viscosity >= 0 && h.shock_viscosity <= 100))
+        scene.fail("continuum.shock_viscosity", "must lie in [0, 100] (0: off)");
+    if (!closure && h.shock_viscosity > 0)
+        scene.fail("continuum.shock_viscosity",
+                   "is for deterministic nonlinear runs (not linearised or fluctuating ones)");
+
+    // The packed-phase pressure (local_terms.hpp) and its volume fractions.
+    h.packing_pressure = scene.get_double("continuum.packing_pressure",
+                                          h.linearised ? 0.0 : kDefaultPackingPressure);
+    if (!(h.packing_pressure >= 0 && h.packing_pressure <= 1e6))
+        scene.fail("continuum.packing_pressure", "must lie in [0, 1e6] (0: off)");
+    {
+        const int d = c.system.dimension;
+        h.packing_onset =
+            scene.get_double("continuum.packing_onset", physics::torquato_close_packing(d));
+        h.packing_limit =
+            scene.get_double("continuum.packing_limit", physics::crystalline_close_packing(d));
+        if (!(h.packing_limit > 0 && h.packing_limit < 1))
+            scene.fail("continuum.packing_limit", "must lie in (0, 1)");
+        if (!(h.packing_onset > c.system.phi && h.packing_onset < h.packing_limit))
+            scene.fail("continuum.packing_onset", "must lie between system.phi (" +
+                                                      std::to_string(c.system.phi) +
+                                                      ") and continuum.packing_limit (" +
+                                                      std::to_string(h.packing_limit) + ")");
+    }
+    if (h.linearised && h.packing_pressure > 0)
+        scene.fail("continuum.packing_pressure", "is for the nonlinear equations");
     if (h.linearised && h.tc > 0)
         scene.fail("continuum.tc", "the TC model is for the nonlinear equations");
     h.threads = static_cast<int>(scene.get_int("continuum.threads", 1));
     if (h.threads < 1 || h.threads > 256) scene.fail("continuum.threads", "must lie in [1, 256]");
     auto& in = c.integrator;
-    h.fluctuating = scene.get_bool("continuum.fluctuating", false);
     in.method = read_method(scene, h.fluctuating ? "srk3" : "imex4");
     if (h.fluctuating) {
         if (in.method != Method::srk3)
@@ -326,7 +360,11 @@ std::string restart_dynamics(const ContinuumConfig& c) {
         {"continuum.fixed_step", in.fixed_step},
         {"continuum.fluctuating", h.fluctuating},
         {"continuum.contact_value", physics::contact_value_name(h.model.close_packing)},
-        {"continuum.tc", h.tc}};
+        {"continuum.tc", h.tc},
+        {"continuum.shock_viscosity", h.shock_viscosity},
+        {"continuum.packing_pressure", h.packing_pressure},
+        {"continuum.packing_onset", h.packing_onset},
+        {"continuum.packing_limit", h.packing_limit}};
     return j.dump();
 }
 
@@ -369,7 +407,17 @@ void check_initial_file(ContinuumConfig& c) {
         const auto now = nlohmann::json::parse(restart_dynamics(c));
         for (const auto& [name, value] : now.items()) {
             // Files from before the TC model had none: the same as tc = 0.
-            if (name == "continuum.tc" && !then.contains(name) && value == 0.0) continue;
+            // Files from before these keys had none: the same as their defaults.
+            static const nlohmann::json defaults = {{"continuum.tc", 0.0},
+                                                    {"continuum.shock_viscosity", 0.0},
+                                                    {"continuum.packing_pressure", 0.0}};
+            if (!then.contains(name) && defaults.contains(name) && defaults[name] == value)
+                continue;
+            // Without the packed-phase pressure its volume fractions do not matter.
+            if ((name == "continuum.packing_onset" || name == "continuum.packing_limit") &&
+                now["continuum.packing_pressure"] == 0.0 &&
+                then.value("continuum.packing_pressure", 0.0) == 0.0)
+                continue;
             if (!then.contains(name) || then[name] != value)
                 throw InputError(name + " is " + value.dump() + " but " + ic.path +
                                  " was run with " +

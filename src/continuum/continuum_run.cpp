@@ -65,7 +65,7 @@ class PeriodicDriver final : public RunDriver {
     std::vector<double> state_;
     ContinuumOutput& output_;
     std::string dynamics_;
-    std::vector<double> s_balance_;
+    std::vector<double> s_balance_, s_limits_, s_store_;
     std::vector<double> s_tau_, s_tau_h_, s_t_, s_lnE_, s_thermal_, s_flow_, s_mass_, s_momentum_;
     std::optional<h5::Series> f_tau_, f_tau_h_, f_time_, f_lnTH_, f_lnE_, f_n_, f_theta_, f_vort_;
     std::optional<h5::Series> sp_tau_, sp_nn_, sp_par_, sp_perp_, sp_ee_;
@@ -84,9 +84,14 @@ std::optional<double> PeriodicDriver::record_series(double tau_h) {
     s_lnE_.push_back(std::log((thermal + flow) / start_.energy0) + lnTH + start_.ln_energy_offset);
     // Energy balance: (E + W) T_H = E(0), relative residual.
     s_balance_.push_back(
-        ((thermal + flow + hydro_.dissipated(state_.data())) * std::exp(lnTH) - start_.energy0) /
+        ((thermal + flow + hydro_.dissipated(state_.data()) + hydro_.packing_store(state_.data())) *
+             std::exp(lnTH) -
+         start_.energy0) /
         start_.energy0);
+    s_store_.push_back(hydro_.packing_store(state_.data()) / (thermal + flow));
     s_thermal_.push_back(thermal / (thermal + flow));
+    const auto lim = hydro_.step_limits(state_.data(), is_imex(c_.integrator.method));
+    s_limits_.insert(s_limits_.end(), {lim.advective, lim.diffusive, lim.cooling, lim.shock});
     s_flow_.push_back(flow / (thermal + flow));
     s_mass_.push_back(mass);
     // Physical momentum per particle: rho u~ v_H, v_H = sqrt(2 T_H).
@@ -292,6 +297,13 @@ std::string PeriodicDriver::finish(const LoopResult& r, const Stepper& stepper) 
     put("mass", s_mass_, {frames});
     put("energy_balance", s_balance_, {frames});
     put("momentum", s_momentum_, {frames, static_cast<std::uint64_t>(hydro_.dimension())});
+    output_.put_step_series(r.steps);
+    if (hydro_.packing_on())
+        output_.put_series("packing_store", s_store_, s_tau_, {frames},
+                           "energy held by the packed-phase pressure over the gas's energy E");
+    output_.put_series("step_limits", s_limits_, s_tau_, {frames, 4},
+                       "explicit step limits in tau_H (hydrodynamics.hpp StepLimits): "
+                       "advective, diffusive, cooling, shock");
     double mass_drift = 0.0, momentum_drift = 0.0, energy_residual = 0.0;
     for (double b : s_balance_) energy_residual = std::max(energy_residual, std::abs(b));
     for (double m : s_mass_) mass_drift = std::max(mass_drift, std::abs(m / start_.mass0 - 1.0));

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -25,7 +26,8 @@ Hydrodynamics::Hydrodynamics(const HydroOptions& options) : o_(options), d_(opti
     kappa0_tilde_ = tc.kappa * units_.kappa_scale;
     grid_ = std::make_unique<spectral::PeriodicGrid>(d_, o_.grid, o_.L / units_.l0, o_.threads);
     spec_ = grid_->spectral_size();
-    n_unknowns_ = field_count() * spec_ * 2 + 2;
+    base_ = field_count() * spec_ * 2;
+    n_unknowns_ = base_ + (o_.packing_pressure > 0 ? 3 : 2);
     filter_.assign(spec_, 1.0);
     if (o_.filter_order > 0) {
         const double kmax = grid_->k_max();
@@ -51,6 +53,20 @@ Hydrodynamics::Hydrodynamics(const HydroOptions& options) : o_(options), d_(opti
         divergence_variance_ = sum / V;
     }
     local_ = local_constants(o_, units_, 1.0);
+    if (o_.packing_pressure > 0) {
+        const double onset =
+            o_.packing_onset >= 0 ? o_.packing_onset : physics::torquato_close_packing(d_);
+        const double limit =
+            o_.packing_limit >= 0 ? o_.packing_limit : physics::crystalline_close_packing(d_);
+        if (!(onset < limit))
+            throw std::invalid_argument("packing onset must lie below the packing limit");
+        local_.packing_onset = onset;
+        local_.packing_span = limit - onset;
+    }
+    {
+        const double h = grid_->side() / o_.grid; // grid spacing in l0
+        local_.shock_q = 2.0 * o_.shock_viscosity * h * h;
+    }
     if (o_.linearised) {
         linear_ = linear_coefficients(m, o_.phi0);
         linear_.zeta_star = units_.zeta_star; // the cooling switch
@@ -64,6 +80,13 @@ Hydrodynamics::Hydrodynamics(const HydroOptions& options) : o_(options), d_(opti
     const std::size_t nfields = field_count();
     flux_hat_ = grid_->spectral_field();
     pad_.assign(nfields * (1 + d_), spectral::RealField(grid_->padded_fft().real_size()));
+    if (local_.shock_q > 0) {
+        compression_ = spectral::RealField(grid_->padded_fft().real_size());
+        const double h = grid_->spacing();
+        cell_smoothing_.resize(spec_);
+        for (std::size_t s = 0; s < spec_; ++s)
+            cell_smoothing_[s] = std::exp(-0.5 * grid_->k_squared(s) * h * h) * filter_[s];
+    }
 }
 
 double Hydrodynamics::padded_cell_volume() const {
@@ -164,8 +187,7 @@ void Hydrodynamics::implicit_rhs(const double* y, double* ydot) const {
         Complex* out = field(ydot, f);
         for (std::size_t s = 0; s < spec_; ++s) out[s] = implicit_rate(f, s) * in[s];
     }
-    ydot[n_unknowns_ - 2] = 0.0;
-    ydot[n_unknowns_ - 1] = 0.0;
+    for (std::size_t i = base_; i < n_unknowns_; ++i) ydot[i] = 0.0;
 }
 
 void Hydrodynamics::explicit_rhs(const double* y, double* ydot) const {
@@ -184,8 +206,7 @@ void Hydrodynamics::solve_implicit(double gamma, const double* b, double* x) con
         for (std::size_t s = 0; s < spec_; ++s)
             out[s] = in[s] / (1.0 - gamma * implicit_rate(f, s));
     }
-    x[n_unknowns_ - 2] = b[n_unknowns_ - 2];
-    x[n_unknowns_ - 1] = b[n_unknowns_ - 1];
+    for (std::size_t i = base_; i < n_unknowns_; ++i) x[i] = b[i];
 }
 
 // M(k) of the linear theory (linear_theory.hpp) on every mode, from the same coefficients
@@ -220,15 +241,62 @@ void Hydrodynamics::linear_rhs(const double* y, double* ydot) const {
             if (grid_->nyquist(s)) field(ydot, f)[s] = 0.0;
         }
     }
-    ydot[n_unknowns_ - 2] = 1.0; // tau = tau_H at linear order
-    ydot[n_unknowns_ - 1] = 0.0; // no energy bookkeeping for the linearised equations
+    ydot[base_] = 1.0;     // tau = tau_H at linear order
+    ydot[base_ + 1] = 0.0; // no energy bookkeeping for the linearised equations
+}
+
+StepLimits Hydrodynamics::step_limits(const double* y, bool implicit_diffusion) const {
+    // On the n-grid (the padded grid would only add interpolated points).
+    const std::size_t d = static_cast<std::size_t>(d_), nf = field_count();
+    std::vector<spectral::RealField> v(nf);
+    for (std::size_t f = 0; f < nf; ++f) to_real(y, f, v[f]);
+    spectral::RealField div = grid_->real_field(0.0), du;
+    spectral::SpectralField dhat;
+    for (std::size_t j = 0; j < d; ++j) {
+        const spectral::SpectralField uj(field(y, 1 + j), field(y, 1 + j) + spec_);
+        grid_->derivative(uj, static_cast<int>(j), dhat);
+        grid_->fft().backward(dhat, du);
+        for (std::size_t p = 0; p < du.size(); ++p) div[p] += du[p];
+    }
+    const auto& m = o_.model;
+    const double kmax = grid_->k_max(), k2 = d_ * kmax * kmax;
+    const double nu_u0 = implicit_diffusion ? 0.5 * eta0_tilde_ : 0.0;
+    const double nu_b0 =
+        implicit_diffusion && o_.energy_equation ? (2.0 / d_) * kappa0_tilde_ : 0.0;
+    double adv = 0.0, dif = 0.0, cool = 0.0, shock = 0.0;
+    for (std::size_t p = 0; p < du.size(); ++p) {
+        const double rho = std::exp(v[0][p]), theta = std::exp(v[d + 1][p]), s = std::sqrt(theta);
+        const double phi = o_.phi0 * rho;
+        double speed = 0.0;
+        for (std::size_t j = 0; j < d; ++j) speed += std::abs(v[1 + j][p]);
+        // c~^2 = theta c^2/2 in units of v_H^2 (c^2 in T/m, v_H^2 = 2 T_H/m).
+        // The packed-phase pressure adds (1/2) d p_s/d rho (units n0 T_H over n0 m).
+        double c2 = 0.5 * theta * m.sound_speed_squared(phi);
+        if (local_.packing_k > 0) {
+            const double x = std::max(0.0, phi - local_.packing_onset) / local_.packing_span;
+            c2 += 0.5 * local_.packing_k * 2.0 * x * o_.phi0 / local_.packing_span;
+        }
+        speed += std::sqrt(d_ * c2);
+        adv = std::max(adv, kmax * speed);
+        const auto tr = m.transport(units_.n0 * rho, 1.0);
+        const double eta = tr.eta * s * units_.eta_scale,
+                     eta_b = tr.eta_bulk * s * units_.eta_scale;
+        const double nu_long = ((2.0 - 2.0 / d_) * eta + eta_b) / (2.0 * rho);
+        const double nu_b =
+            o_.energy_equation ? (2.0 / d_) * tr.kappa * s * units_.kappa_scale / rho : 0.0;
+        dif = std::max(dif, k2 * std::max(std::abs(nu_long - nu_u0), std::abs(nu_b - nu_b0)));
+        cool = std::max(cool, 0.5 * units_.zeta_star * rho * m.chi(phi) / units_.chi0 * s);
+        shock = std::max(shock, k2 * 0.5 * local_.shock_q * std::max(0.0, -div[p]));
+    }
+    auto inv = [](double r) { return r > 0 ? 1.0 / r : std::numeric_limits<double>::infinity(); };
+    return {inv(adv), inv(dif), inv(cool), inv(shock)};
 }
 
 // The pointwise terms for padded points [p0, p0 + nb): the results overwrite the padded
 // inputs (points do not interact).
 template <int D, bool Noisy>
 bool Hydrodynamics::pointwise(std::size_t p0, std::size_t nb, std::size_t worker, double& clock,
-                              double& loss) const {
+                              double& loss, double& packing) const {
     constexpr std::size_t NF = D + 2, NFlux = D * (D + 1) / 2;
     LocalBlock<D> blk;
     for (std::size_t f = 0; f < NF; ++f) {
@@ -240,9 +308,30 @@ bool Hydrodynamics::pointwise(std::size_t p0, std::size_t nb, std::size_t worker
     for (std::size_t j = 0; j < D; ++j) blk.G[j] = pad_[NF + NFlux + j].data() + p0;
     if constexpr (Noisy)
         for (std::size_t q = 0; q < noise_count(); ++q) blk.noise[q] = (*noise_)[q].data() + p0;
-    for (std::size_t s = 0; s < kScratch; ++s)
-        blk.scratch[s] = block_[worker * kScratch + s].data();
-    return local_terms<D, Noisy>(local_, blk, nb, clock, loss);
+    for (std::size_t s = 0; s < 11; ++s) blk.scratch[s] = block_[worker * kScratch + s].data();
+    double* work = block_[worker * kScratch + 11].data();
+    if (local_.packing_k > 0) blk.packing_work = work;
+    if (local_.shock_q > 0) blk.compression = compression_.data() + p0;
+    if (!local_terms<D, Noisy>(local_, blk, nb, clock, loss)) return false;
+    if (blk.packing_work) {
+        for (std::size_t i = 0; i < nb; ++i) packing += work[i];
+    }
+    return true;
+}
+
+// C = max(0, -div u~) from the padded gradients, smoothed by a Gaussian of one cell's width
+// (through the n-grid's modes, which also truncates it), clipped at 0 against the ringing.
+void Hydrodynamics::smoothed_compression() const {
+    const std::size_t d = static_cast<std::size_t>(d_), np = compression_.size();
+    for (std::size_t p = 0; p < np; ++p) {
+        double div = 0.0;
+        for (std::size_t j = 0; j < d; ++j) div += pad_[(1 + j) * (d + 1) + 1 + j][p];
+        compression_[p] = std::max(0.0, -div);
+    }
+    grid_->from_padded(compression_, flux_hat_);
+    for (std::size_t s = 0; s < spec_; ++s) flux_hat_[s] *= cell_smoothing_[s];
+    grid_->to_padded(flux_hat_, compression_);
+    for (double& c : compression_) c = std::max(0.0, c);
 }
 
 // T_g/T_H = (<rho theta> + (2/d) <rho u~^2>)/<rho> on the padded grid (its fields set), for
@@ -279,13 +368,18 @@ void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
     // 2. Pointwise terms on the padded grid, a cache-sized block at a time.
     // Results in pad_: [0..nf) tendencies, then F_ij (i <= j), then G_j.
     const std::size_t np = pad_[0].size();
-    if (o_.tc > 0) local_.tc_rate = tc_rate_for(o_.tc, mean_temperature_ratio());
+    if (local_.shock_q > 0) smoothed_compression();
+    if (o_.tc > 0 || o_.packing_pressure > 0) {
+        const double ratio = mean_temperature_ratio(); // T_g/T_H
+        if (o_.tc > 0) local_.tc_rate = tc_rate_for(o_.tc, ratio);
+        if (o_.packing_pressure > 0) local_.packing_k = o_.packing_pressure * ratio;
+    }
     // Blocks are independent: with continuum.threads > 1 they are shared out (OpenMP), and
     // the clock and loss are summed afterwards in block order, so the result is the same
     // bit for bit for any number of threads.
     const auto blocks = static_cast<long>((np + kBlock - 1) / kBlock);
     const bool noisy = o_.fluctuating && noise_ != nullptr;
-    partial_.assign(2 * static_cast<std::size_t>(blocks), 0.0);
+    partial_.assign(3 * static_cast<std::size_t>(blocks), 0.0);
     int bad = 0;
 #pragma omp parallel for num_threads(o_.threads) schedule(static) reduction(| : bad)
     for (long b = 0; b < blocks; ++b) {
@@ -296,21 +390,24 @@ void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
 #endif
         const std::size_t p0 = static_cast<std::size_t>(b) * kBlock;
         const std::size_t nb = std::min(kBlock, np - p0);
-        double* sums = partial_.data() + 2 * static_cast<std::size_t>(b);
+        double* sums = partial_.data() + 3 * static_cast<std::size_t>(b);
         // Noise-free runs get a kernel without the noise terms (it vectorises; the noisy one
         // need not).
-        const bool finite = noisy
-                                ? (d_ == 2 ? pointwise<2, true>(p0, nb, worker, sums[0], sums[1])
-                                           : pointwise<3, true>(p0, nb, worker, sums[0], sums[1]))
-                                : (d_ == 2 ? pointwise<2, false>(p0, nb, worker, sums[0], sums[1])
-                                           : pointwise<3, false>(p0, nb, worker, sums[0], sums[1]));
+        double& c0 = sums[0];
+        double& l0 = sums[1];
+        double& w0 = sums[2];
+        const bool finite = noisy ? (d_ == 2 ? pointwise<2, true>(p0, nb, worker, c0, l0, w0)
+                                             : pointwise<3, true>(p0, nb, worker, c0, l0, w0))
+                                  : (d_ == 2 ? pointwise<2, false>(p0, nb, worker, c0, l0, w0)
+                                             : pointwise<3, false>(p0, nb, worker, c0, l0, w0));
         bad |= finite ? 0 : 1;
     }
     if (bad) throw std::runtime_error("non-finite density or temperature in the right-hand side");
-    double clock = 0.0, loss = 0.0;
+    double clock = 0.0, loss = 0.0, packing = 0.0;
     for (long b = 0; b < blocks; ++b) {
-        clock += partial_[2 * static_cast<std::size_t>(b)];
-        loss += partial_[2 * static_cast<std::size_t>(b) + 1];
+        clock += partial_[3 * static_cast<std::size_t>(b)];
+        loss += partial_[3 * static_cast<std::size_t>(b) + 1];
+        packing += partial_[3 * static_cast<std::size_t>(b) + 2];
     }
 
     const std::size_t F0 = nf, G0 = nf + d * (d + 1) / 2;
@@ -343,11 +440,13 @@ void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
         Complex* dst = field(ydot, f);
         for (std::size_t s = 0; s < spec_; ++s) dst[s] *= filter_[s];
     }
-    ydot[n_unknowns_ - 2] = clock / static_cast<double>(np);
-    ydot[n_unknowns_ - 1] = o_.cooling && o_.energy_equation
-                                ? 0.5 * d_ * units_.zeta_star * loss / static_cast<double>(np) +
-                                      units_.zeta_star * y[n_unknowns_ - 1]
-                                : 0.0;
+    ydot[base_] = clock / static_cast<double>(np);
+    ydot[base_ + 1] = o_.cooling && o_.energy_equation
+                          ? 0.5 * d_ * units_.zeta_star * loss / static_cast<double>(np) +
+                                units_.zeta_star * y[base_ + 1]
+                          : 0.0;
+    if (packing_on())
+        ydot[base_ + 2] = -packing / static_cast<double>(np) + units_.zeta_star * y[base_ + 2];
 }
 
 } // namespace granflow::continuum

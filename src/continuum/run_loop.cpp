@@ -83,6 +83,12 @@ LoopResult run_loop(RunDriver& driver, Stepper& stepper, double tau_h, const Loo
         const double tau = driver.collision_clock();
         if (tau >= series_index * c.series_dtau - 1e-9) {
             const auto residual = driver.record_series(tau_h);
+            auto& st = r.steps;
+            st.tau.push_back(tau);
+            st.steps.push_back(static_cast<double>(stepper.steps()));
+            st.rhs_evaluations.push_back(static_cast<double>(stepper.rhs_evaluations()));
+            st.rejected.push_back(static_cast<double>(stepper.error_test_failures()));
+            st.next_step.push_back(stepper.next_step());
             while (series_index * c.series_dtau <= tau + 1e-9) ++series_index;
             // The energy balance (docs/physics.md section 8) holds to the integrator's
             // tolerance; a large residual means the filter is removing the energy of
@@ -162,6 +168,19 @@ void ContinuumOutput::put_series(const std::string& name, const std::vector<doub
     g.write("value", value, dims);
     g.write("tau", tau, {static_cast<std::uint64_t>(tau.size())});
     if (!description.empty()) g.attribute("description", description);
+}
+
+void ContinuumOutput::put_step_series(const StepSeries& s) {
+    auto g = root_.group("observables/integrator");
+    const h5::Dims dims{static_cast<std::uint64_t>(s.tau.size())};
+    g.attribute("description",
+                std::string("cumulative steps, right-hand sides and error-test failures at every "
+                            "series point, and the step (in tau_H) tried next"));
+    g.write("tau", s.tau, dims);
+    g.write("steps", s.steps, dims);
+    g.write("rhs_evaluations", s.rhs_evaluations, dims);
+    g.write("rejected", s.rejected, dims);
+    g.write("next_step", s.next_step, dims);
 }
 
 double ContinuumOutput::seconds() const {

@@ -130,10 +130,17 @@ class RunDriver {
     virtual std::string last_good_state() const = 0;
 };
 
+// What the integrator had done at every series point (cumulative counts, and the step it
+// would try next): the steps-per-tau figures of each phase of a run (docs/tradeoff.md).
+struct StepSeries {
+    std::vector<double> tau, steps, rhs_evaluations, rejected, next_step;
+};
+
 struct LoopResult {
     std::string status = "tau_end reached"; // or "failed", "interrupted by a signal"
     std::string failure;                    // the one-line message of a failed run
     double tau_h = 0.0;
+    StepSeries steps;
 };
 
 struct LoopSettings {
@@ -161,6 +168,8 @@ class ContinuumOutput {
     // failure too: the frames written so far are complete and stay), `after_commit` (the
     // XDMF that refers to it), then summary.json. Returns the summary text.
     std::string finish(const nlohmann::json& summary, const std::function<void()>& after_commit);
+    // observables/integrator/{steps, rhs_evaluations, rejected, next_step} against tau.
+    void put_step_series(const StepSeries& s);
     const std::filesystem::path& directory() const { return dir_; }
     double seconds() const;
 

@@ -202,6 +202,7 @@ std::string WallDriver::finish(const LoopResult& r, const Stepper& stepper) {
     put("dissipated", s_diss_, {frames}, "energy lost in collisions, per particle, units of T0");
     put("flow_fraction", s_flow_, {frames}, "flow share of the energy");
     put("momentum", s_momentum_, {frames, 2}, "momentum per particle, units of sqrt(m T0)");
+    output_.put_step_series(r.steps);
     double mass_drift = 0.0, residual = 0.0;
     for (double m : s_mass_) mass_drift = std::max(mass_drift, std::abs(m / mass0_ - 1.0));
     for (double b : s_balance_) residual = std::max(residual, std::abs(b));

@@ -256,6 +256,9 @@ TEST(CliContinuum, FluctuatingTransverseSpectrumSaturatesAsTheNoisyLinearTheory)
     ASSERT_EQ(run("run " + scene.string() + " --out " + (dir / "noisy").string(), dir).code, 0);
     ASSERT_EQ(run("run " + scene.string() + " --out " + (dir / "det").string() +
                       " --set continuum.fluctuating=false --set continuum.integrator=\"erk3\"" +
+                      // Grid-scale noise is not resolved: the shock viscosity would act on it
+                      // everywhere (and speed up the filter's energy loss past 10 %).
+                      " --set continuum.shock_viscosity=0" +
                       " --set continuum.fixed_step=0.0 --set run.realisations=2",
                   dir)
                   .code,
@@ -607,7 +610,8 @@ grid = 16
     EXPECT_FALSE(fs::exists(dir / "coupled" / "continuum"));
     // A 3D noise start needs no wavevector (the 2D default was checked in 3D before).
     const auto r = run("run " + continuum.string() + " --out " + (dir / "noise3d").string() +
-                           " --set system.dimension=3 --set system.L=40 --set run.tau_end=0.5",
+                           " --set system.dimension=3 --set system.L=40 --set run.tau_end=0.5" +
+                           " --set continuum.shock_viscosity=0", // unresolved grid-scale noise
                        dir);
     EXPECT_EQ(r.code, 0) << r.err;
 }

@@ -44,6 +44,12 @@ struct HydroOptions {
     // TC model: collisions within tc mean free times (at the gas's current temperature) of a
     // partner's last one are elastic (local_terms.hpp); 0 switches it off.
     double tc = 0.0;
+    // Shock viscosity coefficient c_q (local_terms.hpp); 0 switches it off.
+    double shock_viscosity = 0.0;
+    // Packed-phase pressure (local_terms.hpp): K (0: off), its onset phi_s and the close
+    // packing phi_max (negative: random close packing and the crystalline close packing of d).
+    double packing_pressure = 0.0;
+    double packing_onset = -1.0, packing_limit = -1.0;
     bool mu_term = true;
     bool viscous_heating = true;
     bool cooling = true;
@@ -53,6 +59,18 @@ struct HydroOptions {
     // amplitudes of the local eta, eta_b, kappa and T (set_noise supplies the random numbers).
     bool fluctuating = false;
     int threads = 1;
+};
+
+// What bounds an explicit step in a state (docs/tradeoff.md, step diagnosis): for each kind of
+// term, 1/|lambda|_max of its largest eigenvalue on the grid, in tau_H. An integrator with
+// stability boundary beta along the relevant axis is limited to beta times this time by that
+// term alone. advective: k_max (sum_j |u~_j| + sqrt(d) c~) with c~ the local sound speed;
+// diffusive: d k_max^2 nu over the explicitly treated part of the viscous and heat diffusion
+// (with the ImEx split, its departure from the implicit constant coefficients); cooling:
+// d(db/dtau)/db of the local cooling, zeta* rho (chi/chi0) sqrt(theta)/2; shock: d k_max^2
+// times the shock viscosity's diffusivity (infinite when it is off).
+struct StepLimits {
+    double advective, diffusive, cooling, shock;
 };
 
 class Hydrodynamics {
@@ -70,11 +88,17 @@ class Hydrodynamics {
     std::complex<double>* field(double* state, std::size_t f) const;
     const std::complex<double>* field(const double* state, std::size_t f) const;
     double& collision_clock(double* state) const { return state[clock_index()]; }
-    std::size_t clock_index() const { return n_unknowns_ - 2; }
+    std::size_t clock_index() const { return base_; }
     // Energy dissipated per particle since tau_H = 0, in units of T_H (so that its equation is
     // autonomous too): dW/dtau_H = (d/2) zeta* <rho^2 theta^{3/2} chi/chi0> + zeta* W. The
     // balance E(tau_H) + W T_H = E(0) (docs/physics.md section 8) is the run's energy check.
-    double& dissipated(double* state) const { return state[n_unknowns_ - 1]; }
+    double& dissipated(double* state) const { return state[base_ + 1]; }
+    // With the packed-phase pressure: the energy it holds, per particle in units of T_H,
+    // dS/dtau_H = -<p_s div u~> + zeta* S, so that (E + W + S) T_H = E(0); 0 without it.
+    double packing_store(const double* state) const {
+        return packing_on() ? state[base_ + 2] : 0.0;
+    }
+    bool packing_on() const { return o_.packing_pressure > 0; }
 
     // Physical fields a, u, b on the n-grid from / to the state.
     void to_real(const double* state, std::size_t f, spectral::RealField& out) const;
@@ -88,6 +112,10 @@ class Hydrodynamics {
     void solve_implicit(double gamma, const double* b, double* x) const;
 
     long rhs_evaluations() const { return evaluations_; }
+
+    // The explicit step limits of a state (StepLimits); implicit_diffusion: the ImEx split's
+    // constant-coefficient diffusion is implicit.
+    StepLimits step_limits(const double* y, bool implicit_diffusion) const;
 
     // Fluctuating hydrodynamics (docs/physics.md section 4, Landau-Lifshitz form). In HCS-scaled
     // variables the noise amplitudes do not depend on T_H:
@@ -125,10 +153,10 @@ class Hydrodynamics {
     double mean_temperature_ratio() const; // T_g/T_H from the padded fields
     // False when a density or temperature is not finite.
     template <int D, bool Noisy>
-    bool pointwise(std::size_t p0, std::size_t nb, std::size_t worker, double& clock,
-                   double& loss) const;
+    bool pointwise(std::size_t p0, std::size_t nb, std::size_t worker, double& clock, double& loss,
+                   double& packing) const;
     static constexpr std::size_t kBlock = 512;  // padded points per pass of the pointwise terms
-    static constexpr std::size_t kScratch = 11; // block arrays per worker
+    static constexpr std::size_t kScratch = 12; // block arrays per worker
     spectral::RealField density(const double* state) const; // e^a on the n-grid
     std::vector<double> scaled_momentum(const double* state, const spectral::RealField& rho) const;
     void linear_rhs(const double* y, double* ydot) const;
@@ -138,6 +166,7 @@ class Hydrodynamics {
     int d_;
     std::unique_ptr<spectral::PeriodicGrid> grid_;
     std::size_t spec_, n_unknowns_;
+    std::size_t base_;   // the first unknown after the fields: clock, dissipated (, stored)
     ReducedUnits units_; // n0, omega0, l0 and the coefficient scales (local_terms.hpp)
     // The linear theory's M(k) coefficients with this run's switches (linearised equations).
     LinearCoefficients linear_;
@@ -147,6 +176,9 @@ class Hydrodynamics {
     // Scratch: spectral work arrays and padded real fields.
     mutable spectral::SpectralField flux_hat_;
     mutable std::vector<spectral::RealField> pad_; // fields and gradients in, results out
+    mutable spectral::RealField compression_;      // the shock viscosity's smoothed C
+    std::vector<double> cell_smoothing_;           // exp(-(k h)^2/2) times the filter
+    void smoothed_compression() const;             // compression_ from the padded gradients
     physics::GasModel::TransportConstants constants_;
     mutable LocalConstants local_; // tc_rate follows the state (the TC model)
     mutable const std::vector<spectral::RealField>* noise_ = nullptr;

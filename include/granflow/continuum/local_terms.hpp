@@ -29,6 +29,25 @@ struct LocalConstants {
     // TC model (continuum.tc): 2 t_c omega_ref, with omega_ref the collision rate the local
     // clock `collide` is measured in; 0 switches it off. Set by the solver from the state.
     double tc_rate = 0.0;
+    // Shock viscosity (continuum.shock_viscosity = c_q): a von Neumann-Richtmyer bulk viscosity
+    // eta~_q = shock_q rho C, C the compression rate max(0, -div u~) smoothed over a cell (the
+    // caller supplies it in LocalBlock::compression), with shock_q = 2 c_q h~^2 (h~ the grid
+    // spacing in l0; the 2 from the pressure unit n0 T_H = rho m v_H^2/2). It acts only where
+    // the flow compresses; quadratic in the velocity gradient, so absent from the linear theory
+    // and zero in the HCS; it enters the stress and the viscous heating like eta_b, so energy
+    // is kept. Smoothing C keeps the coefficient resolved on the grid: with the kink of max(0, .)
+    // at the grid scale the discrete work and heating part and the balance breaks.
+    double shock_q = 0.0;
+    // Packed-phase pressure (continuum.packing_pressure = K; periodic solver): where phi passes
+    // phi_s (random close packing, where Enskog's equation of state stops holding) clusters
+    // meet p_s = K (T_g/T_H) ((phi - phi_s)/(phi_max - phi_s))^2 in units of n0 T_H, T_g the
+    // gas's current mean temperature (flow included), phi_max the crystalline close packing:
+    // at phi_max it is K times the pressure scale n0 T_g of the gas, whatever the cluster's own
+    // temperature (which goes to 0 there, and with it the kinetic pressure). It does not depend
+    // on the local temperature, so it acts on the flow only: the work it takes from the flow,
+    // p_s div u, is stored (the solver books it beside the dissipation) and given back when a
+    // cluster expands. packing_k = K T_g/T_H, set per right-hand side; 0: off.
+    double packing_k = 0.0, packing_onset = 1.0, packing_span = 1.0;
     // Fluctuating hydrodynamics: noise amplitudes and the Ito correction's variance rate.
     double a_eta = 0.0, a_kappa = 0.0, divergence_variance = 0.0;
 };
@@ -92,7 +111,17 @@ struct LocalBlock {
     double* G[D];
     const double* noise[D + D * (D - 1) / 2 + 1 + D] = {};
     double* scratch[11];
+    // With the packed-phase pressure: p_s div u~ per point (nullptr: not wanted).
+    double* packing_work = nullptr;
+    // With the shock viscosity: the smoothed compression rate C per point.
+    const double* compression = nullptr;
 };
+
+// The packed-phase pressure p_s/(n0 T_H) at volume fraction phi (LocalConstants).
+inline double packed_pressure(const LocalConstants& k, double phi) {
+    const double x = std::max(0.0, phi - k.packing_onset) / k.packing_span;
+    return k.packing_k * x * x;
+}
 
 // Three passes: the exponentials (scalar library calls), the gas
 // model's coefficients (GasModel::local_block), then the arithmetic, which with D fixed and
@@ -162,7 +191,7 @@ bool local_terms(const LocalConstants& k, const LocalBlock<D>& blk, std::size_t 
     for (std::size_t i = 0; i < nb; ++i) {
         const double r = rho[i], s = sq[i], theta = s * s;
         const double inv_rho = 1.0 / r, inv_rho_theta = inv_rho / theta;
-        const double eta = eta_c[i] * s * es, eta_b = eta_b_c[i] * s * es;
+        const double eta = eta_c[i] * s * es;
         const double kappa = kappa_c[i] * s * ks, mu = mu_c[i] * theta * s * ms;
         double u[D], ga[D], gb[D], G[D][D]; // G[j][a] = d_j u_a
         for (std::size_t a = 0; a < D; ++a) {
@@ -178,6 +207,8 @@ bool local_terms(const LocalConstants& k, const LocalBlock<D>& blk, std::size_t 
             adv_a += u[a] * ga[a];
             adv_b += u[a] * gb[a];
         }
+        const double eta_b =
+            eta_b_c[i] * s * es + (blk.compression ? k.shock_q * r * blk.compression[i] : 0.0);
         // Traceless strain S, stress over density F = Pi/rho (docs/physics.md section 4).
         // The random stress (zero without noise): S~ = s_eta (N - tr N/d) + s_b w, with N
         // symmetric, N_aa = sqrt(2) w_aa and N_aj = w_aj, so that <N N> = d d + d d.
@@ -208,13 +239,15 @@ bool local_terms(const LocalConstants& k, const LocalBlock<D>& blk, std::size_t 
                 a_eta * theta * s * (eta_c[i] * (D + 1.0 - 2.0 / D) + eta_b_c[i]) * c / (4.0 * r);
             ito_b = 0.5 * (4.0 / (D * D)) * a_kappa * s * kappa_c[i] * c / (r * r);
         }
+        const double ps = packed_pressure(k, phi[i]);
+        if (blk.packing_work) blk.packing_work[i] = ps * div;
         double F[D][D], SS = 0.0;
         for (std::size_t a = 0; a < D; ++a)
             for (std::size_t j = 0; j < D; ++j) {
                 const double S = G[a][j] + G[j][a] - (a == j ? two_over_d * div : 0.0);
                 SS += S * S;
-                const double Pi = (a == j ? r * theta * p_star[i] - eta_b * div : 0.0) - eta * S +
-                                  noise_stress[a][j];
+                const double Pi = (a == j ? r * theta * p_star[i] + ps - eta_b * div : 0.0) -
+                                  eta * S + noise_stress[a][j];
                 F[a][j] = Pi * inv_rho;
             }
         for (std::size_t c = 0; c < NFlux; ++c) Fo[c][i] = F[pairs[c][0]][pairs[c][1]];

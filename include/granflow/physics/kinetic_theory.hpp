@@ -59,6 +59,13 @@ inline double torquato_freezing(int d) {
 inline double torquato_close_packing(int d) {
     return d == 2 ? 0.82 : 0.64;
 }
+// The densest packing of equal disks or spheres: hexagonal pi/(2 sqrt 3) = 0.9069 in 2D, fcc
+// pi/(3 sqrt 2) = 0.7405 in 3D. The cold clusters of an inelastic gas crystallise: their
+// coarse-grained volume fraction reaches it (docs/physics.md section 4).
+inline double crystalline_close_packing(int d) {
+    return d == 2 ? std::numbers::pi / (2.0 * std::sqrt(3.0))
+                  : std::numbers::pi / (3.0 * std::sqrt(2.0));
+}
 inline double contact_value_torquato(int d, double phi) {
     const double pf = torquato_freezing(d), pc = torquato_close_packing(d);
     if (phi <= pf) return contact_value(d, phi);
