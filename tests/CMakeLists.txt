@@ -13,6 +13,7 @@ add_executable(granflow_unit_tests
   core/test_frame_analysis.cpp
   continuum/test_walls.cpp
   continuum/test_tc_model.cpp
+  continuum/test_cluster_closure.cpp
   particle/test_event_calendar.cpp
   particle/test_collision_rule.cpp
   particle/test_initial_state.cpp

@@ -585,6 +585,20 @@ grid = 16
          "continuum.initial.frame"},
         {&coupled, "system.epsilon=0", "system.epsilon"},
         {&particles, "system.phi=1e-10", "system.phi"},
+        // the cluster closure
+        {&continuum, "continuum.shock_viscosity=-1", "continuum.shock_viscosity"},
+        {&continuum, "continuum.packing_pressure=-1", "continuum.packing_pressure"},
+        {&continuum, "continuum.packing_onset=0.95", "continuum.packing_onset"},
+        {&continuum, "continuum.packing_onset=0.2", "continuum.packing_onset"},
+        {&continuum, "continuum.packing_limit=1.5", "continuum.packing_limit"},
+        {&continuum, "continuum.equations=\"linearised\" --set continuum.shock_viscosity=10",
+         "continuum.shock_viscosity"},
+        {&continuum, "continuum.equations=\"linearised\" --set continuum.packing_pressure=10",
+         "continuum.packing_pressure"},
+        {&continuum,
+         "continuum.fluctuating=true --set continuum.fixed_step=0.01 --set "
+         "continuum.shock_viscosity=1",
+         "continuum.shock_viscosity"},
     };
     for (const auto& c : cases) {
         const auto out = dir / "out";
@@ -614,4 +628,48 @@ grid = 16
                            " --set continuum.shock_viscosity=0", // unresolved grid-scale noise
                        dir);
     EXPECT_EQ(r.code, 0) << r.err;
+}
+
+// The cluster closure (docs/physics.md section 4, "The clustered state") carries a clustering
+// scene through: the small.toml gas on 8-sigma cells, which without it stops (clusters packed
+// beyond close packing, or an energy balance broken at the fronts) near tau = 150-190, runs
+// to tau = 400 with its mass to round-off and its energy balance, the packed phase's stored
+// energy included, within 1e-4.
+TEST(CliContinuum, ClusterClosureCarriesAClusteringRunThrough) {
+    const auto dir = scratch("closure");
+    const auto scene = write_scene(dir, R"([run]
+kind = "continuum"
+tau_end = 400.0
+[system]
+dimension = 2
+L = 253.0
+phi = 0.245
+epsilon = 0.1
+seed = 3
+[continuum]
+grid = 32
+integrator = "erk5"
+rtol = 1e-4
+[continuum.initial]
+kind = "noise"
+amplitude = 1.0
+smoothing = 8.0
+[observables]
+series_dtau = 5.0
+)");
+    const auto with = dir / "with";
+    const auto r = run("run " + scene.string() + " --out " + with.string(), dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto s = summary(with);
+    EXPECT_EQ(s["status"], "tau_end reached");
+    EXPECT_LT(s["mass_drift"].get<double>(), 1e-12);
+    EXPECT_LT(s["energy_balance_residual"].get<double>(), 1e-4);
+    // Without it the same run stops, with its one-line message naming tau.
+    const auto without = run("run " + scene.string() + " --out " + (dir / "without").string() +
+                                 " --set continuum.shock_viscosity=0 --set "
+                                 "continuum.packing_pressure=0",
+                             dir);
+    EXPECT_EQ(without.code, 1) << without.err;
+    EXPECT_NE(without.err.find("stopped at tau = "), std::string::npos) << without.err;
+    EXPECT_EQ(lines(without.err), 1u) << without.err;
 }

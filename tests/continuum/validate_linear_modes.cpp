@@ -140,6 +140,43 @@ TEST(ContinuumValidation, HeatAndSoundModesFollowTheEigenvaluesOfM) {
     }
 }
 
+// The cluster closure (shock viscosity, packed-phase pressure: on by default in scenes) is
+// quadratic in the velocity gradient and zero below random close packing, so small modes grow
+// at the same rates with it as without: sound and heat modes to 1e-6 of their rates.
+TEST(ContinuumValidation, ClusterClosureLeavesTheLinearModesUnchanged) {
+    auto closed_options = options();
+    closed_options.shock_viscosity = 10.0;
+    closed_options.packing_pressure = 10.0;
+    const Hydrodynamics plain(options()), closed(closed_options);
+    const LinearTheory lt(options().model, 0.25);
+    for (int m : {1, 2}) {
+        const double k = 2 * std::numbers::pi * m / 100.0;
+        for (const auto& mode : lt.longitudinal_modes(k)) {
+            Complex rate[2];
+            for (int c = 0; c < 2; ++c) {
+                const Hydrodynamics& h = c ? closed : plain;
+                std::vector<double> y(h.size(), 0.0);
+                const Complex A = 1e-6;
+                h.from_real(wave(h, m, A * mode.vector[0]), 0, y.data());
+                h.from_real(wave(h, m, A * mode.vector[1]), 1, y.data());
+                h.from_real(wave(h, m, A * mode.vector[2]), 3, y.data());
+                const double T = 8.0;
+                const auto e = evolve(h, y, m, T);
+                std::size_t f = 0;
+                for (std::size_t i : {0u, 1u, 3u})
+                    if (std::abs(e.start[i]) > std::abs(e.start[f])) f = i;
+                const Complex ratio = e.end[f] / e.start[f];
+                rate[c] = Complex(std::log(std::abs(ratio)) / T, std::arg(ratio) / T);
+            }
+            std::printf("m=%d mode z = %+.8f%+.8fi: without %+.8f%+.8fi, with %+.8f%+.8fi\n", m,
+                        mode.rate.real(), mode.rate.imag(), rate[0].real(), rate[0].imag(),
+                        rate[1].real(), rate[1].imag());
+            EXPECT_LT(std::abs(rate[1] - rate[0]), 1e-6 * std::abs(mode.rate));
+            EXPECT_LT(std::abs(rate[1] - mode.rate), 0.01 * std::abs(mode.rate));
+        }
+    }
+}
+
 TEST(ContinuumValidation, ImexIntegrationAgreesWithExplicit) {
     const Hydrodynamics h(options());
     std::vector<double> y(h.size(), 0.0);

@@ -1,0 +1,147 @@
+// The cluster closure of the periodic continuum (local_terms.hpp, docs/physics.md section 4):
+// the packed-phase pressure against its formula, zero below its onset and booked as stored
+// work; the shock viscosity acting only where the flow compresses (a shear wave, whose
+// divergence vanishes, and the HCS are untouched); the step limits of a state.
+
+#include "granflow/continuum/hydrodynamics.hpp"
+#include "granflow/continuum/local_terms.hpp"
+#include "granflow/physics/kinetic_theory.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+using namespace granflow;
+using namespace granflow::continuum;
+
+namespace {
+
+HydroOptions options(double shock, double packing) {
+    HydroOptions o;
+    o.model = physics::GasModel{2, 0.9, physics::TransportModel::elastic_enskog};
+    o.phi0 = 0.25;
+    o.L = 100.0;
+    o.grid = 16;
+    o.shock_viscosity = shock;
+    o.packing_pressure = packing;
+    return o;
+}
+
+// One block of uniform points (no gradients but d_x u_x = div) at the volume fractions phi,
+// temperature theta = 1, at rest.
+struct Block {
+    static constexpr std::size_t n = 5;
+    std::vector<std::array<double, n>> arrays = std::vector<std::array<double, n>>(40);
+    LocalBlock<2> blk{};
+    Block(const std::array<double, n>& phi, double phi0, double div) {
+        std::size_t next = 0;
+        auto take = [&] { return arrays[next++].data(); };
+        for (std::size_t f = 0; f < 4; ++f) {
+            double* v = take();
+            for (std::size_t i = 0; i < n; ++i) v[i] = f == 0 ? std::log(phi[i] / phi0) : 0.0;
+            blk.in[f] = v;
+            for (std::size_t j = 0; j < 2; ++j) {
+                double* g = take();
+                std::fill(g, g + n, (f == 1 && j == 0) ? div : 0.0);
+                blk.grad[f][j] = g;
+            }
+            blk.out[f] = take();
+        }
+        for (auto& F : blk.F) F = take();
+        for (auto& G : blk.G) G = take();
+        for (auto& s : blk.scratch) s = take();
+        blk.packing_work = take();
+    }
+};
+
+} // namespace
+
+TEST(ClusterClosure, PackedPressureFollowsItsFormulaAboveTheOnsetOnly) {
+    const auto o = options(0.0, 10.0);
+    const auto u = reduced_units(o.model, o.phi0, true);
+    auto k = local_constants(o, u, 1.0);
+    const double onset = physics::torquato_close_packing(2);
+    const double limit = physics::crystalline_close_packing(2);
+    EXPECT_NEAR(limit, 0.9068996821, 1e-9);
+    k.packing_onset = onset;
+    k.packing_span = limit - onset;
+    k.packing_k = 10.0 * 1.7; // K T_g/T_H with T_g = 1.7 T_H
+    const std::array<double, Block::n> phi{0.25, 0.5, onset, 0.86, limit};
+    const double div = -0.3;
+    Block b(phi, o.phi0, div);
+    double clock = 0, loss = 0;
+    ASSERT_TRUE((local_terms<2, false>(k, b.blk, Block::n, clock, loss)));
+    for (std::size_t i = 0; i < Block::n; ++i) {
+        const double rho = phi[i] / o.phi0;
+        const double x = std::max(0.0, phi[i] - onset) / (limit - onset);
+        const double ps = 17.0 * x * x;
+        // F_xx = Pi_xx/rho with Pi_xx = rho theta p* + p_s - eta_b div - eta S_xx.
+        const auto tr = o.model.transport(u.n0 * rho, 1.0);
+        const double eta = tr.eta * u.eta_scale, eta_b = tr.eta_bulk * u.eta_scale;
+        const double Pi = rho * o.model.reduced_pressure(phi[i]) + ps - eta_b * div - eta * div;
+        EXPECT_NEAR(b.blk.F[0][i], Pi / rho, 1e-12 * std::abs(Pi / rho)) << "phi " << phi[i];
+        // (phi goes through ln rho and back: round-off of a few ulps)
+        EXPECT_NEAR(b.blk.packing_work[i], ps * div, 1e-13 * std::abs(ps * div))
+            << "phi " << phi[i];
+    }
+    EXPECT_EQ(b.blk.packing_work[0], 0.0);
+    EXPECT_NEAR(b.blk.packing_work[4], 17.0 * div, 1e-12); // K T_g/T_H at the limit
+}
+
+// A shear wave u_y(x) has no divergence: the shock viscosity leaves its tendencies alone to
+// round-off. A compression wave u_x(x) gets an extra bulk stress where it compresses.
+TEST(ClusterClosure, ShockViscosityActsOnlyWhereTheFlowCompresses) {
+    const Hydrodynamics plain(options(0.0, 0.0)), shocked(options(10.0, 0.0));
+    const auto& g = plain.grid();
+    const int n = g.points_per_side();
+    for (std::size_t component : {1u, 2u}) { // u_x: compression wave; u_y: shear wave
+        std::vector<double> y(plain.size(), 0.0), f0(plain.size()), f1(plain.size());
+        auto w = g.real_field();
+        for (int j = 0; j < n; ++j)
+            for (int i = 0; i < n; ++i)
+                w[static_cast<std::size_t>(j * n + i)] =
+                    0.3 * std::sin(2 * std::numbers::pi * i / n);
+        plain.from_real(w, component, y.data());
+        plain.rhs(y.data(), f0.data());
+        shocked.rhs(y.data(), f1.data());
+        double diff = 0.0, scale = 0.0;
+        for (std::size_t i = 0; i < plain.clock_index(); ++i) {
+            diff = std::max(diff, std::abs(f1[i] - f0[i]));
+            scale = std::max(scale, std::abs(f0[i]));
+        }
+        if (component == 2)
+            EXPECT_LT(diff, 1e-13 * scale) << "shear wave";
+        else
+            EXPECT_GT(diff, 1e-3 * scale) << "compression wave";
+    }
+    // The homogeneous cooling state is a fixed point with the whole closure on.
+    const Hydrodynamics closed(options(10.0, 10.0));
+    std::vector<double> y(closed.size(), 0.0), f(closed.size());
+    closed.rhs(y.data(), f.data());
+    double worst = 0.0;
+    for (std::size_t i = 0; i < closed.clock_index(); ++i) worst = std::max(worst, std::abs(f[i]));
+    EXPECT_LT(worst, 1e-12);
+    EXPECT_EQ(f.back(), 0.0); // nothing stored in the packed phase
+    EXPECT_EQ(closed.size(), plain.size() + 1);
+}
+
+// The advective limit of a gas at rest is 1/(k_max sqrt(d) c~), c~^2 = theta c^2/2; the
+// shock limit is infinite without compression; a uniform gas's cooling limit is 2/zeta*.
+TEST(ClusterClosure, StepLimitsOfTheHomogeneousState) {
+    const Hydrodynamics h(options(10.0, 10.0));
+    std::vector<double> y(h.size(), 0.0);
+    const auto lim = h.step_limits(y.data(), true);
+    const auto m = options(0, 0).model;
+    const double c = std::sqrt(0.5 * m.sound_speed_squared(0.25));
+    EXPECT_NEAR(lim.advective, 1.0 / (h.grid().k_max() * std::sqrt(2.0) * c), 1e-12);
+    EXPECT_TRUE(std::isinf(lim.shock));
+    EXPECT_NEAR(lim.cooling, 2.0 / h.zeta_star(), 1e-9);
+    // The ImEx split's implicit part takes the uniform gas's whole diffusion: the explicit
+    // remainder is the bulk viscosity's and (2 - 2/d - 1) eta's, not infinite.
+    const auto erk = h.step_limits(y.data(), false);
+    EXPECT_LT(erk.diffusive, lim.diffusive);
+}
