@@ -372,7 +372,10 @@ void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
     if (o_.tc > 0 || o_.packing_pressure > 0) {
         const double ratio = mean_temperature_ratio(); // T_g/T_H
         if (o_.tc > 0) local_.tc_rate = tc_rate_for(o_.tc, ratio);
-        if (o_.packing_pressure > 0) local_.packing_k = o_.packing_pressure * ratio;
+        // K n_max T_g in units of n0 T_H, n_max = n0 phi_max/phi0.
+        if (o_.packing_pressure > 0)
+            local_.packing_k = o_.packing_pressure * ratio *
+                               (local_.packing_onset + local_.packing_span) / o_.phi0;
     }
     // Blocks are independent: with continuum.threads > 1 they are shared out (OpenMP), and
     // the clock and loss are summed afterwards in block order, so the result is the same

@@ -40,13 +40,15 @@ struct LocalConstants {
     double shock_q = 0.0;
     // Packed-phase pressure (continuum.packing_pressure = K; periodic solver): where phi passes
     // phi_s (random close packing, where Enskog's equation of state stops holding) clusters
-    // meet p_s = K (T_g/T_H) ((phi - phi_s)/(phi_max - phi_s))^2 in units of n0 T_H, T_g the
-    // gas's current mean temperature (flow included), phi_max the crystalline close packing:
-    // at phi_max it is K times the pressure scale n0 T_g of the gas, whatever the cluster's own
-    // temperature (which goes to 0 there, and with it the kinetic pressure). It does not depend
+    // meet p_s = K n_max T_g ((phi - phi_s)/(phi_max - phi_s))^2, T_g the gas's current mean
+    // temperature (flow included), phi_max the crystalline close packing and n_max the number
+    // density there: at phi_max it is K times the kinetic pressure of a gas packed that densely
+    // at the mean temperature, whatever the cluster's own temperature (which goes to 0 there,
+    // and with it the kinetic pressure), and so of the order of the ram pressure of the flows
+    // that pack it, at any mean density. It does not depend
     // on the local temperature, so it acts on the flow only: the work it takes from the flow,
     // p_s div u, is stored (the solver books it beside the dissipation) and given back when a
-    // cluster expands. packing_k = K T_g/T_H, set per right-hand side; 0: off.
+    // cluster expands. packing_k = K (n_max/n0) T_g/T_H, set per right-hand side; 0: off.
     double packing_k = 0.0, packing_onset = 1.0, packing_span = 1.0;
     // Fluctuating hydrodynamics: noise amplitudes and the Ito correction's variance rate.
     double a_eta = 0.0, a_kappa = 0.0, divergence_variance = 0.0;
