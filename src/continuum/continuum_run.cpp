@@ -253,8 +253,10 @@ std::string PeriodicDriver::last_good_state() const {
         std::snprintf(buf, sizeof buf, "(x, y) = (%.4g, %.4g) [cell %zu, %zu]", x * h, y * h, x, y);
         return std::string(buf);
     };
+    const ClosureInUse closure{c_.hydro.shock_viscosity > 0, c_.hydro.packing_pressure > 0,
+                               c_.hydro.packing_limit};
     return continuum::last_good_state(c_.hydro.model, d, c_.system.phi, f[0].size(), f[0].data(),
-                                      f.back().data(), u, "T_H", where);
+                                      f.back().data(), u, "T_H", where, closure);
 }
 
 void PeriodicDriver::write_xdmf() const {

@@ -198,6 +198,12 @@ TEST(ContinuumDiagnosis, NotesNameTheCauseOfAStop) {
     EXPECT_EQ(cluster_note(2, 0.5, 0.5, false), "");
     EXPECT_EQ(flow_note(1.9), "");
     EXPECT_NE(flow_note(3.0).find("supersonic"), std::string::npos);
+    // With the cluster closure the notes name its keys.
+    const ClosureInUse closure{true, true, 0.9069};
+    EXPECT_NE(cluster_note(2, 0.95, 0.5, false, closure).find("continuum.packing_pressure"),
+              std::string::npos);
+    EXPECT_EQ(cluster_note(2, 0.88, 1e-3, false, closure), "");
+    EXPECT_NE(flow_note(3.0, true).find("continuum.shock_viscosity"), std::string::npos);
     // Dilute limit: c^2 = 2 T/m in 2D, so M = |u~|/sqrt(theta) (u~ in sqrt(2 T_ref/m)).
     const physics::GasModel dilute{2, 0.9, physics::TransportModel::dilute};
     EXPECT_NEAR(mach_number(dilute, 0.1, 0.25, 4.0), 4.0, 1e-14);
