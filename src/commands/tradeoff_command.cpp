@@ -4,6 +4,7 @@
 
 #include "granflow/analysis/field_file.hpp"
 #include "granflow/analysis/frame_analysis.hpp"
+#include "granflow/io/hdf5.hpp"
 #include "granflow/output.hpp"
 #include "granflow/scene.hpp"
 
@@ -272,24 +273,45 @@ std::string run_tradeoff(const TradeoffOptions& o) {
                 dominated = true;
         pareto[i] = !dominated;
     }
+    // Steps and right-hand sides per collision time of each continuum run (its integrator
+    // series, from its first series point to its last); nan for particle runs.
+    struct Work {
+        double steps = std::numeric_limits<double>::quiet_NaN(), rhs = steps;
+    };
+    std::vector<Work> work(settings.size());
+    for (std::size_t i = 0; i < settings.size(); ++i) {
+        if (kind == "particles") continue;
+        const auto& d = results[i].dir;
+        const auto path = kind == "coupled" ? d / "continuum" / "continuum.h5" : d / "continuum.h5";
+        try {
+            const auto g = h5::File::open(path.string()).root().group("observables/integrator");
+            const auto tau = g.read_doubles("tau"), st = g.read_doubles("steps"),
+                       rhs = g.read_doubles("rhs_evaluations");
+            if (tau.size() >= 2 && tau.back() > tau.front()) {
+                const double span = tau.back() - tau.front();
+                work[i] = {(st.back() - st.front()) / span, (rhs.back() - rhs.front()) / span};
+            }
+        } catch (const h5::Error&) {
+        }
+    }
     std::ostringstream csv, table;
     csv << "setting,wall_seconds,peak_mb,exit,error_E,error_xi,error_contrast,error_S_perp,"
-           "pareto\n";
+           "pareto,steps_per_tau,rhs_per_tau\n";
     table << "# granflow tradeoff: " << o.scene << " (" << kind << "), reference: " << ref_label
           << "\n";
-    table << "| setting | wall s | peak MB | error E | error xi | error contrast | error S_perp | "
-             "Pareto |\n"
-          << "|---|---|---|---|---|---|---|---|\n";
+    table << "| setting | wall s | steps per tau | RHS per tau | peak MB | error E | error xi | "
+             "error contrast | error S_perp | Pareto |\n"
+          << "|---|---|---|---|---|---|---|---|---|---|\n";
     for (std::size_t i = 0; i < settings.size(); ++i) {
         const auto& r = results[i];
         const auto& e = errors[i];
         csv << '"' << settings[i].label << "\"," << r.wall << "," << r.peak_mb << "," << r.code
             << "," << e.E << "," << e.xi << "," << e.contrast << "," << e.s_perp << ","
-            << (pareto[i] ? 1 : 0) << "\n";
+            << (pareto[i] ? 1 : 0) << "," << work[i].steps << "," << work[i].rhs << "\n";
         table << "| " << settings[i].label << (r.code ? " (failed)" : "") << " | " << num(r.wall)
-              << " | " << num(r.peak_mb) << " | " << num(e.E) << " | " << num(e.xi) << " | "
-              << num(e.contrast) << " | " << num(e.s_perp) << " | " << (pareto[i] ? "yes" : "")
-              << " |\n";
+              << " | " << num(work[i].steps) << " | " << num(work[i].rhs) << " | " << num(r.peak_mb)
+              << " | " << num(e.E) << " | " << num(e.xi) << " | " << num(e.contrast) << " | "
+              << num(e.s_perp) << " | " << (pareto[i] ? "yes" : "") << " |\n";
     }
     write_text_file(out / "tradeoff.csv", csv.str());
     write_text_file(out / "tradeoff.md", table.str());

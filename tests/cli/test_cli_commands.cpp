@@ -319,6 +319,11 @@ fields_tau = [0.0, 10.0, 20.0]
     EXPECT_GT(field(coarse, 3), 0.0); // error of E against the 32^2 run
     EXPECT_LT(field(coarse, 3), 0.5);
     EXPECT_EQ(field(fine, 3), 0.0); // the reference itself
+    // Steps per collision time from each run's integrator series: the finer grid's explicit
+    // limits are tighter, so it takes more.
+    EXPECT_GT(field(coarse, 8), 0.0);
+    EXPECT_GT(field(fine, 8), field(coarse, 8));
+    EXPECT_GT(field(coarse, 9), field(coarse, 8)); // several right-hand sides per step
     EXPECT_TRUE(fs::exists(dir / "out" / "tradeoff.md"));
 }
 
