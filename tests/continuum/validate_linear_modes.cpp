@@ -72,6 +72,24 @@ Evolution evolve(const Hydrodynamics& h, std::vector<double> state, int m, doubl
     return e;
 }
 
+// Starts the longitudinal mode of wavenumber index m at amplitude 1e-6 and measures its
+// complex rate over tau_H = 8 from its largest component (every component evolves as
+// exp(z tau)).
+Complex measured_rate(const Hydrodynamics& h, int m, const LinearTheory::Mode& mode) {
+    std::vector<double> y(h.size(), 0.0);
+    const Complex A = 1e-6;
+    h.from_real(wave(h, m, A * mode.vector[0]), 0, y.data()); // a ~ delta rho
+    h.from_real(wave(h, m, A * mode.vector[1]), 1, y.data()); // u_x = w_par
+    h.from_real(wave(h, m, A * mode.vector[2]), 3, y.data()); // b ~ theta
+    const double T = 8.0;
+    const auto e = evolve(h, y, m, T);
+    std::size_t f = 0;
+    for (std::size_t i : {0u, 1u, 3u})
+        if (std::abs(e.start[i]) > std::abs(e.start[f])) f = i;
+    const Complex ratio = e.end[f] / e.start[f];
+    return {std::log(std::abs(ratio)) / T, std::arg(ratio) / T};
+}
+
 } // namespace
 
 TEST(ContinuumValidation, HomogeneousCoolingStateIsAFixedPoint) {
@@ -118,19 +136,7 @@ TEST(ContinuumValidation, HeatAndSoundModesFollowTheEigenvaluesOfM) {
         for (int m : {1, 2}) {
             const double k = 2 * std::numbers::pi * m / 100.0;
             for (const auto& mode : lt.longitudinal_modes(k)) {
-                std::vector<double> y(h.size(), 0.0);
-                const Complex A = 1e-6;
-                h.from_real(wave(h, m, A * mode.vector[0]), 0, y.data()); // a ~ delta rho
-                h.from_real(wave(h, m, A * mode.vector[1]), 1, y.data()); // u_x = w_par
-                h.from_real(wave(h, m, A * mode.vector[2]), 3, y.data()); // b ~ theta
-                const double T = 8.0;
-                const auto e = evolve(h, y, m, T);
-                // Every component of the mode evolves as exp(z tau); use the largest one.
-                std::size_t f = 0;
-                for (std::size_t i : {0u, 1u, 3u})
-                    if (std::abs(e.start[i]) > std::abs(e.start[f])) f = i;
-                const Complex ratio = e.end[f] / e.start[f];
-                const Complex measured(std::log(std::abs(ratio)) / T, std::arg(ratio) / T);
+                const Complex measured = measured_rate(h, m, mode);
                 std::printf("m=%d q=%.3f mode z = %+.6f%+.6fi: measured %+.6f%+.6fi\n", m,
                             k / std::sqrt(lt.gamma0()), mode.rate.real(), mode.rate.imag(),
                             measured.real(), measured.imag());
@@ -152,22 +158,7 @@ TEST(ContinuumValidation, ClusterClosureLeavesTheLinearModesUnchanged) {
     for (int m : {1, 2}) {
         const double k = 2 * std::numbers::pi * m / 100.0;
         for (const auto& mode : lt.longitudinal_modes(k)) {
-            Complex rate[2];
-            for (int c = 0; c < 2; ++c) {
-                const Hydrodynamics& h = c ? closed : plain;
-                std::vector<double> y(h.size(), 0.0);
-                const Complex A = 1e-6;
-                h.from_real(wave(h, m, A * mode.vector[0]), 0, y.data());
-                h.from_real(wave(h, m, A * mode.vector[1]), 1, y.data());
-                h.from_real(wave(h, m, A * mode.vector[2]), 3, y.data());
-                const double T = 8.0;
-                const auto e = evolve(h, y, m, T);
-                std::size_t f = 0;
-                for (std::size_t i : {0u, 1u, 3u})
-                    if (std::abs(e.start[i]) > std::abs(e.start[f])) f = i;
-                const Complex ratio = e.end[f] / e.start[f];
-                rate[c] = Complex(std::log(std::abs(ratio)) / T, std::arg(ratio) / T);
-            }
+            const Complex rate[2] = {measured_rate(plain, m, mode), measured_rate(closed, m, mode)};
             std::printf("m=%d mode z = %+.8f%+.8fi: without %+.8f%+.8fi, with %+.8f%+.8fi\n", m,
                         mode.rate.real(), mode.rate.imag(), rate[0].real(), rate[0].imag(),
                         rate[1].real(), rate[1].imag());
