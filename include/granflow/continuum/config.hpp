@@ -48,7 +48,7 @@ struct SceneText {
 // The cluster closure's defaults (docs/physics.md section 4, "The clustered state"): the shock
 // viscosity's c_q and the packed-phase pressure's K, on unless a scene sets them to 0.
 inline constexpr double kDefaultShockViscosity = 10.0;
-inline constexpr double kDefaultPackingPressure = 10.0;
+inline constexpr double kDefaultPackingPressure = 30.0;
 
 // What the periodic and the wall-bounded runs share.
 struct RunSettings {
