@@ -3,6 +3,7 @@
 //
 //   continuum_bench [--sizes 128,256,512,1024,2048] [--repeat R] [--threads T]
 
+#include "granflow/continuum/config.hpp"
 #include "granflow/continuum/hydrodynamics.hpp"
 #include "granflow/continuum/time_integrator.hpp"
 
@@ -67,8 +68,11 @@ int main(int argc, char** argv) {
                 threads, repeat);
     std::printf("# its FFTs: the 21 padded transforms one RHS does, each on its own array, FFTW "
                 "alone\n");
-    std::printf("%6s %10s %12s %8s %14s %10s %12s %14s\n", "N", "RHS ms", "its FFTs ms", "ratio",
-                "1 fwd+bwd N ms", "steps/s", "bytes/point", "RHS/(N^2 lnN)");
+    std::printf("# closure: the RHS with the scenes' default cluster closure, against its 23 "
+                "transforms\n");
+    std::printf("%6s %10s %12s %8s %11s %8s %14s %10s %12s %14s\n", "N", "RHS ms", "its FFTs ms",
+                "ratio", "closure ms", "ratio", "1 fwd+bwd N ms", "steps/s", "bytes/point",
+                "RHS/(N^2 lnN)");
     double first_scaled = 0.0;
     for (int n : sizes) {
         const long rss0 = rss_kb();
@@ -90,6 +94,15 @@ int main(int argc, char** argv) {
         const double rhs = time_it([&] { h.rhs(y.data(), f.data()); }, reps);
         // Memory of the solver: state, right-hand side and every scratch array it keeps.
         const double bytes = (rss_kb() - rss0) * 1024.0 / (static_cast<double>(n) * n);
+        // The same with the cluster closure of the scenes' defaults (shock viscosity and
+        // packed-phase pressure): two more padded transforms (the smoothed compression).
+        continuum::HydroOptions oc = o;
+        oc.shock_viscosity = continuum::kDefaultShockViscosity;
+        oc.packing_pressure = continuum::kDefaultPackingPressure;
+        const continuum::Hydrodynamics hc(oc);
+        std::vector<double> yc(hc.size(), 0.0), fc(hc.size());
+        std::copy(y.begin(), y.end(), yc.begin());
+        const double rhs_closure = time_it([&] { hc.rhs(yc.data(), fc.data()); }, reps);
 
         // Steps per second: the default ImEx4 integrator at a fixed step (6 explicit and 6
         // implicit stages a step, no error-control retries), from the same state.
@@ -138,8 +151,10 @@ int main(int argc, char** argv) {
         // Growth with the grid: RHS time over N^2 ln N, relative to the first size.
         const double scaled = rhs / (static_cast<double>(n) * n * std::log(static_cast<double>(n)));
         if (first_scaled == 0.0) first_scaled = scaled;
-        std::printf("%6d %10.3f %12.3f %8.2f %14.3f %10.2f %12.0f %14.2f\n", n, rhs * 1e3,
-                    ffts * 1e3, rhs / ffts, pair * 1e3, step_rate, bytes, scaled / first_scaled);
+        std::printf("%6d %10.3f %12.3f %8.2f %11.3f %8.2f %14.3f %10.2f %12.0f %14.2f\n", n,
+                    rhs * 1e3, ffts * 1e3, rhs / ffts, rhs_closure * 1e3,
+                    rhs_closure / (ffts * 23.0 / 21.0), pair * 1e3, step_rate, bytes,
+                    scaled / first_scaled);
         std::fflush(stdout);
     }
     return 0;
