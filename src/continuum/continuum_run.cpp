@@ -65,7 +65,7 @@ class PeriodicDriver final : public RunDriver {
     std::vector<double> state_;
     ContinuumOutput& output_;
     std::string dynamics_;
-    std::vector<double> s_balance_, s_limits_, s_store_;
+    std::vector<double> s_balance_, s_limits_, s_store_, s_potential_;
     std::vector<double> s_tau_, s_tau_h_, s_t_, s_lnE_, s_thermal_, s_flow_, s_mass_, s_momentum_;
     std::optional<h5::Series> f_tau_, f_tau_h_, f_time_, f_lnTH_, f_lnE_, f_n_, f_theta_, f_vort_;
     std::optional<h5::Series> sp_tau_, sp_nn_, sp_par_, sp_perp_, sp_ee_;
@@ -89,6 +89,7 @@ std::optional<double> PeriodicDriver::record_series(double tau_h) {
          start_.energy0) /
         start_.energy0);
     s_store_.push_back(hydro_.packing_store(state_.data()) / (thermal + flow));
+    s_potential_.push_back(hydro_.packing_potential(state_.data()) / (thermal + flow));
     s_thermal_.push_back(thermal / (thermal + flow));
     const auto lim = hydro_.step_limits(state_.data(), is_imex(c_.integrator.method));
     s_limits_.insert(s_limits_.end(), {lim.advective, lim.diffusive, lim.cooling, lim.shock});
@@ -300,9 +301,12 @@ std::string PeriodicDriver::finish(const LoopResult& r, const Stepper& stepper) 
     put("energy_balance", s_balance_, {frames});
     put("momentum", s_momentum_, {frames, static_cast<std::uint64_t>(hydro_.dimension())});
     output_.put_step_series(r.steps);
-    if (hydro_.packing_on())
+    if (hydro_.packing_on()) {
         output_.put_series("packing_store", s_store_, s_tau_, {frames},
                            "energy held by the packed-phase pressure over the gas's energy E");
+        output_.put_series("packing_potential", s_potential_, s_tau_, {frames},
+                           "the packed-phase pressure's potential <psi(n)> over E");
+    }
     output_.put_series("step_limits", s_limits_, s_tau_, {frames, 4},
                        "explicit step limits in tau_H (hydrodynamics.hpp StepLimits): "
                        "advective, diffusive, cooling, shock");

@@ -245,6 +245,22 @@ void Hydrodynamics::linear_rhs(const double* y, double* ydot) const {
     ydot[base_ + 1] = 0.0; // no energy bookkeeping for the linearised equations
 }
 
+double Hydrodynamics::packing_potential(const double* y) const {
+    if (!packing_on()) return 0.0;
+    // p_s = A (rho - rho_s)^2 with A = packing_k (phi0/span)^2, rho_s = phi_s/phi0:
+    // psi = A [rho^2 - 2 rho_s rho ln(rho/rho_s) - rho_s^2] above rho_s, 0 below.
+    const double q = o_.phi0 / local_.packing_span;
+    const double A = local_.packing_k * q * q, rs = local_.packing_onset / o_.phi0;
+    spectral::RealField a;
+    to_real(y, 0, a);
+    double sum = 0.0;
+    for (double ap : a) {
+        const double rho = std::exp(ap);
+        if (rho > rs) sum += A * (rho * rho - 2.0 * rs * rho * std::log(rho / rs) - rs * rs);
+    }
+    return sum / static_cast<double>(a.size());
+}
+
 StepLimits Hydrodynamics::step_limits(const double* y, bool implicit_diffusion) const {
     // On the n-grid (the padded grid would only add interpolated points).
     const std::size_t d = static_cast<std::size_t>(d_), nf = field_count();

@@ -145,3 +145,29 @@ TEST(ClusterClosure, StepLimitsOfTheHomogeneousState) {
     const auto erk = h.step_limits(y.data(), false);
     EXPECT_LT(erk.diffusive, lim.diffusive);
 }
+
+// The packed-phase pressure's potential psi(rho) = rho int_{rho_s}^rho p_s(r)/r^2 dr of a
+// uniform gas packed past the onset, against that integral by the midpoint rule (psi'' = p'/rho
+// is what makes d<psi>/dt the work -<p_s div u>).
+TEST(ClusterClosure, PackingPotentialIsTheIntegralOfThePressure) {
+    const Hydrodynamics h(options(0.0, 10.0));
+    const double phi = 0.88, rho = phi / 0.25;
+    std::vector<double> y(h.size(), 0.0), f(h.size());
+    auto a = h.grid().real_field(std::log(rho));
+    h.from_real(a, 0, y.data());
+    h.rhs(y.data(), f.data()); // sets the strength K (n_max/n0) T_g/T_H at this state
+    const double onset = physics::torquato_close_packing(2);
+    const double span = physics::crystalline_close_packing(2) - onset;
+    // T_g/T_H = theta = 1 at rest: strength K n_max/n0.
+    const double strength = 10.0 * (onset + span) / 0.25;
+    const double rs = onset / 0.25;
+    const int m = 200000;
+    double integral = 0.0;
+    for (int i = 0; i < m; ++i) {
+        const double r = rs + (rho - rs) * (i + 0.5) / m;
+        const double x = (0.25 * r - onset) / span;
+        integral += strength * x * x / (r * r) * (rho - rs) / m;
+    }
+    EXPECT_NEAR(h.packing_potential(y.data()), rho * integral, 1e-8 * rho * integral);
+    EXPECT_GT(integral, 0.0);
+}

@@ -99,6 +99,11 @@ class Hydrodynamics {
         return packing_on() ? state[base_ + 2] : 0.0;
     }
     bool packing_on() const { return o_.packing_pressure > 0; }
+    // The potential of the packed-phase pressure at its current strength, <psi(rho)> on the
+    // n-grid in the units of packing_store: psi = rho int_{rho_s}^rho p_s(r)/r^2 dr, so that
+    // d<psi>/dt = -<p_s div u~> wherever the continuity equation holds exactly. Beside the
+    // booked work it shows what the discretisation does to it (docs/clustered_state.md).
+    double packing_potential(const double* state) const;
 
     // Physical fields a, u, b on the n-grid from / to the state.
     void to_real(const double* state, std::size_t f, spectral::RealField& out) const;
