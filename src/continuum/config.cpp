@@ -340,7 +340,9 @@ WallContinuumConfig read_wall_continuum_config(const Scene& scene) {
 std::string restart_dynamics(const ContinuumConfig& c) {
     const auto& h = c.hydro;
     const auto& in = c.integrator;
-    const nlohmann::json j = {
+    // In this order (a restart names the first key that differs: the switch before what it
+    // switches).
+    nlohmann::ordered_json j = {
         {"system.dimension", c.system.dimension},
         {"system.L", c.system.L},
         {"system.phi", c.system.phi},
@@ -362,9 +364,12 @@ std::string restart_dynamics(const ContinuumConfig& c) {
         {"continuum.contact_value", physics::contact_value_name(h.model.close_packing)},
         {"continuum.tc", h.tc},
         {"continuum.shock_viscosity", h.shock_viscosity},
-        {"continuum.packing_pressure", h.packing_pressure},
-        {"continuum.packing_onset", h.packing_onset},
-        {"continuum.packing_limit", h.packing_limit}};
+        {"continuum.packing_pressure", h.packing_pressure}};
+    // Without the packed-phase pressure its volume fractions do not matter.
+    if (h.packing_pressure > 0) {
+        j["continuum.packing_onset"] = h.packing_onset;
+        j["continuum.packing_limit"] = h.packing_limit;
+    }
     return j.dump();
 }
 
@@ -404,19 +409,13 @@ void check_initial_file(ContinuumConfig& c) {
         ic.frame = k;
         auto fr = rs.group("frame_" + std::to_string(k));
         const auto then = nlohmann::json::parse(fr.attribute_string("dynamics"));
-        const auto now = nlohmann::json::parse(restart_dynamics(c));
+        const auto now = nlohmann::ordered_json::parse(restart_dynamics(c));
         for (const auto& [name, value] : now.items()) {
-            // Files from before the TC model had none: the same as tc = 0.
             // Files from before these keys had none: the same as their defaults.
             static const nlohmann::json defaults = {{"continuum.tc", 0.0},
                                                     {"continuum.shock_viscosity", 0.0},
                                                     {"continuum.packing_pressure", 0.0}};
             if (!then.contains(name) && defaults.contains(name) && defaults[name] == value)
-                continue;
-            // Without the packed-phase pressure its volume fractions do not matter.
-            if ((name == "continuum.packing_onset" || name == "continuum.packing_limit") &&
-                now["continuum.packing_pressure"] == 0.0 &&
-                then.value("continuum.packing_pressure", 0.0) == 0.0)
                 continue;
             if (!then.contains(name) || then[name] != value)
                 throw InputError(name + " is " + value.dump() + " but " + ic.path +
