@@ -45,7 +45,8 @@ add_library(granflow_io STATIC
   src/output.cpp
   src/progress.cpp
   src/interrupt.cpp
-  src/io/hdf5.cpp)
+  src/io/hdf5.cpp
+  src/io/xdmf.cpp)
 target_include_directories(granflow_io PUBLIC include)
 target_include_directories(granflow_io SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(granflow_io PUBLIC granflow_warnings granflow_optimise

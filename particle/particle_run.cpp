@@ -5,6 +5,7 @@
 
 #include "granflow/interrupt.hpp"
 #include "granflow/io/hdf5.hpp"
+#include "granflow/io/xdmf.hpp"
 #include "granflow/output.hpp"
 #include "granflow/physics/kinetic_theory.hpp"
 #include "granflow/progress.hpp"
@@ -165,6 +166,7 @@ class ParticleRun {
     void write_histogram(h5::Group& obs);
     void write_fields(h5::Group& root);
     void write_snapshot(h5::Group& root);
+    std::string describe_snapshots(h5::Group& root); // particles.xdmf's text
     void write_metadata(h5::Group& root);
     void write_series(h5::Group& root);
     double tau() const {
@@ -182,7 +184,8 @@ class ParticleRun {
     std::optional<h5::Series> field_step_, field_time_, field_tau_, field_lnE_, field_n_, field_g_,
         field_e_, field_T_;
     std::optional<h5::Series> snap_step_, snap_time_, snap_r_, snap_vstep_, snap_vtime_, snap_v_,
-        snap_tau_, snap_tau_step_, snap_tau_time_;
+        snap_tau_, snap_tau_step_, snap_tau_time_, snap_edges_, snap_estep_, snap_etime_;
+    std::vector<double> snap_taus_;
 };
 
 template <int D>
@@ -339,6 +342,12 @@ void ParticleRun<D>::write_snapshot(h5::Group& root) {
         snap_tau_ = tau_group.series("value", {});
         snap_tau_step_ = tau_group.series("step", {}, true);
         snap_tau_time_ = tau_group.series("time", {});
+        // The box as a time-dependent element beside the snapshots, its edge vectors as the
+        // rows of a D x D matrix: both are H5MD 1.1, and MDAnalysis reads only this form.
+        auto edges = root.group("particles/all/box/edges");
+        snap_estep_ = edges.series("step", {}, true);
+        snap_etime_ = edges.series("time", {});
+        snap_edges_ = edges.series("value", {D, D});
     }
     const auto step = static_cast<std::int64_t>(engine_->collisions());
     const double t = static_cast<double>(engine_->time()), ta = tau();
@@ -356,6 +365,29 @@ void ParticleRun<D>::write_snapshot(h5::Group& root) {
     snap_tau_->append(&ta);
     snap_tau_step_->append(&step);
     snap_tau_time_->append(&t);
+    std::vector<double> box(static_cast<std::size_t>(D * D), 0.0);
+    for (int k = 0; k < D; ++k) box[static_cast<std::size_t>(k * (D + 1))] = config_.system.L;
+    snap_estep_->append(&step);
+    snap_etime_->append(&t);
+    snap_edges_->append(box.data());
+    snap_taus_.push_back(ta);
+}
+
+// particles.xdmf (io/xdmf.hpp): each snapshot's particles as points with their velocities;
+// without snapshots, the box's edges as a fixed vector instead.
+template <int D>
+std::string ParticleRun<D>::describe_snapshots(h5::Group& root) {
+    if (snap_taus_.empty()) {
+        root.group("particles/all/box")
+            .write("edges", std::vector<double>(D, config_.system.L), {D});
+        return {};
+    }
+    io::XdmfSeries x(root, "particles.h5", D);
+    x.moving_points("/particles/all/position/value", static_cast<std::uint64_t>(config_.system.N));
+    const std::vector<io::XdmfAttribute> attributes{
+        {"velocity", {"/particles/all/velocity/value"}, true}};
+    for (std::size_t f = 0; f < snap_taus_.size(); ++f) x.frame(snap_taus_[f], f, attributes);
+    return x.text();
 }
 
 template <int D>
@@ -374,7 +406,7 @@ void ParticleRun<D>::write_metadata(h5::Group& root) {
         if (config_.walls.axes[static_cast<std::size_t>(k)])
             kinds[static_cast<std::size_t>(k)] = "none";
     box.attribute("boundary", kinds);
-    box.write("edges", std::vector<double>(D, config_.system.L), {D});
+    // edges: beside the snapshots, or a fixed vector when there are none (describe_snapshots).
 
     auto par = root.group("parameters");
     par.write("scene", scene_.text());
@@ -526,6 +558,7 @@ std::string ParticleRun<D>::run() {
         std::chrono::duration<double>(std::chrono::steady_clock::now() - run_begin).count();
 
     write_series(root);
+    const std::string xdmf = describe_snapshots(root);
     const std::size_t overlaps = engine_->count_overlaps();
     const auto& st = engine_->statistics();
     nlohmann::json summary = {
@@ -562,6 +595,7 @@ std::string ParticleRun<D>::run() {
     root.group("parameters").write("summary", summary.dump(2));
     file.close();
     h5_pending.commit();
+    if (!xdmf.empty()) write_text_file(options_.out_dir / "particles.xdmf", xdmf);
     const std::string text = summary.dump(2) + "\n";
     write_text_file(options_.out_dir / "summary.json", text);
     // A failed run keeps what it wrote (series to the failure, frames, summary) and says why.

@@ -47,6 +47,19 @@ add_test(NAME h5md_layout_python
           ${CMAKE_CURRENT_BINARY_DIR}/h5md_layout_out)
 set_tests_properties(h5md_layout_python PROPERTIES LABELS unit)
 
+# The outputs through the readers users have (tests/check_readers.py): meshio's XDMF time
+# series and MDAnalysis' H5MD reader (installed by scripts/install-deps.sh), and ParaView's
+# default XDMF reader through pvbatch, skipped with a message where ParaView is not installed.
+add_test(NAME readers_meshio_mdanalysis
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/check_readers.py
+          $<TARGET_FILE:granflow> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/readers_out)
+set_tests_properties(readers_meshio_mdanalysis PROPERTIES LABELS unit)
+add_test(NAME readers_paraview
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/check_readers.py
+          $<TARGET_FILE:granflow> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/readers_pv_out
+          --paraview)
+set_tests_properties(readers_paraview PROPERTIES LABELS unit SKIP_RETURN_CODE 77)
+
 # The stability envelope's corners, short versions: each finishes with its invariants or
 # stops with its clear message (scripts/envelope.py --quick, about a minute).
 add_test(NAME envelope_corners

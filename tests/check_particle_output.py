@@ -45,7 +45,14 @@ box = f["particles/all/box"]
 check(int(box.attrs["dimension"]) == 2, "box dimension")
 check([b.decode() if isinstance(b, bytes) else b for b in box.attrs["boundary"]] == ["periodic", "periodic"],
       "box boundary")
-check(np.allclose(box["edges"][:], [40.0, 40.0]), "box edges")
+# A time-dependent element beside the snapshots, the edge vectors as the rows of a matrix.
+edges = box["edges"]
+check(edges["value"].shape == (1, 2, 2) and np.allclose(edges["value"][0], np.diag([40.0, 40.0])),
+      "box edges")
+check(np.array_equal(edges["step"][()], f["particles/all/position/step"][()]) and
+      np.array_equal(edges["time"][()], f["particles/all/position/time"][()]),
+      "box edges do not share the snapshots' step and time")
+check(os.path.exists(os.path.join(out, "particles.xdmf")), "no particles.xdmf beside the snapshots")
 
 for name in ["position", "velocity"]:
     g = f["particles/all/" + name]

@@ -2,10 +2,10 @@
 #include "granflow/continuum/diagnosis.hpp"
 #include "granflow/continuum/initial_fields.hpp"
 #include "run_loop.hpp"
-#include "run_outputs.hpp"
 
 #include "granflow/analysis/structure_factors.hpp"
 #include "granflow/io/hdf5.hpp"
+#include "granflow/io/xdmf.hpp"
 #include "granflow/output.hpp"
 
 #include <nlohmann/json.hpp>
@@ -57,7 +57,7 @@ class PeriodicDriver final : public RunDriver {
         return start_.time_offset + start_.time_scale * t;
     }
     void write_spectra(h5::Group& root, const std::vector<spectral::RealField>& f, double tau);
-    void write_xdmf() const;
+    std::string describe_frames(); // continuum.xdmf's text, its datasets in the file
 
     const ContinuumConfig& c_;
     const Hydrodynamics& hydro_;
@@ -260,31 +260,28 @@ std::string PeriodicDriver::last_good_state() const {
                                       f.back().data(), u, "T_H", where, closure);
 }
 
-void PeriodicDriver::write_xdmf() const {
+// continuum.xdmf (io/xdmf.hpp): the lattice of collocation points and, per frame, n, theta, the
+// vorticity, u as a vector and its components, as virtual datasets over the frames' fields.
+std::string PeriodicDriver::describe_frames() {
     const auto& g = hydro_.grid();
-    if (g.dimension() != 2 || frames_ == 0) return;
+    const int d = g.dimension();
+    if (frames_ == 0) return {};
     const int n = g.points_per_side();
-    const double h = c_.system.L / n;
-    std::ostringstream x;
-    x << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"2.0\">\n<Domain>\n"
-      << "<Grid Name=\"continuum\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
-    for (std::size_t f = 0; f < frames_; ++f) {
-        x << "<Grid Name=\"frame" << f << "\" GridType=\"Uniform\">\n<Time Value=\""
-          << frame_tau_[f] << "\"/>\n"
-          << "<Topology TopologyType=\"3DCoRectMesh\" Dimensions=\"1 " << n << " " << n << "\"/>\n"
-          << "<Geometry GeometryType=\"ORIGIN_DXDYDZ\">\n<DataItem Dimensions=\"3\" "
-             "Format=\"XML\">0 0 0</DataItem>\n"
-          << "<DataItem Dimensions=\"3\" Format=\"XML\">" << h << " " << h << " " << h
-          << "</DataItem>\n</Geometry>\n";
-        for (const char* name : {"n", "theta", "ux", "uy", "vorticity"})
-            x << "<Attribute Name=\"" << name << "\" AttributeType=\"Scalar\" Center=\"Node\">\n"
-              << xdmf_frame(std::string("/fields/") + name + "/value", static_cast<std::int64_t>(f),
-                            static_cast<std::int64_t>(frames_), n, n)
-              << "</Attribute>\n";
-        x << "</Grid>\n";
+    std::vector<double> axis(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) axis[static_cast<std::size_t>(i)] = c_.system.L * i / n;
+    io::XdmfSeries x(output_.root(), "continuum.h5", d);
+    x.lattice(std::vector<std::vector<double>>(static_cast<std::size_t>(d), axis));
+    std::vector<io::XdmfAttribute> attributes{{"n", {"/fields/n/value"}},
+                                              {"theta", {"/fields/theta/value"}},
+                                              {"vorticity", {"/fields/vorticity/value"}},
+                                              {"u", {}, true}};
+    for (int i = 0; i < d; ++i) {
+        const std::string name = std::string("u") + char('x' + i);
+        attributes[3].sources.push_back("/fields/" + name + "/value");
+        attributes.push_back({name, {"/fields/" + name + "/value"}});
     }
-    x << "</Grid>\n</Domain>\n</Xdmf>\n";
-    write_text_file(output_.directory() / "continuum.xdmf", x.str());
+    for (std::size_t f = 0; f < frames_; ++f) x.frame(frame_tau_[f], f, attributes);
+    return x.text();
 }
 
 std::string PeriodicDriver::finish(const LoopResult& r, const Stepper& stepper) {
@@ -328,7 +325,10 @@ std::string PeriodicDriver::finish(const LoopResult& r, const Stepper& stepper) 
     summary["energy_balance_residual"] = energy_residual;
     summary["frames"] = frames_;
     summary["grid"] = c_.hydro.grid;
-    return output_.finish(summary, [this] { write_xdmf(); });
+    const std::string xdmf = describe_frames();
+    return output_.finish(summary, [&] {
+        if (!xdmf.empty()) write_text_file(output_.directory() / "continuum.xdmf", xdmf);
+    });
 }
 
 } // namespace

@@ -4,9 +4,9 @@
 #include "granflow/continuum/initial_fields.hpp"
 #include "granflow/continuum/wall_hydrodynamics.hpp"
 #include "run_loop.hpp"
-#include "run_outputs.hpp"
 
 #include "granflow/io/hdf5.hpp"
+#include "granflow/io/xdmf.hpp"
 #include "granflow/output.hpp"
 
 #include <nlohmann/json.hpp>
@@ -50,7 +50,7 @@ class WallDriver final : public RunDriver {
 
   private:
     double ln_t_ref(double tau_h) const { return h_.hcs_scaling() ? -h_.zeta_star() * tau_h : 0.0; }
-    void write_xdmf() const; // continuum.xdmf: the frames on the collocation points
+    std::string describe_frames(); // continuum.xdmf's text, its datasets in the file
 
     const WallContinuumConfig& c_;
     WallHydrodynamics& h_;
@@ -149,31 +149,26 @@ void WallDriver::write_frame(double tau_h, double, long, long) {
     ++frames_;
 }
 
-// A 2DRectMesh with the collocation points as its coordinates (VXVY), so ParaView and VisIt
-// show the fields where they were computed; one HyperSlab of each field per frame.
-void WallDriver::write_xdmf() const {
-    if (frames_ == 0) return;
-    const int nx = h_.axis(0).n, ny = h_.axis(1).n;
-    std::ostringstream x;
-    x << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"2.0\">\n<Domain>\n"
-      << "<Grid Name=\"continuum\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
-    for (std::int64_t f = 0; f < frames_; ++f) {
-        x << "<Grid Name=\"frame" << f << "\" GridType=\"Uniform\">\n<Time Value=\""
-          << frame_tau_[static_cast<std::size_t>(f)] << "\"/>\n"
-          << "<Topology TopologyType=\"2DRectMesh\" Dimensions=\"" << ny << " " << nx << "\"/>\n"
-          << "<Geometry GeometryType=\"VXVY\">\n<DataItem Dimensions=\"" << nx
-          << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">continuum.h5:/grid/x"
-          << "</DataItem>\n<DataItem Dimensions=\"" << ny
-          << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">continuum.h5:/grid/y"
-          << "</DataItem>\n</Geometry>\n";
-        for (const char* name : {"n", "T", "ux", "uy"})
-            x << "<Attribute Name=\"" << name << "\" AttributeType=\"Scalar\" Center=\"Node\">\n"
-              << xdmf_frame(std::string("/fields/") + name + "/value", f, frames_, ny, nx)
-              << "</Attribute>\n";
-        x << "</Grid>\n";
+// continuum.xdmf (io/xdmf.hpp): the lattice of collocation points, where the fields were
+// computed, and per frame n, T, u as a vector and its components.
+std::string WallDriver::describe_frames() {
+    if (frames_ == 0) return {};
+    std::vector<std::vector<double>> axes;
+    for (int k = 0; k < 2; ++k) {
+        axes.push_back(h_.axis(k).x);
+        for (double& v : axes.back()) v *= h_.length_unit(); // sigma, as grid/x and grid/y
     }
-    x << "</Grid>\n</Domain>\n</Xdmf>\n";
-    write_text_file(output_.directory() / "continuum.xdmf", x.str());
+    io::XdmfSeries x(output_.root(), "continuum.h5", 2);
+    x.lattice(axes);
+    const std::vector<io::XdmfAttribute> attributes{
+        {"n", {"/fields/n/value"}},
+        {"T", {"/fields/T/value"}},
+        {"u", {"/fields/ux/value", "/fields/uy/value"}, true},
+        {"ux", {"/fields/ux/value"}},
+        {"uy", {"/fields/uy/value"}}};
+    for (std::int64_t f = 0; f < frames_; ++f)
+        x.frame(frame_tau_[static_cast<std::size_t>(f)], static_cast<std::uint64_t>(f), attributes);
+    return x.text();
 }
 
 std::string WallDriver::last_good_state() const {
@@ -216,7 +211,10 @@ std::string WallDriver::finish(const LoopResult& r, const Stepper& stepper) {
     summary["energy_balance_residual"] = residual;
     summary["frames"] = frames_;
     summary["grid"] = std::vector<int>(c_.hydro.grid.begin(), c_.hydro.grid.end());
-    return output_.finish(summary, [this] { write_xdmf(); });
+    const std::string xdmf = describe_frames();
+    return output_.finish(summary, [&] {
+        if (!xdmf.empty()) write_text_file(output_.directory() / "continuum.xdmf", xdmf);
+    });
 }
 
 } // namespace

@@ -2,6 +2,7 @@
 
 #include <hdf5.h>
 
+#include <algorithm>
 #include <sstream>
 
 namespace granflow::h5 {
@@ -200,6 +201,67 @@ Series Group::series(const std::string& name, const Dims& frame_dims, bool integ
     s.integer_ = integer;
     s.name_ = file_ + ":" + join(path_, name);
     return s;
+}
+
+void Group::write_virtual(const std::string& name, const Dims& dims,
+                          const std::vector<VirtualPiece>& pieces) const {
+    const std::string where = join(path_, name);
+    if (dims.empty() || dims.size() > 2) fail(file_, where + ": virtual datasets are 1-D or 2-D");
+    const std::uint64_t rows = dims[0], columns = dims.size() == 2 ? dims[1] : 1;
+    const auto vd = to_hsize(dims);
+    hid_t vspace = H5Screate_simple(static_cast<int>(vd.size()), vd.data(), nullptr);
+    hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    const double zero = 0.0;
+    H5Pset_fill_value(dcpl, H5T_NATIVE_DOUBLE, &zero);
+    auto release = [&] {
+        H5Pclose(dcpl);
+        H5Sclose(vspace);
+    };
+    for (const auto& p : pieces) {
+        const std::string what = where + " from " + p.source;
+        hid_t src = H5Dopen2(id_of(id_), p.source.c_str(), H5P_DEFAULT);
+        if (src < 0) {
+            release();
+            fail(file_, "missing dataset " + p.source + " for " + where);
+        }
+        hid_t sspace = H5Dget_space(src);
+        H5Dclose(src);
+        const int rank = H5Sget_simple_extent_ndims(sspace);
+        std::vector<hsize_t> sd(static_cast<std::size_t>(std::max(rank, 0)));
+        H5Sget_simple_extent_dims(sspace, sd.data(), nullptr);
+        std::uint64_t frame_elements = 1;
+        for (std::size_t k = 1; k < sd.size(); ++k) frame_elements *= sd[k];
+        const std::uint64_t width = frame_elements / std::max<std::uint64_t>(rows, 1);
+        if (rank < 1 || p.frame >= sd[0] || width * rows != frame_elements ||
+            p.column + width > columns) {
+            H5Sclose(sspace);
+            release();
+            fail(file_, what + ": frame " + std::to_string(p.frame) + " does not fit");
+        }
+        std::vector<hsize_t> start(sd.size(), 0), count(sd);
+        start[0] = p.frame;
+        count[0] = 1;
+        H5Sselect_hyperslab(sspace, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
+        std::vector<hsize_t> vstart{0}, vcount{rows};
+        if (dims.size() == 2) {
+            vstart.push_back(p.column);
+            vcount.push_back(width);
+        }
+        H5Sselect_hyperslab(vspace, H5S_SELECT_SET, vstart.data(), nullptr, vcount.data(), nullptr);
+        // "." is this file, wherever it is later moved or renamed to.
+        const herr_t st = H5Pset_virtual(dcpl, vspace, ".", p.source.c_str(), sspace);
+        H5Sclose(sspace);
+        if (st < 0) {
+            release();
+            fail(file_, what + ": cannot map");
+        }
+    }
+    H5Sselect_all(vspace);
+    hid_t ds = H5Dcreate2(id_of(id_), name.c_str(), H5T_NATIVE_DOUBLE, vspace, H5P_DEFAULT, dcpl,
+                          H5P_DEFAULT);
+    release();
+    check(ds, file_, "cannot create virtual dataset " + where);
+    H5Dclose(ds);
 }
 
 namespace {

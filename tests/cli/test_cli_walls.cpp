@@ -191,7 +191,7 @@ TEST(CliWalls, ContinuumChannelSceneRunsAndRefusesWhatItCannotDo) {
     EXPECT_LT(s["mass_drift"].get<double>(), 1e-12);
     EXPECT_LT(s["energy_balance_residual"].get<double>(), 1e-6);
     EXPECT_GT(s["wall_heat_per_particle"].get<double>(), 0.0); // the walls heat the cooling gas
-    EXPECT_TRUE(fs::exists(dir / "out" / "continuum.xdmf"));   // 2DRectMesh on the points
+    EXPECT_TRUE(fs::exists(dir / "out" / "continuum.xdmf"));   // the collocation points as its mesh
     auto f = granflow::h5::File::open((dir / "out" / "continuum.h5").string());
     granflow::h5::Dims dims;
     f.root().group("profiles/T").read_doubles("value", &dims);

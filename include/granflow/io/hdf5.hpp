@@ -18,6 +18,15 @@ using Dims = std::vector<std::uint64_t>;
 
 class Group;
 
+// One piece of a virtual dataset (Group::write_virtual): frame `frame` of the dataset `source`
+// (an absolute path in the same file, shaped [frames][...]), laid row by row into the virtual
+// dataset from column `column` on.
+struct VirtualPiece {
+    std::string source;
+    std::uint64_t frame = 0;
+    std::uint64_t column = 0;
+};
+
 // A dataset whose first dimension grows by one frame per append (chunked, unlimited).
 class Series {
   public:
@@ -28,6 +37,15 @@ class Series {
 
   private:
     friend class Group;
+
+    // One piece of a virtual dataset (Group::write_virtual): frame `frame` of the dataset `source`
+    // (an absolute path in the same file, shaped [frames][...]), laid row by row into the virtual
+    // dataset from column `column` on.
+    struct VirtualPiece {
+        std::string source;
+        std::uint64_t frame = 0;
+        std::uint64_t column = 0;
+    };
     std::shared_ptr<void> dataset_;
     Dims frame_dims_;
     std::uint64_t frames_ = 0;
@@ -47,6 +65,12 @@ class Group {
                const Dims& dims) const;
     void write(const std::string& name, const std::string& text) const;
     Series series(const std::string& name, const Dims& frame_dims, bool integer = false) const;
+    // A dataset of doubles shaped `dims` ([rows] or [rows][columns]) that stores nothing itself:
+    // its elements are frames of other datasets of this file (an HDF5 virtual dataset), so a
+    // reader that wants one frame as a whole dataset (XDMF readers) gets it without a copy.
+    // Elements no piece covers read as 0.
+    void write_virtual(const std::string& name, const Dims& dims,
+                       const std::vector<VirtualPiece>& pieces) const;
 
     void attribute(const std::string& name, double value) const;
     void attribute(const std::string& name, std::int64_t value) const;
