@@ -8,6 +8,7 @@
 #include <limits>
 #include <numbers>
 #include <stdexcept>
+#include <utility>
 
 namespace granflow::analysis {
 
@@ -134,42 +135,91 @@ Correlations correlations(const GridFields& f, double temperature, double dr) {
     return c;
 }
 
-double vortex_diameter(const Correlations& c) {
-    // The binned G_perp carries small bin-to-bin scatter from the grid's sampling of
-    // directions, so a minimum must be the lowest point within +-w bins, and its position is
-    // the vertex of a least-squares parabola through those 2w + 1 bins.
+namespace {
+// The vertex of a least-squares parabola G = A x^2 + B x + C (x = r - r_b) through bins
+// [lo, hi], kept within half the window, and its standard error (delta method with the
+// residual variance; NaN when the fit has no residual degrees of freedom or no curvature).
+std::pair<double, double> parabola_vertex(const Correlations& c, std::size_t b, std::size_t lo,
+                                          std::size_t hi) {
     const auto& G = c.perp;
+    // Normal equations M (A B C)^T = t with M = sum row row^T, row = (x^2, x, 1).
+    double M[3][3] = {}, t[3] = {};
+    for (std::size_t k = lo; k <= hi; ++k) {
+        const double x = c.r[k] - c.r[b];
+        const double row[3] = {x * x, x, 1.0};
+        for (int i = 0; i < 3; ++i) {
+            t[i] += row[i] * G[k];
+            for (int j = 0; j < 3; ++j) M[i][j] += row[i] * row[j];
+        }
+    }
+    // Its inverse by cofactors (symmetric 3 x 3).
+    double inv[3][3];
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) {
+            const int i1 = (j + 1) % 3, i2 = (j + 2) % 3, j1 = (i + 1) % 3, j2 = (i + 2) % 3;
+            inv[i][j] = M[i1][j1] * M[i2][j2] - M[i1][j2] * M[i2][j1];
+        }
+    const double det = M[0][0] * inv[0][0] + M[0][1] * inv[1][0] + M[0][2] * inv[2][0];
+    for (auto& row : inv)
+        for (double& x : row) x /= det;
+    double p[3] = {};
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) p[i] += inv[i][j] * t[j];
+    const double A = p[0], B = p[1];
+    const double half = c.r[hi] - c.r[b];
+    double x = A > 0 ? -B / (2 * A) : 0.0;
+    if (!(std::abs(x) < half)) x = 0.0;
+    double ssr = 0.0;
+    for (std::size_t k = lo; k <= hi; ++k) {
+        const double xk = c.r[k] - c.r[b];
+        const double res = G[k] - (A * xk * xk + B * xk + p[2]);
+        ssr += res * res;
+    }
+    const auto dof = static_cast<double>(hi - lo + 1) - 3.0;
+    double error = std::numeric_limits<double>::quiet_NaN();
+    if (dof > 0 && A > 0) {
+        const double var = ssr / dof;
+        // x = -B/(2A): dx/dA = B/(2A^2), dx/dB = -1/(2A).
+        const double gA = B / (2 * A * A), gB = -1.0 / (2 * A);
+        error = std::sqrt(std::max(
+            0.0, var * (gA * gA * inv[0][0] + 2 * gA * gB * inv[0][1] + gB * gB * inv[1][1])));
+        error = std::min(error, half); // the minimum lies in its window in any case
+    }
+    return {c.r[b] + x, error};
+}
+} // namespace
+
+VortexSize vortex_size(const Correlations& c) {
+    // The binned G_perp carries small bin-to-bin scatter from the grid's sampling of
+    // directions, so a minimum must be the lowest point within +-w bins.
+    const auto& G = c.perp;
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    VortexSize v{nan, nan, nan, 0.0};
     const double bins_per_cell = c.r.size() > 1 ? c.spacing / (c.r[1] - c.r[0]) : 1.0;
     const auto w = static_cast<std::size_t>(std::max(3.0, std::ceil(3.0 * bins_per_cell)));
-    const double noise = G.empty() ? 0.0 : 3.0 * std::abs(G[0]) / std::sqrt(std::max(1.0, c.cells));
+    const double unit = G.empty() ? 0.0 : std::abs(G[0]) / std::sqrt(std::max(1.0, c.cells));
+    double deepest = 0.0;
     for (std::size_t b = w; b + w < G.size(); ++b) {
-        if (!(G[b] < -noise)) continue;
+        if (!(G[b] < 0)) continue;
         bool lowest = true;
         for (std::size_t k = b - w; k <= b + w; ++k) lowest = lowest && !(G[k] < G[b]);
         if (!lowest) continue;
-        // Fit G = A x^2 + B x + C with x = r - r_b.
-        double S[5] = {0, 0, 0, 0, 0}, T[3] = {0, 0, 0};
-        for (std::size_t k = b - w; k <= b + w; ++k) {
-            const double x = c.r[k] - c.r[b];
-            double xp = 1;
-            for (int q = 0; q < 5; ++q, xp *= x) S[q] += xp;
-            T[0] += G[k];
-            T[1] += x * G[k];
-            T[2] += x * x * G[k];
+        const auto [at, error] = parabola_vertex(c, b, b - w, b + w);
+        if (G[b] < deepest) {
+            deepest = G[b];
+            v.deepest = at;
+            v.significance = unit > 0 ? -G[b] / unit : 0.0;
         }
-        // Normal equations [[S4 S3 S2] [S3 S2 S1] [S2 S1 S0]] (A B C) = (T2 T1 T0), Cramer.
-        auto det = [](double a, double b2, double c2, double d, double e, double f, double g,
-                      double h, double i) {
-            return a * (e * i - f * h) - b2 * (d * i - f * g) + c2 * (d * h - e * g);
-        };
-        const double D = det(S[4], S[3], S[2], S[3], S[2], S[1], S[2], S[1], S[0]);
-        const double A = det(T[2], S[3], S[2], T[1], S[2], S[1], T[0], S[1], S[0]) / D;
-        const double B = det(S[4], T[2], S[2], S[3], T[1], S[1], S[2], T[0], S[0]) / D;
-        const double x = A > 0 ? -B / (2 * A) : 0.0;
-        const double half = c.r[b + w] - c.r[b];
-        return c.r[b] + (std::abs(x) < half ? x : 0.0);
+        if (std::isnan(v.xi) && G[b] < -3.0 * unit) {
+            v.xi = at;
+            v.error = error;
+        }
     }
-    return std::numeric_limits<double>::quiet_NaN();
+    return v;
+}
+
+double vortex_diameter(const Correlations& c) {
+    return vortex_size(c).xi;
 }
 
 FrameAnalysis analyse_frame(const GridFields& f, const AnalysisOptions& o) {
@@ -250,7 +300,8 @@ FrameAnalysis analyse_frame(const GridFields& f, const AnalysisOptions& o) {
     a.shear_fraction = total > 0 ? shear / total : 0.0;
 
     a.G = correlations(f, a.temperature, o.dr);
-    a.xi = vortex_diameter(a.G);
+    a.vortex = vortex_size(a.G);
+    a.xi = a.vortex.xi;
     a.S = structure_factors(f, a.temperature);
     return a;
 }

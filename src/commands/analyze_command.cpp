@@ -72,7 +72,7 @@ int run_analyze(const AnalyzeOptions& o) {
 
     std::ostringstream csv, corr, spec, pdf;
     csv << "tau,energy_ratio,haff_ratio,xi,shear_fraction,density_contrast,dense_mass_fraction,"
-           "flow_fraction,temperature\n";
+           "flow_fraction,temperature,xi_error,xi_deepest,xi_significance\n";
     corr << "tau,r,G_nn,G_ee,G_par,G_perp\n";
     spec << "tau,k,modes,S_nn,S_par,S_perp,S_ee\n";
     pdf << "tau,n_over_mean_low,n_over_mean_high,pdf\n";
@@ -91,9 +91,11 @@ int run_analyze(const AnalyzeOptions& o) {
         s_dense.push_back(a.dense_mass_fraction);
         s_flow.push_back(a.flow_fraction);
         char line[512];
-        std::snprintf(line, sizeof line, "%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g\n",
+        std::snprintf(line, sizeof line,
+                      "%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.6g,%.10g,%.4g\n",
                       tau, E, haff, a.xi, a.shear_fraction, a.density_contrast,
-                      a.dense_mass_fraction, a.flow_fraction, a.temperature);
+                      a.dense_mass_fraction, a.flow_fraction, a.temperature, a.vortex.error,
+                      a.vortex.deepest, a.vortex.significance);
         csv << line;
         for (std::size_t b = 0; b < a.G.r.size(); ++b) {
             if (a.G.counts[b] == 0) continue;
@@ -116,6 +118,9 @@ int run_analyze(const AnalyzeOptions& o) {
         g.attribute("energy_ratio", E);
         g.attribute("haff_ratio", haff);
         g.attribute("xi", a.xi);
+        g.attribute("xi_error", a.vortex.error);
+        g.attribute("xi_deepest", a.vortex.deepest);
+        g.attribute("xi_significance", a.vortex.significance);
         g.attribute("temperature", a.temperature);
         const auto nb = static_cast<std::uint64_t>(a.G.r.size());
         g.write("r", a.G.r, {nb});
@@ -136,6 +141,9 @@ int run_analyze(const AnalyzeOptions& o) {
                            {"energy_ratio", E},
                            {"haff_ratio", haff},
                            {"xi", number(a.xi)},
+                           {"xi_error", number(a.vortex.error)},
+                           {"xi_deepest", number(a.vortex.deepest)},
+                           {"xi_significance", a.vortex.significance},
                            {"shear_fraction", a.shear_fraction},
                            {"density_contrast", a.density_contrast},
                            {"dense_mass_fraction", a.dense_mass_fraction},

@@ -194,3 +194,54 @@ TEST(FrameAnalysis, ClockRatioOfUniformAndTwoDensityFields) {
         (2 * 0.3 * collision_frequency(2, 0.3, 1.5));
     EXPECT_NEAR(analyse_frame(f, AnalysisOptions{}).clock_ratio, expected, 1e-12);
 }
+
+// The vortex size on synthetic G_perp(r) = 0.1 exp(-r/5) - depth exp(-(r - 40.3)^2/200) with
+// 2-sigma bins and 1-sigma cells (G(0) = 0.1 - depth, noise unit G(0)/sqrt(cells)): a clean
+// dip gives its centre with a small error; scatter on the bins widens the error so that it
+// covers the centre; a dip of two noise units gives no xi but is reported as the deepest
+// minimum with its significance, and a G_perp without a negative minimum gives neither.
+TEST(FrameAnalysis, VortexSizeCarriesAnErrorAndSaysWhenItIsNotSignificant) {
+    auto make = [](double depth, double scatter, std::uint64_t seed) {
+        Correlations c;
+        c.spacing = 1.0;
+        c.cells = 256.0 * 256.0;
+        granflow::Random rng(seed);
+        for (int b = 0; b < 64; ++b) {
+            const double r = 2.0 * b;
+            c.r.push_back(r);
+            c.counts.push_back(1);
+            c.perp.push_back(0.1 * std::exp(-r / 5.0) -
+                             depth * std::exp(-(r - 40.3) * (r - 40.3) / 200.0) +
+                             (b > 0 ? scatter * (2.0 * rng.uniform() - 1.0) : 0.0));
+        }
+        return c;
+    };
+    const double unit = 0.1 / 256.0; // G(0)/sqrt(cells) for small depths
+    const auto clean = vortex_size(make(0.01, 0.0, 1));
+    EXPECT_NEAR(clean.xi, 40.3, 0.3);
+    EXPECT_LT(clean.error, 0.3);
+    EXPECT_GT(clean.significance, 3.0);
+    EXPECT_DOUBLE_EQ(clean.deepest, clean.xi);
+
+    // Scatter of a tenth of the dip on every bin: 20 draws, each with a wider error than the
+    // clean dip's (measured 0.27-4.9 against 0.02), and 3 errors cover the centre in all 20.
+    int covered = 0;
+    for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+        const auto noisy = vortex_size(make(0.01, 0.001, seed));
+        ASSERT_TRUE(std::isfinite(noisy.xi)) << seed;
+        EXPECT_GT(noisy.error, clean.error) << seed;
+        covered += std::abs(noisy.xi - 40.3) < 3.0 * noisy.error;
+    }
+    EXPECT_GE(covered, 18);
+
+    const auto shallow = vortex_size(make(2.0 * unit, 0.0, 1));
+    EXPECT_TRUE(std::isnan(shallow.xi));
+    EXPECT_TRUE(std::isnan(shallow.error));
+    EXPECT_NEAR(shallow.deepest, 40.3, 1.0);
+    EXPECT_NEAR(shallow.significance, 2.0, 0.1);
+
+    const auto none = vortex_size(make(0.0, 0.0, 1));
+    EXPECT_TRUE(std::isnan(none.xi));
+    EXPECT_TRUE(std::isnan(none.deepest));
+    EXPECT_EQ(none.significance, 0.0);
+}

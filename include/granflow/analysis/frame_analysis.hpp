@@ -24,11 +24,23 @@ struct Correlations {
 };
 Correlations correlations(const GridFields& f, double temperature, double dr);
 
-// xi: the position of the first negative minimum of G_perp(r) that is the lowest value
-// within a window of at least 3 bins and 3 cells either side and deeper than the sampling
-// noise of the frame, 3 G_perp(0)/sqrt(cells), refined by a least-squares parabola over that
-// window; NaN when G_perp has none within L/2 (an equilibrium-like frame has none).
-double vortex_diameter(const Correlations& c);
+// The vortex diameter from G_perp(r). A candidate minimum is a negative bin that is the
+// lowest within a window of at least 3 bins and 3 cells either side; its position is the vertex
+// of a least-squares parabola over that window. The sampling noise of the frame is
+// G_perp(0)/sqrt(cells) (one G_perp(0) of scatter per independent cell).
+struct VortexSize {
+    // The first candidate deeper than 3 noise units: NaN when there is none within L/2 (an
+    // equilibrium-like frame has none).
+    double xi = 0;
+    // Standard error of that position from the parabola's fit: the scatter of the bins about it
+    // over its curvature (delta method on -B/2A); large where the minimum is flat. NaN with xi.
+    double error = 0;
+    // The deepest candidate within L/2 whether or not it clears the noise, and its depth in
+    // noise units (< 3: not significant); NaN and 0 when G_perp has no negative minimum.
+    double deepest = 0, significance = 0;
+};
+VortexSize vortex_size(const Correlations& c);
+double vortex_diameter(const Correlations& c); // vortex_size(c).xi
 
 struct FrameAnalysis {
     double temperature = 0;         // mean thermal T per particle, (2/d)(E - flow)/N
@@ -37,6 +49,7 @@ struct FrameAnalysis {
     double dense_mass_fraction = 0; // mass in cells with n > threshold * mean(n)
     double shear_fraction = 0;      // flow energy in transverse modes with |k| = 2 pi/L
     double xi = 0;
+    VortexSize vortex; // xi with its error, and the deepest minimum with its significance
     // The frame's Enskog collision count rate, sum over cells of n omega(n, T) (docs/physics.md
     // section 2, with the run's contact value), over the mean-field rate N omega(<n>, <T>):
     // how much the resolved clustering speeds up the collision clock tau.
