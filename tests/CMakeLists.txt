@@ -67,6 +67,15 @@ add_test(NAME envelope_corners
           --out ${CMAKE_CURRENT_BINARY_DIR}/envelope_out)
 set_tests_properties(envelope_corners PROPERTIES LABELS validation TIMEOUT 600)
 
+# The reference figures, quick version (scripts/reference_figures.py --quick: two coupled
+# hcs_fig1 realisations to tau = 220, about a minute): every figure and report.md are made, and
+# while the gas is homogeneous the particles follow the kinetic theory's HCS (E within 1 % of
+# Haff to tau = 40, tau(t) within 1 % of the HCS law; measured 0.4 % and 0.3 %).
+add_test(NAME reference_figures_quick
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/reference_figures.py --quick --check
+          --granflow $<TARGET_FILE:granflow> --out ${CMAKE_CURRENT_BINARY_DIR}/reference_figures_out)
+set_tests_properties(reference_figures_quick PROPERTIES LABELS validation TIMEOUT 600)
+
 # Benchmarks are programs that print figures; they are built, never run as tests.
 add_executable(particle_bench bench/particle_bench.cpp)
 target_link_libraries(particle_bench PRIVATE granflow_particle)

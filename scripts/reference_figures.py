@@ -1,0 +1,334 @@
+#!/usr/bin/python3
+"""The reference system's figures (cases/paper/hcs_fig1.toml: N = 20000, L = 253, eps = 1/40)
+from both instruments, with ensembles and standard errors, and a report.md of the numbers.
+
+    /usr/bin/python3 scripts/reference_figures.py [--out DIR] [--granflow EXE]
+                                                  [--realisations R] [--quick]
+
+Runs R coupled realisations (particles from the HCS, the continuum from their fields at
+tau_0 = 40) and R particle realisations of the larger box L = 500 (same density), analyses
+every member's field frames with `granflow analyze` (5 sigma correlation bins), and writes,
+each PNG with the CSV behind it:
+  energy.png      ln E/E(0) against tau with Haff's line, and tau against t with the HCS law
+                  (no fitted parameter: t0 and the decay rate from the kinetic theory), and the
+                  tau at which E leaves the Haff line by 5 %;
+  correlations.png  G_nn, G_par, G_perp, G_ee (relative fluctuations: over E^p, p = 0, 1, 1, 2)
+                  against r at tau = 82, 170, 220, 332;
+  dispersion.png  the linear theory's z_mu(q)/gamma0 with its thresholds and q_m;
+  xi.png          the vortex diameter xi(tau) with its error bar and a0 = xi/sqrt(nu t0 tau)
+                  in both boxes.
+--quick: 2 realisations of the L = 253 system to tau = 220 and no L = 500 box (about two
+minutes here); the validation tests run it.
+Not yet here (docs/reference_figures.md says so): correlations at 0.2 sigma from the particle
+positions, the linear theory against the particles at tau = 40, the linear theory's own xi,
+and the transition to the shearing state.
+"""
+import argparse
+import csv
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import warnings
+
+import h5py
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+TAUS = [82.0, 170.0, 220.0, 332.0]
+
+
+def run(cmd):
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    if p.returncode != 0:
+        sys.exit(f"reference_figures: {' '.join(cmd)} failed:\n{p.stderr.strip()}")
+    return p.stdout
+
+
+def mean_err(values):
+    v = np.array([x for x in values if np.isfinite(x)], dtype=float)
+    if len(v) == 0:
+        return math.nan, math.nan, 0
+    err = v.std(ddof=1) / math.sqrt(len(v)) if len(v) > 1 else math.nan
+    return float(v.mean()), float(err), len(v)
+
+
+LARGE_SCENE = """# The hcs_fig1 gas in a box of L = 500 (same density), particles only.
+[run]
+kind = "particles"
+tau_end = {tau_end}
+
+[system]
+dimension = 2
+N = 78114
+L = 500.0
+epsilon = 0.025
+seed = 1
+
+[particles]
+equilibration = 10.0
+tc = 0.0
+
+[observables]
+series_dtau = 1.0
+fields_tau = {fields_tau}
+fields_grid = 100
+fields_kernel = "cic"
+"""
+
+
+def ensemble(exe, out, name, scene, sets, realisations, reuse):
+    """Runs the ensemble into OUT/NAME (replacing what an earlier run left there), or with
+    --reuse takes the members a complete earlier run left."""
+    d = os.path.join(out, name)
+    if not (reuse and os.path.exists(os.path.join(d, "summary.json"))):
+        if os.path.isdir(d):
+            shutil.rmtree(d)
+        cmd = [exe, "run", scene, "--out", d,
+               "--quiet", "--set", f"run.realisations={realisations}"]
+        for s in sets:
+            cmd += ["--set", s]
+        run(cmd)
+    return sorted(os.path.join(d, m) for m in os.listdir(d) if m.startswith("r0"))
+
+
+def analyse(exe, h5):
+    """Frames of one file: tau -> {xi, xi_error, G_* arrays, r}."""
+    d = os.path.join(os.path.dirname(h5), "analysis_5sigma")
+    if not os.path.exists(os.path.join(d, "analysis.h5")) or (
+            os.path.getmtime(os.path.join(d, "analysis.h5")) < os.path.getmtime(h5)):
+        run([exe, "analyze", h5, "--bin", "5", "--out", d, "--quiet"])
+    frames = {}
+    with h5py.File(os.path.join(d, "analysis.h5"), "r") as f:
+        for k in f["frames"]:
+            g = f["frames"][k]
+            a = {key: g.attrs[key] for key in g.attrs}
+            for key in ("r", "G_nn", "G_ee", "G_par", "G_perp"):
+                a[key] = g[key][()]
+            frames[round(float(a["tau"]))] = a
+    return frames
+
+
+def series(h5, kind):
+    """(tau, t, ln E/E0) series of one member's particles or continuum."""
+    with h5py.File(h5, "r") as f:
+        o = f["observables"]
+        if kind == "particles":
+            return (o["tau/value"][()], o["ln_energy_ratio/time"][()],
+                    o["ln_energy_ratio/value"][()])
+        return (o["ln_energy_ratio/tau"][()], o["time/value"][()], o["ln_energy_ratio/value"][()])
+
+
+def write_csv(path, header, rows):
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(header)
+        w.writerows(rows)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--out", default=os.path.join(ROOT, "out", "figures"))
+    ap.add_argument("--granflow", default=os.path.join(ROOT, "build", "granflow"))
+    ap.add_argument("--realisations", type=int, default=8)
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--reuse", action="store_true",
+                    help="take the ensembles a complete earlier run left in --out")
+    ap.add_argument("--check", action="store_true",
+                    help="exit 1 unless the particles follow the kinetic theory's HCS while "
+                         "the gas is homogeneous (E within 1 %% of Haff to tau = 40, tau(t) "
+                         "within 1 %% of the HCS law while E is within 5 %%)")
+    a = ap.parse_args()
+    exe, out = a.granflow, a.out
+    R = 2 if a.quick else a.realisations
+    if R < 2:
+        sys.exit("reference_figures: --realisations must be at least 2 (standard errors)")
+    tau_end = 220.0 if a.quick else 400.0
+    taus = [t for t in TAUS if t <= tau_end]
+    os.makedirs(out, exist_ok=True)
+
+    theory = json.loads(run([exe, "dispersion", "--dim", "2", "--phi", str(math.pi / 4 * 20000 / 253.0**2),
+                             "--alpha", str(1 - 0.025), "--L", "253", "--out",
+                             os.path.join(out, "dispersion"), "--json"]))
+    nu_hat, t0 = theory["nu_hat"], theory["t0"]
+    frames_tau = "[" + ",".join(str(t) for t in [0.0, 40.0] + taus + ([tau_end] if tau_end not in taus else [])) + "]"
+    common = [f"run.tau_end={tau_end}", f"observables.fields_tau={frames_tau}",
+              "observables.histogram_tau=[0.0]", "observables.snapshot_tau=[]"]
+    members = ensemble(exe, out, "L253", os.path.join(ROOT, "cases/paper/hcs_fig1.toml"), common,
+                       R, a.reuse)
+    large = []
+    if not a.quick:
+        scene = os.path.join(out, "L500.toml")
+        with open(scene, "w") as f:
+            f.write(LARGE_SCENE.format(tau_end=tau_end, fields_tau=frames_tau))
+        large = ensemble(exe, out, "L500", scene, [], R, a.reuse)
+
+    # Per member: series and frames of each instrument.
+    data = {"particles": [], "continuum": []}
+    for m in members:
+        for kind in data:
+            h5 = os.path.join(m, kind, kind + ".h5")
+            data[kind].append((series(h5, kind), analyse(exe, h5)))
+    big = [analyse(exe, os.path.join(m, "particles.h5")) for m in large]
+
+    # The Haff line: the decay rate per collision from any member's analysis (E over Haff).
+    f0 = data["particles"][0][1]
+    some = next(t for t in sorted(f0) if t > 0)
+    rate = (math.log(f0[some]["haff_ratio"]) - math.log(f0[some]["energy_ratio"])) / some
+
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    report = ["# Reference figures (hcs_fig1: N = 20000, L = 253, eps = 0.025)", "",
+              f"{R} coupled realisations to tau = {tau_end:g} (continuum from tau_0 = 40)"
+              + ("" if a.quick else f"; {R} particle realisations of L = 500 (N = 78114)")
+              + ". Mean ± standard error over the realisations.", ""]
+
+    # 1. Energy and clock.
+    fig, ax = plt.subplots(1, 3, figsize=(15, 4.2))
+    grid_tau = np.linspace(0, tau_end, 401)
+    haff_mean = {}
+    rows = []
+    leave = {"particles": [], "continuum": []}
+    for kind, style in (("particles", "-"), ("continuum", "--")):
+        lnE = []
+        for (tau, t, le), _ in data[kind]:
+            lnE.append(np.interp(grid_tau, tau, le, left=np.nan, right=np.nan))
+            over = np.where(np.exp(le + rate * tau) > 1.05)[0]
+            leave[kind].append(float(tau[over[0]]) if len(over) else math.nan)
+        lnE = np.array(lnE)
+        m, e = np.nanmean(lnE, axis=0), np.nanstd(lnE, axis=0, ddof=1) / math.sqrt(R)
+        ax[0].plot(grid_tau, m, style, label=kind)
+        ax[0].fill_between(grid_tau, m - e, m + e, alpha=0.3)
+        haff_mean[kind] = np.exp(m + rate * grid_tau)
+        ax[1].plot(grid_tau, haff_mean[kind], style, label=kind)
+        ax[1].fill_between(grid_tau, np.exp(m - e + rate * grid_tau),
+                           np.exp(m + e + rate * grid_tau), alpha=0.3)
+        rows += [[kind, f"{x:.6g}", f"{y:.8g}", f"{z:.3g}"] for x, y, z in zip(grid_tau, m, e)]
+    ax[0].plot(grid_tau, -rate * grid_tau, "k:", label="Haff")
+    ax[0].set(xlabel="tau", ylabel="ln E/E(0)")
+    ax[0].legend()
+    ax[1].axhline(1.05, color="k", ls=":", label="5 % above Haff")
+    ax[1].set(xlabel="tau", ylabel="E / E_Haff")
+    ax[1].legend()
+    write_csv(os.path.join(out, "energy.csv"), ["source", "tau", "ln_energy_ratio", "error"], rows)
+    t_end = max(s[0][1][-1] for s in data["particles"])
+    t_grid = np.linspace(0, t_end, 401)
+    taus_t = np.array([np.interp(t_grid, s[0][1], s[0][0]) for s in data["particles"]])
+    law = 2 / rate * np.log1p(rate * t_grid / (2 * t0))
+    ax[2].plot(t_grid, taus_t.mean(axis=0), label="particles")
+    ax[2].plot(t_grid, law, "k:", label="HCS law")
+    ax[2].set(xlabel="t", ylabel="tau")
+    ax[2].legend()
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "energy.png"), dpi=110)
+    plt.close(fig)
+    write_csv(os.path.join(out, "tau_t.csv"), ["t", "tau_particles", "tau_hcs_law"],
+              [[f"{x:.6g}", f"{y:.6g}", f"{2 / rate * math.log1p(rate * x / (2 * t0)):.6g}"]
+               for x, y in zip(t_grid, taus_t.mean(axis=0))])
+    # The HCS checks: independent numbers (kinetic theory), no fitted parameter.
+    early = grid_tau <= 40.0
+    hcs_energy = float(np.max(np.abs(haff_mean["particles"][early] - 1.0)))
+    tau_mean = taus_t.mean(axis=0)
+    first_leave = mean_err(leave["particles"])[0]
+    within = (tau_mean <= first_leave) & (t_grid > 0)
+    hcs_clock = float(np.max(np.abs(tau_mean[within] / law[within] - 1.0))) if within.any() else math.nan
+    report += ["## Energy", "",
+               f"Haff's line: ln E/E(0) = -{rate:.6g} tau (kinetic theory with the Sonine "
+               f"correction); HCS law tau(t) = (2/r) ln(1 + r t/(2 t0)) with t0 = {t0:.6g}.", "",
+               "| instrument | tau where E first exceeds the Haff line by 5 % |", "|---|---|"]
+    for kind in leave:
+        m, e, n = mean_err(leave[kind])
+        report.append(f"| {kind} | {m:.1f} ± {e:.1f} ({n} of {R}) |")
+    report += ["", f"While the gas is homogeneous the particles follow the kinetic theory: E within "
+               f"{100 * hcs_energy:.2f} % of the Haff line to tau = 40, tau(t) within "
+               f"{100 * hcs_clock:.2f} % of the HCS law until E leaves it by 5 %.", ""]
+
+    # 2. Correlations at the reference tau.
+    fig, ax = plt.subplots(2, 2, figsize=(11, 8))
+    rows = []
+    for p, name in enumerate(("G_nn", "G_par", "G_perp", "G_ee")):
+        axis = ax[p // 2][p % 2]
+        for i, tau in enumerate(taus):
+            for kind, style in (("particles", "-"), ("continuum", "--")):
+                curves = [fr[round(tau)][name] for _, fr in data[kind] if round(tau) in fr]
+                if not curves:
+                    continue
+                r = data[kind][0][1][round(tau)]["r"]
+                c = np.array(curves)
+                m, e = c.mean(axis=0), c.std(axis=0, ddof=1) / math.sqrt(len(c))
+                axis.errorbar(r, m, yerr=e, fmt=style, color=f"C{i}", capsize=2,
+                              label=f"{kind} tau={tau:g}" if p == 0 else None)
+                rows += [[kind, name, f"{tau:g}", f"{x:.6g}", f"{y:.6g}", f"{z:.3g}"]
+                         for x, y, z in zip(r, m, e)]
+        axis.axhline(0, color="k", lw=0.5)
+        axis.set(xlabel="r (sigma)", ylabel=name, xlim=(0, 126.5))
+    ax[0][0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "correlations.png"), dpi=110)
+    plt.close(fig)
+    write_csv(os.path.join(out, "correlations.csv"),
+              ["source", "function", "tau", "r", "mean", "error"], rows)
+
+    # 5. Vortex diameter and a0.
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
+    rows = []
+    report += ["## Vortex diameter", "",
+               f"a0 = xi/sqrt(nu t0 tau), nu t0/sigma^2 = {nu_hat:.6g} (elastic Enskog at t = 0).",
+               "", "| box | instrument | tau | xi (sigma) | a0 | members with a minimum |",
+               "|---|---|---|---|---|---|"]
+    boxes = [("L = 253", "particles", [fr for _, fr in data["particles"]]),
+             ("L = 253", "continuum", [fr for _, fr in data["continuum"]])]
+    if big:
+        boxes.append(("L = 500", "particles", big))
+    for i, (box, kind, frs) in enumerate(boxes):
+        ts = sorted(set().union(*[set(fr) for fr in frs]))
+        ts = [t for t in ts if t > 0]
+        xs, es, a0s = [], [], []
+        for tau in ts:
+            m, e, n = mean_err([fr[tau]["xi"] for fr in frs if tau in fr])
+            xs.append(m)
+            es.append(e)
+            a0 = m / math.sqrt(nu_hat * tau)
+            a0s.append(a0)
+            rows.append([box, kind, tau, f"{m:.6g}", f"{e:.3g}", f"{a0:.4g}", n])
+            if n:
+                report.append(f"| {box} | {kind} | {tau} | {m:.1f} ± {e:.1f} | "
+                              f"{a0:.2f} ± {e / math.sqrt(nu_hat * tau):.2f} | {n} of {len(frs)} |")
+        ax[0].errorbar(ts, xs, yerr=es, fmt="o-" if kind == "particles" else "s--", capsize=3,
+                       label=f"{kind} {box}")
+        ax[1].plot(ts, a0s, "o-" if kind == "particles" else "s--", label=f"{kind} {box}")
+    ax[0].set(xlabel="tau", ylabel="xi (sigma)")
+    ax[1].set(xlabel="tau", ylabel="a0 = xi / sqrt(nu t0 tau)")
+    for x in ax:
+        x.legend()
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "xi.png"), dpi=110)
+    plt.close(fig)
+    write_csv(os.path.join(out, "xi.csv"),
+              ["box", "source", "tau", "xi", "xi_error", "a0", "members"], rows)
+
+    report += ["", "## Linear theory", "",
+               f"q_perp* = {theory['q_perp_star']:.6g}, q_H* = {theory['q_H_star']:.6g}, "
+               f"q_m = {theory['q_m']:.6g}, transition estimate tau_tr = L^2/(64 nu t0) = "
+               f"{theory['tau_tr']:.0f} (dispersion/dispersion.png).", ""]
+    with open(os.path.join(out, "report.md"), "w") as f:
+        f.write("\n".join(report) + "\n")
+    print(os.path.join(out, "report.md"))
+    if a.check:
+        failures = []
+        if not hcs_energy < 0.01:
+            failures.append(f"E departs from Haff by {hcs_energy:.3g} before tau = 40")
+        if not hcs_clock < 0.01:
+            failures.append(f"tau(t) departs from the HCS law by {hcs_clock:.3g}")
+        if failures:
+            sys.exit("reference_figures: " + "; ".join(failures))
+
+
+if __name__ == "__main__":
+    # The continuum has no frames before its hand-over: means over no member there are NaN.
+    warnings.simplefilter("ignore", RuntimeWarning)
+    main()
