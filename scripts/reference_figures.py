@@ -16,12 +16,16 @@ each PNG with the CSV behind it:
                   against r at tau = 82, 170, 220, 332;
   dispersion.png  the linear theory's z_mu(q)/gamma0 with its thresholds and q_m;
   xi.png          the vortex diameter xi(tau) with its error bar and a0 = xi/sqrt(nu t0 tau)
-                  in both boxes.
---quick: 2 realisations of the L = 253 system to tau = 220 and no L = 500 box (about two
-minutes here); the validation tests run it.
+                  in both boxes;
+  shear_transition.png  the transition to the shearing state of N = 5000, L = 126 at
+                  eps = 0.1 and 0.01 (R particle realisations each): the detector's signal per
+                  member, the transition tau over the ensemble, the flow before and after.
+--quick: 2 realisations of the L = 253 system to tau = 220, no L = 500 box, the shear
+transition at eps = 0.1 only (2 members to tau = 600); about a minute here. The validation
+tests run it.
 Not yet here (docs/reference_figures.md says so): correlations at 0.2 sigma from the particle
-positions, the linear theory against the particles at tau = 40, the linear theory's own xi,
-and the transition to the shearing state.
+positions, the linear theory against the particles at tau = 40, and the linear theory's own
+xi.
 """
 import argparse
 import csv
@@ -77,6 +81,72 @@ fields_tau = {fields_tau}
 fields_grid = 100
 fields_kernel = "cic"
 """
+
+
+SHEAR_SCENE = """# N = 5000 disks in L = 126 (phi = 0.247) at epsilon = {eps}: into the shearing state.
+[run]
+kind = "particles"
+tau_end = {tau_end}
+
+[system]
+dimension = 2
+N = 5000
+L = 126.0
+epsilon = {eps}
+seed = 1
+
+[particles]
+equilibration = 10.0
+tc = 1e-06
+
+[observables]
+series_dtau = 5.0
+fields_tau = {fields_tau}
+fields_grid = 42
+fields_kernel = "cic"
+"""
+
+
+def box_modes(h5):
+    """Per field frame of a particles.h5: tau, the flow energy and the energy of the transverse
+    flow in the box's two lowest wavevector pairs, k = (2 pi/L)(+-1, 0) (flow along y, a band
+    across x) and (0, +-1) (flow along x), all from the coarse-grained momentum density g over
+    the mean density (mass-weighted, so that near-empty cells do not add their noise):
+    E(k) = |g_perp(k)|^2 / (2 n_mean M^2), the flow energy the sum over k != 0."""
+    out = []
+    with h5py.File(h5, "r") as f:
+        fl = f["fields"]
+        taus = fl["tau"][()]
+        n_all, g_all = fl["n/value"], fl["g/value"]
+        for k, tau in enumerate(taus):
+            n, g = n_all[k], g_all[k]  # g: [y][x][2]
+            M = n.shape[0]
+            scale = 1.0 / (2.0 * float(n.mean()) * M * M)
+            gx, gy = np.fft.fft2(g[..., 0]), np.fft.fft2(g[..., 1])
+            flow = scale * float((abs(gx) ** 2 + abs(gy) ** 2).sum() - abs(gx[0, 0]) ** 2
+                                 - abs(gy[0, 0]) ** 2)
+            band_x = scale * (abs(gy[0, 1]) ** 2 + abs(gy[0, -1]) ** 2)
+            band_y = scale * (abs(gx[1, 0]) ** 2 + abs(gx[-1, 0]) ** 2)
+            out.append((float(tau), flow, band_x, band_y))
+    return out
+
+
+SHARES = (0.2, 0.3)  # the detector's share of the flow energy, both reported
+
+
+def shear_onset(modes, share, anisotropy=4.0, frames=3):
+    """The first tau from which, for `frames` frames in a row, the box's lowest transverse
+    pair in one direction holds more than `share` of the flow energy and `anisotropy` times
+    what the other direction's pair holds: a shear band. A box-size vortex pair puts its energy into both directions alike
+    (the anisotropy stays near 1), so it does not count. NaN when the run never gets there."""
+    run_length = 0
+    for i, (tau, flow, bx, by) in enumerate(modes):
+        big, small = max(bx, by), min(bx, by)
+        ok = flow > 0 and big / flow > share and big > anisotropy * max(small, 1e-300)
+        run_length = run_length + 1 if ok else 0
+        if run_length == frames:
+            return modes[i - frames + 1][0]
+    return math.nan
 
 
 def ensemble(exe, out, name, scene, sets, realisations, reuse):
@@ -310,6 +380,81 @@ def main():
     plt.close(fig)
     write_csv(os.path.join(out, "xi.csv"),
               ["box", "source", "tau", "xi", "xi_error", "a0", "members"], rows)
+
+    # 6. The transition to the shearing state (N = 5000, L = 126).
+    report += ["", "## Transition to the shearing state (N = 5000, L = 126)", "",
+               "Detected as the first of three frames in a row (10 tau apart) in which the "
+               "transverse momentum of the box's lowest wavevector pair in one direction holds "
+               "four times the energy of the other direction's (a box-size vortex pair fills "
+               "both alike) and more than a share s of the flow energy (mass-weighted, from the "
+               "coarse-grained momentum on 3 sigma cells). The tau depends on s; both values "
+               "are given. Paper's estimate tau_tr = L^2/(64 nu t0).", "",
+               "| epsilon | s | transition tau (mean ± SE) | members that reached it | "
+               "each member | estimate |", "|---|---|---|---|---|---|"]
+    fig, ax = plt.subplots(1, 3, figsize=(15, 4.6))
+    rows = []
+    shear_runs = [(0.1, 600.0 if a.quick else 1500.0, 2 if a.quick else R)]
+    if not a.quick:
+        shear_runs.append((0.01, 4000.0, R))
+    for j, (eps, end, members_n) in enumerate(shear_runs):
+        scene = os.path.join(out, f"shear_eps{eps:g}.toml")
+        ft = "[" + ",".join(f"{10.0 * i:g}" for i in range(int(end / 10) + 1)) + "]"
+        with open(scene, "w") as f:
+            f.write(SHEAR_SCENE.format(eps=eps, tau_end=end, fields_tau=ft))
+        mem = ensemble(exe, out, f"shear_eps{eps:g}", scene, [], members_n, a.reuse)
+        est = json.loads(run([exe, "dispersion", "--dim", "2", "--phi",
+                              str(math.pi / 4 * 5000 / 126.0**2), "--alpha", str(1 - eps),
+                              "--L", "126", "--json", "--no-plot", "--quiet"]))["tau_tr"]
+        onsets = {sh: [] for sh in SHARES}
+        for i, m in enumerate(mem):
+            modes = box_modes(os.path.join(m, "particles.h5"))
+            for sh in SHARES:
+                onsets[sh].append(shear_onset(modes, sh))
+            t = np.array([x[0] for x in modes])
+            shr = np.array([max(x[2], x[3]) / x[1] if x[1] > 0 else 0 for x in modes])
+            ani = np.array([max(x[2], x[3]) / max(min(x[2], x[3]), 1e-300) for x in modes])
+            ax[j].plot(t, shr, color=f"C{i}", lw=1)
+            rows += [[eps, i, f"{tt:g}", f"{a1:.4g}", f"{a2:.4g}"] for tt, a1, a2 in zip(t, shr, ani)]
+        for sh in SHARES:
+            ax[j].axhline(sh, color="k", ls=":", lw=0.8)
+        ax[j].axvline(est, color="k", ls="--", label=f"L^2/(64 nu t0) = {est:.0f}")
+        ax[j].set(xlabel="tau", ylabel="stronger lowest transverse pair / flow energy",
+                  title=f"epsilon = {eps:g}", ylim=(0, 1))
+        ax[j].legend()
+        for sh in SHARES:
+            m_, e_, n_ = mean_err(onsets[sh])
+            each = ", ".join("–" if not np.isfinite(x) else f"{x:.0f}" for x in onsets[sh])
+            report.append(f"| {eps:g} | {sh:g} | {m_:.0f} ± {e_:.0f} | {n_} of {len(mem)} "
+                          f"(to tau = {end:g}) | {each} | {est:.0f} |")
+        if j == 0:
+            # The flow before and after the transition, one member, on the 3 sigma cells.
+            chosen = onsets[SHARES[0]]
+            first = next((k for k, x in enumerate(chosen) if np.isfinite(x)), None)
+            if first is not None:
+                with h5py.File(os.path.join(mem[first], "particles.h5"), "r") as f:
+                    taus_f = f["fields/tau"][()]
+                    show = []
+                    for target in (chosen[first] * 0.5, chosen[first] + 100):
+                        k = int(np.argmin(abs(taus_f - target)))
+                        n, g = f["fields/n/value"][k], f["fields/g/value"][k]
+                        show.append((taus_f[k], n, g))
+                # One panel with both flows side by side (left: before, right: after).
+                for side, (tk, n, g) in enumerate(show):
+                    M = n.shape[0]
+                    u = np.where(n[..., None] > 0, g / np.maximum(n, 1e-300)[..., None], 0)
+                    x = (np.arange(M) + 0.5) * 126.0 / M + side * 140.0
+                    X, Y = np.meshgrid(x, (np.arange(M) + 0.5) * 126.0 / M)
+                    s_ = 3
+                    ax[2].quiver(X[::s_, ::s_], Y[::s_, ::s_], u[::s_, ::s_, 0], u[::s_, ::s_, 1],
+                                 color=f"C{side}", label=f"tau = {tk:.0f}")
+                ax[2].set(aspect="equal", title=f"flow before / after (member {first})",
+                          xticks=[], yticks=[])
+                ax[2].legend(loc="upper center", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "shear_transition.png"), dpi=110)
+    plt.close(fig)
+    write_csv(os.path.join(out, "shear_transition.csv"),
+              ["epsilon", "member", "tau", "lowest_mode_share", "anisotropy"], rows)
 
     report += ["", "## Linear theory", "",
                f"q_perp* = {theory['q_perp_star']:.6g}, q_H* = {theory['q_H_star']:.6g}, "
