@@ -42,6 +42,7 @@ import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 TAUS = [82.0, 170.0, 220.0, 332.0]
+A0_WINDOWS = [(80.0, 225.0), (165.0, 405.0)]
 
 
 def run(cmd):
@@ -354,6 +355,7 @@ def main():
              ("L = 253", "continuum", [fr for _, fr in data["continuum"]])]
     if big:
         boxes.append(("L = 500", "particles", big))
+    fits = []
     for i, (box, kind, frs) in enumerate(boxes):
         ts = sorted(set().union(*[set(fr) for fr in frs]))
         ts = [t for t in ts if t > 0]
@@ -370,7 +372,20 @@ def main():
                               f"{a0:.2f} ± {e / math.sqrt(nu_hat * tau):.2f} | {n} of {len(frs)} |")
         ax[0].errorbar(ts, xs, yerr=es, fmt="o-" if kind == "particles" else "s--", capsize=3,
                        label=f"{kind} {box}")
-        ax[1].plot(ts, a0s, "o-" if kind == "particles" else "s--", label=f"{kind} {box}")
+        ax[1].errorbar(ts, a0s, yerr=[e / math.sqrt(nu_hat * t) for e, t in zip(es, ts)],
+                       fmt="o-" if kind == "particles" else "s--", capsize=3,
+                       label=f"{kind} {box}")
+        # a0 over tau windows: xi = a0 sqrt(nu t0 tau) by least squares weighted with the
+        # standard errors, its error from the weights.
+        for lo, hi in A0_WINDOWS:
+            sel = [(math.sqrt(nu_hat * t), x, e) for t, x, e in zip(ts, xs, es)
+                   if lo <= t <= hi and np.isfinite(x) and np.isfinite(e) and e > 0]
+            if len(sel) >= 2:
+                w = [1 / e**2 for _, _, e in sel]
+                sxx = sum(wi * x * x for wi, (x, _, _) in zip(w, sel))
+                fit = sum(wi * x * y for wi, (x, y, _) in zip(w, sel)) / sxx
+                fits.append(f"| {box} | {kind} | {lo:g}-{hi:g} | {fit:.2f} ± "
+                            f"{1 / math.sqrt(sxx):.2f} | {len(sel)} |")
     ax[0].set(xlabel="tau", ylabel="xi (sigma)")
     ax[1].set(xlabel="tau", ylabel="a0 = xi / sqrt(nu t0 tau)")
     for x in ax:
@@ -378,6 +393,9 @@ def main():
     fig.tight_layout()
     fig.savefig(os.path.join(out, "xi.png"), dpi=110)
     plt.close(fig)
+    report += ["", "a0 fitted over tau windows (xi = a0 sqrt(nu t0 tau), weighted least squares):",
+               "", "| box | instrument | tau window | a0 | frames |", "|---|---|---|---|---|"]
+    report += fits
     write_csv(os.path.join(out, "xi.csv"),
               ["box", "source", "tau", "xi", "xi_error", "a0", "members"], rows)
 
