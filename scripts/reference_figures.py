@@ -132,7 +132,7 @@ def box_modes(h5):
     return out
 
 
-SHARES = (0.2, 0.3)  # the detector's share of the flow energy, both reported
+SHARES = (0.5, 0.3)  # the detector's share of the flow energy: the definition, and a looser one
 
 
 def shear_onset(modes, share, anisotropy=4.0, frames=3):
