@@ -150,6 +150,59 @@ def shear_onset(modes, share, anisotropy=4.0, frames=3):
     return math.nan
 
 
+def fine_correlations(pos, vel, L, h, dr, r_max):
+    """G_nn, G_par, G_perp, G_ee(r) of one snapshot from the particles themselves: positions
+    binned on a grid of spacing h, pair sums by FFT (the self pairs taken out), in radial bins
+    of dr up to r_max. Normalised as the coarse-grained ones (docs/physics.md section 3):
+    G_nn = g(r) - 1, G_ab = sum_{i != j} v_ia v_jb / (N n T A(r)) projected along and across r,
+    G_ee the same with (v^2 - <v^2>)/2 over T^2; A(r) the bin's area."""
+    N, d = pos.shape
+    M = int(round(L / h))
+    h = L / M
+    v = vel - vel.mean(axis=0)
+    T = float((v * v).sum()) / (N * d)
+    de = 0.5 * ((v * v).sum(axis=1) - (v * v).sum(axis=1).mean())
+    idx = np.floor(pos / h).astype(np.int64) % M
+    flat = idx[:, 1] * M + idx[:, 0]
+
+    def field(w):
+        return np.bincount(flat, weights=w, minlength=M * M).reshape(M, M)
+
+    fields = {"n": field(np.ones(N)), "x": field(v[:, 0]), "y": field(v[:, 1]), "e": field(de)}
+    spec = {k: np.fft.rfft2(f) for k, f in fields.items()}
+
+    def pairs(a, b, self_sum):
+        c = np.fft.irfft2(spec[a] * np.conj(spec[b]), s=(M, M))
+        c[0, 0] -= self_sum  # a particle with itself (r = 0 only)
+        return c
+
+    C = {"nn": pairs("n", "n", N), "xx": pairs("x", "x", float((v[:, 0] ** 2).sum())),
+         "yy": pairs("y", "y", float((v[:, 1] ** 2).sum())),
+         "xy": pairs("x", "y", float((v[:, 0] * v[:, 1]).sum())),
+         "ee": pairs("e", "e", float((de * de).sum()))}
+    shift = np.fft.fftfreq(M, 1.0 / M) * h  # displacement of each grid offset
+    DX, DY = np.meshgrid(shift, shift)  # [y][x]
+    R = np.hypot(DX, DY)
+    keep = (R > 0) & (R < r_max)
+    b = (R[keep] / dr).astype(np.int64)
+    nb = int(r_max / dr)
+    count = np.bincount(b, minlength=nb)[:nb].astype(float)
+    area = count * h * h
+    n = N / L**2
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rx, ry = DX[keep] / R[keep], DY[keep] / R[keep]
+        along = rx * rx * C["xx"][keep] + ry * ry * C["yy"][keep] + 2 * rx * ry * C["xy"][keep]
+        across = C["xx"][keep] + C["yy"][keep] - along
+
+        def radial(values, scale):
+            return np.bincount(b, weights=values, minlength=nb)[:nb] / (N * n * area * scale)
+
+        out = {"r": (np.arange(nb) + 0.5) * dr, "G_nn": radial(C["nn"][keep], 1.0) - 1.0,
+               "G_par": radial(along, T), "G_perp": radial(across, T),
+               "G_ee": radial(C["ee"][keep], T * T)}
+    return out
+
+
 def ensemble(exe, out, name, scene, sets, realisations, reuse):
     """Runs the ensemble into OUT/NAME (replacing what an earlier run left there), or with
     --reuse takes the members a complete earlier run left."""
@@ -226,7 +279,8 @@ def main():
     nu_hat, t0 = theory["nu_hat"], theory["t0"]
     frames_tau = "[" + ",".join(str(t) for t in [0.0, 40.0] + taus + ([tau_end] if tau_end not in taus else [])) + "]"
     common = [f"run.tau_end={tau_end}", f"observables.fields_tau={frames_tau}",
-              "observables.histogram_tau=[0.0]", "observables.snapshot_tau=[]"]
+              "observables.histogram_tau=[0.0]",
+              "observables.snapshot_tau=[" + ",".join(f"{t:g}" for t in taus) + "]"]
     members = ensemble(exe, out, "L253", os.path.join(ROOT, "cases/paper/hcs_fig1.toml"), common,
                        R, a.reuse)
     large = []
@@ -343,6 +397,64 @@ def main():
     plt.close(fig)
     write_csv(os.path.join(out, "correlations.csv"),
               ["source", "function", "tau", "r", "mean", "error"], rows)
+
+    # 2b. The same at 0.2 sigma from the particles' snapshots, where the cells hide the
+    # short-range structure (contact peak, excluded volume).
+    h_fine = 0.2 if a.quick else 0.1
+    fig, ax = plt.subplots(2, 2, figsize=(11, 8))
+    rows = []
+    fine_checks = []
+    for i, tau in enumerate(taus):
+        per = []
+        for m in members:
+            with h5py.File(os.path.join(m, "particles", "particles.h5"), "r") as f:
+                st = f["observables/snapshot_tau/value"][()]
+                k = int(np.argmin(abs(st - tau)))
+                if abs(st[k] - tau) > 1.0:
+                    continue
+                per.append(fine_correlations(f["particles/all/position/value"][k],
+                                             f["particles/all/velocity/value"][k],
+                                             float(f["parameters"].attrs["L"]), h_fine, 0.2, 30.0))
+        if not per:
+            continue
+        r_f = per[0]["r"]
+        g_nn = np.nanmean(np.array([x["G_nn"] for x in per]), axis=0)
+        core = g_nn[(r_f < 0.6) & np.isfinite(g_nn)]  # bins with grid offsets in them
+        inside = float(np.max(np.abs(core + 1.0))) if len(core) else math.nan
+        far = float(np.mean(g_nn[(r_f > 20) & (r_f < 30)]))
+        near = np.where((r_f > 0.8) & (r_f < 2.0))[0]
+        first = int(near[np.nanargmax(g_nn[near])])
+        fine_checks.append((tau, inside, far, r_f[first], g_nn[first]))
+        for p, name in enumerate(("G_nn", "G_par", "G_perp", "G_ee")):
+            c = np.array([x[name] for x in per])
+            mval = np.nanmean(c, axis=0)
+            err = np.nanstd(c, axis=0, ddof=1) / math.sqrt(len(c))
+            axis = ax[p // 2][p % 2]
+            axis.plot(per[0]["r"], mval, color=f"C{i}", lw=1, label=f"tau={tau:g}")
+            axis.fill_between(per[0]["r"], mval - err, mval + err, color=f"C{i}", alpha=0.3)
+            axis.set(xlabel="r (sigma)", ylabel=name + " (particles, 0.2 sigma bins)")
+            rows += [[name, f"{tau:g}", f"{x:.4g}", f"{y:.6g}", f"{z:.3g}"]
+                     for x, y, z in zip(per[0]["r"], mval, err)]
+    for x in ax.flat:
+        x.axhline(0, color="k", lw=0.5)
+    ax[0][0].legend(fontsize=8)
+    ax[0][0].set_ylim(-1.2, 3.0)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "correlations_fine.png"), dpi=110)
+    plt.close(fig)
+    write_csv(os.path.join(out, "correlations_fine.csv"),
+              ["function", "tau", "r", "mean", "error"], rows)
+    report += ["## Pair correlations at 0.2 sigma (particles)", "",
+               f"From the snapshots binned on {h_fine:g} sigma cells (correlations_fine.png). "
+               "Inside the excluded volume G_nn = -1; far away it vanishes; the contact peak is "
+               "the largest bin within 0.8-2 sigma (Henderson's chi(phi) - 1 = "
+               f"{(1 - 7 * 0.2454 / 16) / (1 - 0.2454) ** 2 - 1:.3f} at contact; bins and the "
+               "grid's pair displacements spread it).", "",
+               "| tau | max abs(G_nn + 1), r < 0.6 | mean G_nn, 20-30 sigma | contact peak (bin) |",
+               "|---|---|---|---|"]
+    report += [f"| {t:g} | {i_:.2g} | {f_:.2g} | G_nn({r_:.1f}) = {g_:.3f} |"
+               for t, i_, f_, r_, g_ in fine_checks]
+    report.append("")
 
     # 5. Vortex diameter and a0.
     fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
@@ -487,6 +599,10 @@ def main():
             failures.append(f"E departs from Haff by {hcs_energy:.3g} before tau = 40")
         if not hcs_clock < 0.01:
             failures.append(f"tau(t) departs from the HCS law by {hcs_clock:.3g}")
+        for t, i_, f_, _, _ in fine_checks:
+            if not (i_ < 1e-12 and abs(f_) < 0.01):
+                failures.append(f"fine G_nn at tau = {t:g}: {i_:.3g} from -1 inside the disks, "
+                                f"{f_:.3g} at 20-30 sigma")
         if failures:
             sys.exit("reference_figures: " + "; ".join(failures))
 
