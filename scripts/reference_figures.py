@@ -203,6 +203,29 @@ def fine_correlations(pos, vel, L, h, dr, r_max):
     return out
 
 
+THEORY_SCENE = """# N = 5000 disks in L = 126 at epsilon = 0.1 from equilibrium to tau = 40 (the linear regime).
+[run]
+kind = "particles"
+tau_end = 40.0
+
+[system]
+dimension = 2
+N = 5000
+L = 126.0
+epsilon = 0.1
+seed = 1
+
+[particles]
+equilibration = 10.0
+
+[observables]
+series_dtau = 5.0
+fields_tau = [0.0, 40.0]
+fields_grid = 32
+fields_kernel = "cic"
+"""
+
+
 def ensemble(exe, out, name, scene, sets, realisations, reuse):
     """Runs the ensemble into OUT/NAME (replacing what an earlier run left there), or with
     --reuse takes the members a complete earlier run left."""
@@ -229,7 +252,7 @@ def analyse(exe, h5):
         for k in f["frames"]:
             g = f["frames"][k]
             a = {key: g.attrs[key] for key in g.attrs}
-            for key in ("r", "G_nn", "G_ee", "G_par", "G_perp"):
+            for key in ("r", "G_nn", "G_ee", "G_par", "G_perp", "k", "S_nn", "S_par", "S_perp"):
                 a[key] = g[key][()]
             frames[round(float(a["tau"]))] = a
     return frames
@@ -510,6 +533,72 @@ def main():
     report += fits
     write_csv(os.path.join(out, "xi.csv"),
               ["box", "source", "tau", "xi", "xi_error", "a0", "members"], rows)
+
+    # 4. The linear theory against the particles at tau = 40 (N = 5000, L = 126, eps = 0.1):
+    # each shell of S_perp grows from the particles' own tau = 0 spectrum (equilibrium
+    # statistics, with the coarse-graining kernel in it) as the noisy linear theory of section
+    # 5 says, S(k, tau) = S(k, 0) [k^2 - k_perp^2 e^{2 z_perp tau}]/(k^2 - k_perp^2) with
+    # z_perp = gamma0 - nu t0 k^2: no fitted parameter.
+    scene = os.path.join(out, "theory_eps0.1.toml")
+    with open(scene, "w") as f:
+        f.write(THEORY_SCENE)
+    R4 = 4 if a.quick else 4 * R
+    mem4 = ensemble(exe, out, "theory_eps0.1", scene, [], R4, a.reuse)
+    lt = json.loads(run([exe, "dispersion", "--dim", "2", "--phi",
+                         str(math.pi / 4 * 5000 / 126.0**2), "--alpha", "0.9", "--L", "126",
+                         "--json", "--no-plot", "--quiet"]))
+    g0, nuh = lt["gamma0"], lt["nu_hat"]
+    kp2 = g0 / nuh
+    spec0, spec1 = [], []
+    for m in mem4:
+        fr = analyse(exe, os.path.join(m, "particles.h5"))
+        spec0.append(fr[0]["S_perp"])
+        spec1.append(fr[40]["S_perp"])
+        kk = fr[0]["k"]
+    spec0, spec1 = np.array(spec0), np.array(spec1)
+    m0 = spec0.mean(axis=0)
+    m1, e1 = spec1.mean(axis=0), spec1.std(axis=0, ddof=1) / math.sqrt(len(spec1))
+    e0 = spec0.std(axis=0, ddof=1) / math.sqrt(len(spec0))
+    z = g0 - nuh * kk**2
+    with np.errstate(invalid="ignore", divide="ignore"):
+        growth = np.where(np.abs(kk**2 - kp2) > 1e-12,
+                          (kk**2 - kp2 * np.exp(2 * z * 40.0)) / (kk**2 - kp2), 1 + 2 * g0 * 40.0)
+    theory4 = m0 * growth
+    err4 = np.sqrt(e1**2 + (e0 * growth) ** 2)  # both ensembles' errors
+    resid = (m1 - theory4) / err4
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
+    ax[0].errorbar(kk, m1, yerr=e1, fmt="o", ms=3, capsize=2, label="particles tau = 40")
+    ax[0].plot(kk, theory4, "-", label="linear theory with equilibrium noise")
+    ax[0].plot(kk, m0, ":", label="particles tau = 0")
+    ax[0].axvline(math.sqrt(kp2), color="k", lw=0.5)
+    ax[0].set(xlabel="k (1/sigma)", ylabel="S_perp", xscale="log")
+    ax[0].legend(fontsize=8)
+    ax[1].plot(kk, resid, "o", ms=3)
+    ax[1].axhline(0, color="k", lw=0.5)
+    for y in (-2, 2):
+        ax[1].axhline(y, color="k", ls=":", lw=0.8)
+    ax[1].set(xlabel="k (1/sigma)", ylabel="(particles - theory) / standard error", xscale="log")
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "theory_tau40.png"), dpi=110)
+    plt.close(fig)
+    write_csv(os.path.join(out, "theory_tau40.csv"),
+              ["k", "S_perp_tau0", "S_perp_tau40", "error", "theory", "residual_over_error"],
+              [[f"{a_:.6g}", f"{b_:.6g}", f"{c_:.6g}", f"{d_:.3g}", f"{e_:.6g}", f"{f_:.3g}"]
+               for a_, b_, c_, d_, e_, f_ in zip(kk, m0, m1, e1, theory4, resid)])
+    unstable = kk < math.sqrt(kp2)
+    report += ["## Linear theory against the particles at tau = 40 (N = 5000, L = 126, "
+               "eps = 0.1)", "",
+               f"{len(mem4)} realisations; S_perp per shell against the noisy linear theory "
+               f"from the particles' own tau = 0 spectrum (k_perp = {math.sqrt(kp2):.4f}/sigma; "
+               f"{int(unstable.sum())} unstable shells). Residuals in standard errors "
+               "(theory_tau40.png, .csv):", "",
+               "| shells | within 2 SE | mean residual | largest residual |", "|---|---|---|---|"]
+    for label, sel in (("unstable (k < k_perp)", unstable), ("stable", ~unstable)):
+        r_ = resid[sel & np.isfinite(resid)]
+        if len(r_):
+            report.append(f"| {label} | {int((abs(r_) < 2).sum())} of {len(r_)} | "
+                          f"{r_.mean():+.2f} | {r_[np.argmax(abs(r_))]:+.2f} |")
+    report.append("")
 
     # 6. The transition to the shearing state (N = 5000, L = 126).
     report += ["", "## Transition to the shearing state (N = 5000, L = 126)", "",
