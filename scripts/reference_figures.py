@@ -86,7 +86,7 @@ fields_kernel = "cic"
 """
 
 
-SHEAR_SCENE = """# N = 5000 disks in L = 126 (phi = 0.247) at epsilon = {eps}: into the shearing state.
+SHEAR_SCENE = """# N = 5000 disks, L = 126 (phi = 0.247), epsilon = {eps}: into the shearing state.
 [run]
 kind = "particles"
 tau_end = {tau_end}
@@ -140,7 +140,8 @@ SHARES = (0.5, 0.3)  # the detector's share of the flow energy: the definition, 
 def shear_onset(modes, share, anisotropy=4.0, frames=3):
     """The first tau from which, for `frames` frames in a row, the box's lowest transverse
     pair in one direction holds more than `share` of the flow energy and `anisotropy` times
-    what the other direction's pair holds: a shear band. A box-size vortex pair puts its energy into both directions alike
+    what the other direction's pair holds: a shear band. A box-size vortex pair puts its
+    energy into both directions alike
     (the anisotropy stays near 1), so it does not count. NaN when the run never gets there."""
     run_length = 0
     for i, (tau, flow, bx, by) in enumerate(modes):
@@ -205,7 +206,7 @@ def fine_correlations(pos, vel, L, h, dr, r_max):
     return out
 
 
-THEORY_SCENE = """# N = 5000 disks in L = 126 at epsilon = 0.1 from equilibrium to tau = 40 (the linear regime).
+THEORY_SCENE = """# N = 5000 disks in L = 126, epsilon = 0.1, from equilibrium to tau = 40 (linear).
 [run]
 kind = "particles"
 tau_end = 40.0
@@ -232,7 +233,8 @@ def linear_xi(L, gamma0, nu_hat, tau, dr=1.0, M=256):
     """The linear theory's own vortex diameter: the first minimum of G_perp(r) from its
     transverse spectrum alone, S_perp(k, tau) = [k^2 - k_perp^2 e^{2 z tau}]/(k^2 - k_perp^2)
     (equilibrium-like noise, z = gamma0 - nu t0 k^2) less its tau = 0 value, on the box's own
-    wavevectors: the velocity tensor (delta - k k/k^2) S_perp transformed back on an M^2 grid and binned in r."""
+    wavevectors: the velocity tensor (delta - k k/k^2) S_perp transformed back on an M^2 grid
+    and binned in r."""
     k1 = 2 * math.pi / L * np.fft.fftfreq(M, 1.0 / M)
     KX, KY = np.meshgrid(k1, k1)
     K2 = KX**2 + KY**2
@@ -340,11 +342,13 @@ def main():
     taus = [t for t in TAUS if t <= tau_end]
     os.makedirs(out, exist_ok=True)
 
-    theory = json.loads(run([exe, "dispersion", "--dim", "2", "--phi", str(math.pi / 4 * 20000 / 253.0**2),
+    theory = json.loads(run([exe, "dispersion", "--dim", "2",
+                             "--phi", str(math.pi / 4 * 20000 / 253.0**2),
                              "--alpha", str(1 - 0.025), "--L", "253", "--out",
                              os.path.join(out, "dispersion"), "--json"]))
     nu_hat, t0 = theory["nu_hat"], theory["t0"]
-    frames_tau = "[" + ",".join(str(t) for t in [0.0, 40.0] + taus + ([tau_end] if tau_end not in taus else [])) + "]"
+    frame_list = [0.0, 40.0] + taus + ([tau_end] if tau_end not in taus else [])
+    frames_tau = "[" + ",".join(str(t) for t in frame_list) + "]"
     common = [f"run.tau_end={tau_end}", f"observables.fields_tau={frames_tau}",
               "observables.histogram_tau=[0.0]",
               "observables.snapshot_tau=[" + ",".join(f"{t:g}" for t in taus) + "]"]
@@ -427,7 +431,8 @@ def main():
     tau_mean = taus_t.mean(axis=0)
     first_leave = mean_err(leave["particles"])[0]
     within = (tau_mean <= first_leave) & (t_grid > 0)
-    hcs_clock = float(np.max(np.abs(tau_mean[within] / law[within] - 1.0))) if within.any() else math.nan
+    hcs_clock = (float(np.max(np.abs(tau_mean[within] / law[within] - 1.0)))
+                 if within.any() else math.nan)
     report += ["## Energy", "",
                f"Haff's line: ln E/E(0) = -{rate:.6g} tau (kinetic theory with the Sonine "
                f"correction); HCS law tau(t) = (2/r) ln(1 + r t/(2 t0)) with t0 = {t0:.6g}.", "",
@@ -435,7 +440,8 @@ def main():
     for kind in leave:
         m, e, n = mean_err(leave[kind])
         report.append(f"| {kind} | {m:.1f} ± {e:.1f} ({n} of {R}) |")
-    report += ["", f"While the gas is homogeneous the particles follow the kinetic theory: E within "
+    report += ["", "While the gas is homogeneous the particles follow the kinetic theory: "
+               f"E within "
                f"{100 * hcs_energy:.2f} % of the Haff line to tau = 40, tau(t) within "
                f"{100 * hcs_clock:.2f} % of the HCS law until E leaves it by 5 %.", ""]
 
@@ -548,7 +554,8 @@ def main():
             rows.append([box, kind, tau, f"{m:.6g}", f"{e:.3g}", f"{a0:.4g}", n])
             if n:
                 report.append(f"| {box} | {kind} | {tau} | {m:.1f} ± {e:.1f} | "
-                              f"{a0:.2f} ± {e / math.sqrt(nu_hat * tau):.2f} | {n} of {len(frs)} |")
+                              f"{a0:.2f} ± {e / math.sqrt(nu_hat * tau):.2f} | "
+                              f"{n} of {len(frs)} |")
         ax[0].errorbar(ts, xs, yerr=es, fmt="o-" if kind == "particles" else "s--", capsize=3,
                        label=f"{kind} {box}")
         ax[1].errorbar(ts, a0s, yerr=[e / math.sqrt(nu_hat * t) for e, t in zip(es, ts)],
@@ -689,7 +696,8 @@ def main():
             shr = np.array([max(x[2], x[3]) / x[1] if x[1] > 0 else 0 for x in modes])
             ani = np.array([max(x[2], x[3]) / max(min(x[2], x[3]), 1e-300) for x in modes])
             ax[j].plot(t, shr, color=f"C{i}", lw=1)
-            rows += [[eps, i, f"{tt:g}", f"{a1:.4g}", f"{a2:.4g}"] for tt, a1, a2 in zip(t, shr, ani)]
+            rows += [[eps, i, f"{tt:g}", f"{a1:.4g}", f"{a2:.4g}"]
+                     for tt, a1, a2 in zip(t, shr, ani)]
         for sh in SHARES:
             ax[j].axhline(sh, color="k", ls=":", lw=0.8)
         ax[j].axvline(est, color="k", ls="--", label=f"L^2/(64 nu t0) = {est:.0f}")
