@@ -609,58 +609,117 @@ def main():
     mem4 = ensemble(exe, out, "theory_eps0.1", scene, [], R4, a.reuse)
     lt = json.loads(run([exe, "dispersion", "--dim", "2", "--phi",
                          str(math.pi / 4 * 5000 / 126.0**2), "--alpha", "0.9", "--L", "126",
-                         "--json", "--no-plot", "--quiet"]))
-    g0, nuh = lt["gamma0"], lt["nu_hat"]
-    kp2 = g0 / nuh
-    spec0, spec1 = [], []
+                         "--spectra-tau", "40", "--shells", "16", "--json", "--no-plot",
+                         "--quiet", "--out", os.path.join(out, "dispersion_L126")]))
+    ratio = lt["noisy_spectra"]
+    kp = lt["q_perp_star"] * math.sqrt(lt["gamma0"])
+    spectra = {key: ([], []) for key in ("S_nn", "S_par", "S_perp")}
     for m in mem4:
         fr = analyse(exe, os.path.join(m, "particles.h5"))
-        spec0.append(fr[0]["S_perp"])
-        spec1.append(fr[40]["S_perp"])
+        for key in spectra:
+            spectra[key][0].append(fr[0][key])
+            spectra[key][1].append(fr[40][key])
         kk = fr[0]["k"]
-    spec0, spec1 = np.array(spec0), np.array(spec1)
-    m0 = spec0.mean(axis=0)
-    m1, e1 = spec1.mean(axis=0), spec1.std(axis=0, ddof=1) / math.sqrt(len(spec1))
-    e0 = spec0.std(axis=0, ddof=1) / math.sqrt(len(spec0))
-    z = g0 - nuh * kk**2
-    with np.errstate(invalid="ignore", divide="ignore"):
-        growth = np.where(np.abs(kk**2 - kp2) > 1e-12,
-                          (kk**2 - kp2 * np.exp(2 * z * 40.0)) / (kk**2 - kp2), 1 + 2 * g0 * 40.0)
-    theory4 = m0 * growth
-    err4 = np.sqrt(e1**2 + (e0 * growth) ** 2)  # both ensembles' errors
-    resid = (m1 - theory4) / err4
-    fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
-    ax[0].errorbar(kk, m1, yerr=e1, fmt="o", ms=3, capsize=2, label="particles tau = 40")
-    ax[0].plot(kk, theory4, "-", label="linear theory with equilibrium noise")
-    ax[0].plot(kk, m0, ":", label="particles tau = 0")
-    ax[0].axvline(math.sqrt(kp2), color="k", lw=0.5)
-    ax[0].set(xlabel="k (1/sigma)", ylabel="S_perp", xscale="log")
-    ax[0].legend(fontsize=8)
-    ax[1].plot(kk, resid, "o", ms=3)
-    ax[1].axhline(0, color="k", lw=0.5)
-    for y in (-2, 2):
-        ax[1].axhline(y, color="k", ls=":", lw=0.8)
-    ax[1].set(xlabel="k (1/sigma)", ylabel="(particles - theory) / standard error", xscale="log")
+    growth = {"S_nn": np.array(ratio["nn"]), "S_par": np.array(ratio["par"]),
+              "S_perp": np.array(ratio["perp"])}
+    fig, ax = plt.subplots(2, 3, figsize=(15, 8))
+    rows = []
+    report += ["## Linear theory against the particles at tau = 40 (N = 5000, L = 126, "
+               "eps = 0.1)", "",
+               f"{len(mem4)} realisations. Each shell grows from the particles' own tau = 0 "
+               "spectrum (equilibrium statistics, with the coarse-graining kernel in it) by "
+               "the noisy linear theory's ratio S(k, 40)/S_eq (LinearTheory::noisy_spectra: the "
+               "noise that holds the elastic gas at equilibrium drives the cooling one; "
+               f"k_perp = {kp:.4f}/sigma). No fitted parameter. Residuals in standard errors of "
+               "both ensembles (theory_tau40.png, .csv):", "",
+               "| function | shells within 2 SE | mean residual | largest residual |",
+               "|---|---|---|---|"]
+    theory_k = {}
+    for col, key in enumerate(("S_nn", "S_par", "S_perp")):
+        s0, s1 = np.array(spectra[key][0]), np.array(spectra[key][1])
+        m0, m1 = s0.mean(axis=0), s1.mean(axis=0)
+        e0 = s0.std(axis=0, ddof=1) / math.sqrt(len(s0))
+        e1 = s1.std(axis=0, ddof=1) / math.sqrt(len(s1))
+        th = m0 * growth[key]
+        theory_k[key] = growth[key]
+        err = np.sqrt(e1**2 + (e0 * growth[key]) ** 2)
+        res = (m1 - th) / err
+        ax[0][col].errorbar(kk, m1, yerr=e1, fmt="o", ms=3, capsize=2, label="particles tau = 40")
+        ax[0][col].plot(kk, th, "-", label="noisy linear theory")
+        ax[0][col].plot(kk, m0, ":", label="particles tau = 0")
+        ax[0][col].axvline(kp, color="k", lw=0.5)
+        ax[0][col].set(xlabel="k (1/sigma)", ylabel=key, xscale="log")
+        ax[0][col].legend(fontsize=7)
+        rows += [[key, f"{a_:.6g}", f"{b_:.6g}", f"{c_:.6g}", f"{d_:.3g}", f"{e_:.6g}",
+                  f"{f_:.3g}"] for a_, b_, c_, d_, e_, f_ in zip(kk, m0, m1, e1, th, res)]
+        ok = np.isfinite(res)
+        report.append(f"| {key}(k) | {int((abs(res[ok]) < 2).sum())} of {int(ok.sum())} | "
+                      f"{res[ok].mean():+.2f} | {res[ok][np.argmax(abs(res[ok]))]:+.2f} |")
+    # G_par(r), G_perp(r): G_ab(r) = (1/N) sum_k S_ab(k) e^{ik.r} over the grid's modes (the
+    # analysis' normalisations), the tensor S_par k k + S_perp (1 - k k) per mode from its
+    # shell. The particles' tau = 40 shells go through the same sum, so that the comparison
+    # sees the theory and not the shell averaging (the direct G of the analysis is drawn too).
+    M, Lb, N4 = 32, 126.0, 5000
+    k1 = 2 * math.pi / Lb
+    f1 = np.fft.fftfreq(M, 1.0 / M)
+    KX, KY = np.meshgrid(f1 * k1, f1 * k1)
+    shell = np.rint(np.hypot(KX, KY) / k1).astype(int)
+    inside = (shell >= 1) & (shell <= len(kk))
+    idx = np.clip(shell - 1, 0, len(kk) - 1)
+    K2 = np.where(KX**2 + KY**2 > 0, KX**2 + KY**2, 1.0)
+    h = Lb / M
+    X, Y = np.meshgrid(f1 * h, f1 * h)
+    R = np.hypot(X, Y)
+    rb = (R / 5.0).astype(int)
+    cnt = np.bincount(rb.ravel())
+    r_mean = np.bincount(rb.ravel(), weights=R.ravel()) / np.maximum(cnt, 1)
+
+    def g_of_r(s_par, s_perp):
+        sp, st = np.where(inside, s_par[idx], 0), np.where(inside, s_perp[idx], 0)
+        C = {"xx": sp * KX * KX / K2 + st * (1 - KX * KX / K2),
+             "yy": sp * KY * KY / K2 + st * (1 - KY * KY / K2),
+             "xy": (sp - st) * KX * KY / K2}
+        c = {key: np.real(np.fft.ifft2(v)) * M * M / N4 for key, v in C.items()}
+        with np.errstate(invalid="ignore", divide="ignore"):
+            rx, ry = np.where(R > 0, X / R, 0), np.where(R > 0, Y / R, 0)
+        along = rx * rx * c["xx"] + ry * ry * c["yy"] + 2 * rx * ry * c["xy"]
+        across = c["xx"] + c["yy"] - along
+        return (np.bincount(rb.ravel(), weights=along.ravel()) / np.maximum(cnt, 1),
+                np.bincount(rb.ravel(), weights=across.ravel()) / np.maximum(cnt, 1))
+
+    per_member = [g_of_r(p_, q_) for p_, q_ in zip(spectra["S_par"][1], spectra["S_perp"][1])]
+    p0 = np.array(spectra["S_par"][0]).mean(axis=0)
+    q0 = np.array(spectra["S_perp"][0]).mean(axis=0)
+    g_th = g_of_r(p0 * theory_k["S_par"], q0 * theory_k["S_perp"])
+    far = (r_mean > 2.0) & (r_mean < Lb / 2)
+    for col, (name, which) in enumerate((("G_par", 0), ("G_perp", 1))):
+        gm = np.array([x[which] for x in per_member])
+        mean, err = gm.mean(axis=0), gm.std(axis=0, ddof=1) / math.sqrt(len(gm))
+        res = (mean - g_th[which]) / err
+        direct = np.array([analyse(exe, os.path.join(m_, "particles.h5"))[40][name]
+                           for m_ in mem4]).mean(axis=0)
+        rd = analyse(exe, os.path.join(mem4[0], "particles.h5"))[40]["r"]
+        ax[1][col].errorbar(r_mean[far], mean[far], yerr=err[far], fmt="o", ms=3, capsize=2,
+                            label="particles tau = 40 (from their shells)")
+        ax[1][col].plot(rd, direct, "x", ms=4, label="particles tau = 40 (direct)")
+        ax[1][col].plot(r_mean[far], g_th[which][far], "-", label="noisy linear theory")
+        ax[1][col].axhline(0, color="k", lw=0.5)
+        ax[1][col].set(xlabel="r (sigma)", ylabel=name, xlim=(0, Lb / 2))
+        ax[1][col].legend(fontsize=7)
+        rows += [[name, f"{a_:.6g}", "", f"{b_:.6g}", f"{c_:.3g}", f"{d_:.6g}", f"{e_:.3g}"]
+                 for a_, b_, c_, d_, e_ in zip(r_mean[far], mean[far], err[far], g_th[which][far],
+                                                res[far])]
+        r_ = res[far]
+        report.append(f"| {name}(r), 5 sigma bins beyond 2 sigma | "
+                      f"{int((abs(r_) < 2).sum())} of {len(r_)} | {r_.mean():+.2f} | "
+                      f"{r_[np.argmax(abs(r_))]:+.2f} |")
+    ax[1][2].axis("off")
     fig.tight_layout()
     fig.savefig(os.path.join(out, "theory_tau40.png"), dpi=110)
     plt.close(fig)
     write_csv(os.path.join(out, "theory_tau40.csv"),
-              ["k", "S_perp_tau0", "S_perp_tau40", "error", "theory", "residual_over_error"],
-              [[f"{a_:.6g}", f"{b_:.6g}", f"{c_:.6g}", f"{d_:.3g}", f"{e_:.6g}", f"{f_:.3g}"]
-               for a_, b_, c_, d_, e_, f_ in zip(kk, m0, m1, e1, theory4, resid)])
-    unstable = kk < math.sqrt(kp2)
-    report += ["## Linear theory against the particles at tau = 40 (N = 5000, L = 126, "
-               "eps = 0.1)", "",
-               f"{len(mem4)} realisations; S_perp per shell against the noisy linear theory "
-               f"from the particles' own tau = 0 spectrum (k_perp = {math.sqrt(kp2):.4f}/sigma; "
-               f"{int(unstable.sum())} unstable shells). Residuals in standard errors "
-               "(theory_tau40.png, .csv):", "",
-               "| shells | within 2 SE | mean residual | largest residual |", "|---|---|---|---|"]
-    for label, sel in (("unstable (k < k_perp)", unstable), ("stable", ~unstable)):
-        r_ = resid[sel & np.isfinite(resid)]
-        if len(r_):
-            report.append(f"| {label} | {int((abs(r_) < 2).sum())} of {len(r_)} | "
-                          f"{r_.mean():+.2f} | {r_[np.argmax(abs(r_))]:+.2f} |")
+              ["function", "k_or_r", "particles_tau0", "particles_tau40", "error", "theory",
+               "residual_over_error"], rows)
     report.append("")
 
     # 6. The transition to the shearing state (N = 5000, L = 126).
@@ -686,7 +745,8 @@ def main():
         mem = ensemble(exe, out, f"shear_eps{eps:g}", scene, [], members_n, a.reuse)
         est = json.loads(run([exe, "dispersion", "--dim", "2", "--phi",
                               str(math.pi / 4 * 5000 / 126.0**2), "--alpha", str(1 - eps),
-                              "--L", "126", "--json", "--no-plot", "--quiet"]))["tau_tr"]
+                              "--L", "126", "--json", "--no-plot", "--quiet", "--out",
+                              os.path.join(out, "dispersion_L126")]))["tau_tr"]
         onsets = {sh: [] for sh in SHARES}
         for i, m in enumerate(mem):
             modes = box_modes(os.path.join(m, "particles.h5"))

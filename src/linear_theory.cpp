@@ -83,6 +83,43 @@ std::vector<LinearTheory::Mode> LinearTheory::longitudinal_modes(double k) const
     return modes;
 }
 
+LinearTheory::NoisySpectra LinearTheory::noisy_spectra(double k, double tau) const {
+    using C = std::complex<double>;
+    const auto& c = c_;
+    const auto M = longitudinal_matrix(k, c.l0, c.c_n, c.p_star, c.g_n, c.zeta_star, c.nu_long,
+                                       c.conduction, c.mu_term, model_.d);
+    physics::GasModel elastic = model_;
+    elastic.alpha = 1.0;
+    const auto e = linear_coefficients(elastic, physics::volume_fraction(model_.d, n_));
+    const auto Mel = longitudinal_matrix(k, e.l0, e.c_n, e.p_star, e.g_n, e.zeta_star, e.nu_long,
+                                         e.conduction, e.mu_term, model_.d);
+    Eigen::Matrix3cd Seq = Eigen::Matrix3cd::Zero();
+    Seq(0, 0) = 1.0 / c.c_n;
+    Seq(1, 1) = 0.5;
+    Seq(2, 2) = 2.0 / model_.d;
+    const Eigen::Matrix3cd Q = -(Mel * Seq + Seq * Mel.adjoint());
+    Eigen::ComplexEigenSolver<Eigen::Matrix3cd> solver(M, true);
+    const Eigen::Matrix3cd V = solver.eigenvectors(), Vi = V.inverse();
+    const Eigen::Vector3cd lam = solver.eigenvalues();
+    // In the eigenbasis X = V^-1 S V^-+: dX_ij/dtau = (l_i + conj l_j) X_ij + (V^-1 Q V^-+)_ij.
+    const Eigen::Matrix3cd X0 = Vi * Seq * Vi.adjoint(), Qx = Vi * Q * Vi.adjoint();
+    Eigen::Matrix3cd X;
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) {
+            const C rate = lam[i] + std::conj(lam[j]);
+            const C grow = std::exp(rate * tau);
+            const C integral = std::abs(rate) * tau > 1e-12 ? (grow - 1.0) / rate : C(tau);
+            X(i, j) = grow * X0(i, j) + integral * Qx(i, j);
+        }
+    const Eigen::Matrix3cd S = V * X * V.adjoint();
+    const double z = shear_rate(k), kp2 = 0.5 * c.zeta_star / c.nu_hat;
+    const double perp = std::abs(k * k - kp2) > 1e-14 * kp2
+                            ? (k * k - kp2 * std::exp(2 * z * tau)) / (k * k - kp2)
+                            : 1.0 + c.zeta_star * tau;
+    return {S(0, 0).real() / Seq(0, 0).real(), S(1, 1).real() / Seq(1, 1).real(), perp,
+            S(2, 2).real() / Seq(2, 2).real()};
+}
+
 ModeRates LinearTheory::rates_at_q(double q) const {
     const double k = q * std::sqrt(gamma0_);
     auto z = longitudinal_eigenvalues(k);

@@ -177,6 +177,10 @@ int main(int argc, char** argv) {
     dispersion->add_option("--transport", disp.transport,
                            "elastic_enskog (default), garzo_dufty or dilute");
     dispersion->add_option("--out", disp.out_dir, "directory for dispersion.csv/.png");
+    dispersion->add_option("--spectra-tau", disp.spectra_tau,
+                           "with --L: the noisy linear theory's S_nn, S_par, S_perp over "
+                           "equilibrium after this tau (--json: noisy_spectra)");
+    dispersion->add_option("--shells", disp.shells, "shells k = 2 pi m/L for --spectra-tau (16)");
     dispersion->add_flag("--json", disp.json, "print one JSON object instead of the table");
     dispersion->add_flag("--no-plot", no_plot, "skip the PNG");
     dispersion->add_flag("--quiet", disp.quiet, "print nothing but errors");

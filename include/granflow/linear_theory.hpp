@@ -63,6 +63,18 @@ class LinearTheory {
     std::vector<Mode> longitudinal_modes(double k) const;
     ModeRates rates_at_q(double q) const;
 
+    // Structure factors of a mode k after tau, relative to their equilibrium values, with the
+    // equilibrium-like noise of docs/physics.md section 5: the noise that holds the elastic
+    // gas (alpha = 1, same phi) at equilibrium, Q = -(M_el S_eq + S_eq M_el^+), drives the
+    // linearised cooling gas from S(0) = S_eq, so S(tau) = e^{M tau} S_eq e^{M^+ tau} +
+    // int_0^tau e^{M s} Q e^{M^+ s} ds (in the eigenbasis of M, exactly). S_eq per mode is
+    // diag(S(0) = 1/C_n, 1/2, 2/d) in (delta rho, w_par, theta) (w = u/v0, v0^2 = 2T/m). The
+    // shear ratio is the closed form [k^2 - k_perp^2 e^{2 z tau}]/(k^2 - k_perp^2).
+    struct NoisySpectra {
+        double nn, par, perp, ee; // S_nn, S_par, S_perp, S_thetatheta over their S_eq
+    };
+    NoisySpectra noisy_spectra(double k, double tau) const;
+
     // Thresholds (as q): roots of z_perp and z_H found numerically, and the closed forms
     // k_perp^2 = n zeta/(2 eta), k_H^2 = (d n zeta/4)(2 g_n p* - C_n)/(C_n kappa - (n p*/T) mu).
     double q_perp_star() const;

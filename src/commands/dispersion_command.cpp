@@ -9,6 +9,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <numbers>
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -37,6 +39,12 @@ int run_dispersion(const DispersionOptions& o) {
                          ": must lie in (0, 1) (the HCS cools)");
     if (o.L && !(*o.L >= 1 && *o.L <= 1e7))
         throw InputError("--L " + std::to_string(*o.L) + ": must lie in [1, 1e7] sigma");
+    if (o.spectra_tau && !o.L) throw InputError("--spectra-tau needs --L (the box's shells)");
+    if (o.spectra_tau && !(*o.spectra_tau >= 0 && *o.spectra_tau <= 1e4))
+        throw InputError("--spectra-tau " + std::to_string(*o.spectra_tau) +
+                         ": must lie in [0, 1e4]");
+    if (!(o.shells >= 1 && o.shells <= 100000))
+        throw InputError("--shells " + std::to_string(o.shells) + ": must lie in [1, 100000]");
     physics::GasModel model;
     model.d = o.dimension;
     model.alpha = o.alpha;
@@ -104,6 +112,20 @@ int run_dispersion(const DispersionOptions& o) {
         j["tau_perp"] = optional_number(box->tau_perp);
         j["tau_H"] = optional_number(box->tau_heat);
         j["tau_tr"] = box->tau_transition;
+    }
+    if (o.spectra_tau) {
+        nlohmann::json k = nlohmann::json::array(), nn = k, par = k, perp = k, tt = k;
+        for (int m = 1; m <= o.shells; ++m) {
+            const double km = 2.0 * std::numbers::pi * m / *o.L;
+            const auto s = theory.noisy_spectra(km, *o.spectra_tau);
+            k.push_back(km);
+            nn.push_back(s.nn);
+            par.push_back(s.par);
+            perp.push_back(s.perp);
+            tt.push_back(s.ee);
+        }
+        j["noisy_spectra"] = {{"tau", *o.spectra_tau}, {"k", k},     {"nn", nn}, {"par", par},
+                              {"perp", perp},          {"theta", tt}};
     }
     if (o.plot) {
         const std::string script = std::string(GRANFLOW_SOURCE_DIR) + "/scripts/plot_dispersion.py";

@@ -15,6 +15,10 @@ struct DispersionOptions {
     bool plot = true;
     bool quiet = false;
     std::string out_dir = "out/dispersion";
+    // With L: the noisy linear theory's structure factors over their equilibrium values after
+    // this tau, at the box's first `shells` shells k = 2 pi m/L (LinearTheory::noisy_spectra).
+    std::optional<double> spectra_tau;
+    int shells = 16;
 };
 
 // Throws InputError on bad options.

@@ -93,3 +93,91 @@ TEST(LinearTheory, SoundModesTravelAtTheAdiabaticSoundSpeed) {
                 << "d " << d << " phi " << phi;
         }
 }
+
+// The noisy linear theory's structure factors: the elastic gas stays at equilibrium (the
+// noise is the one that holds it there); in the cooling gas the eigenbasis solution equals a
+// direct fourth-order Runge-Kutta integration of dS/dtau = M S + S M^+ + Q, with M and Q built
+// here from the coefficients as the header writes them; and the shear ratio tends to its
+// stationary value k^2/(k^2 - k_perp^2) above threshold.
+TEST(LinearTheory, NoisySpectraHoldEquilibriumAndMatchADirectIntegration) {
+    using C = std::complex<double>;
+    using Mat = std::array<std::array<C, 3>, 3>;
+    const double phi = 0.25;
+    // (The theory needs alpha < 1; at 1 - 1e-9 the departures are of order 1e-9 tau.)
+    const LinearTheory elastic(GasModel{2, 1.0 - 1e-9, TransportModel::elastic_enskog}, phi);
+    for (double k : {0.05, 0.2, 0.8}) {
+        const auto s = elastic.noisy_spectra(k, 100.0);
+        EXPECT_NEAR(s.nn, 1.0, 1e-6) << k;
+        EXPECT_NEAR(s.par, 1.0, 1e-6) << k;
+        EXPECT_NEAR(s.ee, 1.0, 1e-6) << k;
+        EXPECT_NEAR(s.perp, 1.0, 1e-6) << k;
+    }
+    const GasModel cooling{2, 0.9, TransportModel::elastic_enskog};
+    const LinearTheory lt(cooling, phi);
+    const auto c = linear_coefficients(cooling, phi);
+    GasModel el = cooling;
+    el.alpha = 1.0;
+    const auto ce = linear_coefficients(el, phi);
+    const C I(0, 1);
+    auto matrix = [&](const LinearCoefficients& q, double k) {
+        const double kl = k * q.l0, k2 = k * k;
+        Mat M{};
+        M[0][1] = -I * kl;
+        M[1][0] = -0.5 * I * kl * q.c_n;
+        M[1][1] = 0.5 * q.zeta_star - q.nu_long * k2;
+        M[1][2] = -0.5 * I * kl * q.p_star;
+        M[2][0] = -(q.zeta_star * q.g_n + q.mu_term * k2);
+        M[2][1] = -(2.0 / q.d) * q.p_star * I * kl;
+        M[2][2] = -(0.5 * q.zeta_star + q.conduction * k2);
+        return M;
+    };
+    auto mul = [](const Mat& A, const Mat& B) {
+        Mat P{};
+        for (int i = 0; i < 3; ++i)
+            for (int j = 0; j < 3; ++j)
+                for (int l = 0; l < 3; ++l) P[i][j] += A[i][l] * B[l][j];
+        return P;
+    };
+    auto adj = [](const Mat& A) {
+        Mat P{};
+        for (int i = 0; i < 3; ++i)
+            for (int j = 0; j < 3; ++j) P[i][j] = std::conj(A[j][i]);
+        return P;
+    };
+    auto axpy = [](const Mat& A, double h, const Mat& B) {
+        Mat P = A;
+        for (int i = 0; i < 3; ++i)
+            for (int j = 0; j < 3; ++j) P[i][j] += h * B[i][j];
+        return P;
+    };
+    for (double k : {0.05, 0.2, 0.5}) {
+        const Mat M = matrix(c, k), Me = matrix(ce, k), Ma = adj(M);
+        Mat S{};
+        S[0][0] = 1.0 / c.c_n;
+        S[1][1] = 0.5;
+        S[2][2] = 1.0; // 2/d
+        const Mat Seq = S;
+        Mat Q = axpy(mul(Me, Seq), 1.0, mul(Seq, adj(Me)));
+        for (auto& row : Q)
+            for (auto& x : row) x = -x;
+        auto rhs = [&](const Mat& X) { return axpy(axpy(mul(M, X), 1.0, mul(X, Ma)), 1.0, Q); };
+        const double tau = 40.0;
+        const int steps = 20000;
+        const double h = tau / steps;
+        for (int n = 0; n < steps; ++n) {
+            const Mat k1 = rhs(S), k2 = rhs(axpy(S, h / 2, k1)), k3 = rhs(axpy(S, h / 2, k2)),
+                      k4 = rhs(axpy(S, h, k3));
+            for (int i = 0; i < 3; ++i)
+                for (int j = 0; j < 3; ++j)
+                    S[i][j] += h / 6 * (k1[i][j] + 2.0 * k2[i][j] + 2.0 * k3[i][j] + k4[i][j]);
+        }
+        const auto s = lt.noisy_spectra(k, tau);
+        EXPECT_NEAR(s.nn, S[0][0].real() / Seq[0][0].real(), 1e-8 * s.nn) << k;
+        EXPECT_NEAR(s.par, S[1][1].real() / 0.5, 1e-8 * s.par) << k;
+        EXPECT_NEAR(s.ee, S[2][2].real(), 1e-8 * s.ee) << k;
+    }
+    const double kp = lt.q_perp_star() * std::sqrt(lt.gamma0());
+    const double k = 2.0 * kp;
+    EXPECT_NEAR(lt.noisy_spectra(k, 2000.0).perp, k * k / (k * k - kp * kp), 1e-9);
+    EXPECT_GT(lt.noisy_spectra(0.5 * kp, 40.0).perp, 1.0); // unstable: grows
+}
