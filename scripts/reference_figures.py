@@ -607,12 +607,21 @@ def main():
         f.write(THEORY_SCENE)
     R4 = 4 if a.quick else 4 * R
     mem4 = ensemble(exe, out, "theory_eps0.1", scene, [], R4, a.reuse)
-    lt = json.loads(run([exe, "dispersion", "--dim", "2", "--phi",
-                         str(math.pi / 4 * 5000 / 126.0**2), "--alpha", "0.9", "--L", "126",
-                         "--spectra-tau", "40", "--shells", "16", "--json", "--no-plot",
-                         "--quiet", "--out", os.path.join(out, "dispersion_L126")]))
-    ratio = lt["noisy_spectra"]
-    kp = lt["q_perp_star"] * math.sqrt(lt["gamma0"])
+    # The theory with the elastic Enskog transport (the default) and with Garzo-Dufty's
+    # inelastic coefficients (their mu term drives heat down density gradients).
+    transports = [("elastic Enskog", "elastic_enskog"), ("Garzo-Dufty", "garzo_dufty")]
+    ratios = {}
+    for label, tr in transports:
+        lt = json.loads(run([exe, "dispersion", "--dim", "2", "--phi",
+                             str(math.pi / 4 * 5000 / 126.0**2), "--alpha", "0.9", "--L", "126",
+                             "--transport", tr, "--spectra-tau", "40", "--shells", "16",
+                             "--json", "--no-plot", "--quiet", "--out",
+                             os.path.join(out, "dispersion_L126")]))
+        ratios[label] = {"S_nn": np.array(lt["noisy_spectra"]["nn"]),
+                         "S_par": np.array(lt["noisy_spectra"]["par"]),
+                         "S_perp": np.array(lt["noisy_spectra"]["perp"])}
+        if tr == "elastic_enskog":
+            kp = lt["q_perp_star"] * math.sqrt(lt["gamma0"])
     spectra = {key: ([], []) for key in ("S_nn", "S_par", "S_perp")}
     for m in mem4:
         fr = analyse(exe, os.path.join(m, "particles.h5"))
@@ -620,8 +629,6 @@ def main():
             spectra[key][0].append(fr[0][key])
             spectra[key][1].append(fr[40][key])
         kk = fr[0]["k"]
-    growth = {"S_nn": np.array(ratio["nn"]), "S_par": np.array(ratio["par"]),
-              "S_perp": np.array(ratio["perp"])}
     fig, ax = plt.subplots(2, 3, figsize=(15, 8))
     rows = []
     report += ["## Linear theory against the particles at tau = 40 (N = 5000, L = 126, "
@@ -630,31 +637,35 @@ def main():
                "spectrum (equilibrium statistics, with the coarse-graining kernel in it) by "
                "the noisy linear theory's ratio S(k, 40)/S_eq (LinearTheory::noisy_spectra: the "
                "noise that holds the elastic gas at equilibrium drives the cooling one; "
-               f"k_perp = {kp:.4f}/sigma). No fitted parameter. Residuals in standard errors of "
-               "both ensembles (theory_tau40.png, .csv):", "",
-               "| function | shells within 2 SE | mean residual | largest residual |",
-               "|---|---|---|---|"]
-    theory_k = {}
+               f"k_perp = {kp:.4f}/sigma), with the elastic Enskog transport and with "
+               "Garzo-Dufty's. No fitted parameter. Residuals in standard errors of both "
+               "ensembles (theory_tau40.png, .csv):", "",
+               "| function | transport | bins within 2 SE | mean residual | largest residual |",
+               "|---|---|---|---|---|"]
+    theory_k = {label: {} for label in ratios}
     for col, key in enumerate(("S_nn", "S_par", "S_perp")):
         s0, s1 = np.array(spectra[key][0]), np.array(spectra[key][1])
         m0, m1 = s0.mean(axis=0), s1.mean(axis=0)
         e0 = s0.std(axis=0, ddof=1) / math.sqrt(len(s0))
         e1 = s1.std(axis=0, ddof=1) / math.sqrt(len(s1))
-        th = m0 * growth[key]
-        theory_k[key] = growth[key]
-        err = np.sqrt(e1**2 + (e0 * growth[key]) ** 2)
-        res = (m1 - th) / err
         ax[0][col].errorbar(kk, m1, yerr=e1, fmt="o", ms=3, capsize=2, label="particles tau = 40")
-        ax[0][col].plot(kk, th, "-", label="noisy linear theory")
+        for t_i, (label, growth) in enumerate(ratios.items()):
+            th = m0 * growth[key]
+            theory_k[label][key] = growth[key]
+            err = np.sqrt(e1**2 + (e0 * growth[key]) ** 2)
+            res = (m1 - th) / err
+            ax[0][col].plot(kk, th, "-" if t_i == 0 else "--", label=f"theory, {label}")
+            rows += [[key, label, f"{a_:.6g}", f"{b_:.6g}", f"{c_:.6g}", f"{d_:.3g}",
+                      f"{e_:.6g}", f"{f_:.3g}"]
+                     for a_, b_, c_, d_, e_, f_ in zip(kk, m0, m1, e1, th, res)]
+            ok = np.isfinite(res)
+            report.append(f"| {key}(k) | {label} | {int((abs(res[ok]) < 2).sum())} of "
+                          f"{int(ok.sum())} | {res[ok].mean():+.2f} | "
+                          f"{res[ok][np.argmax(abs(res[ok]))]:+.2f} |")
         ax[0][col].plot(kk, m0, ":", label="particles tau = 0")
         ax[0][col].axvline(kp, color="k", lw=0.5)
         ax[0][col].set(xlabel="k (1/sigma)", ylabel=key, xscale="log")
         ax[0][col].legend(fontsize=7)
-        rows += [[key, f"{a_:.6g}", f"{b_:.6g}", f"{c_:.6g}", f"{d_:.3g}", f"{e_:.6g}",
-                  f"{f_:.3g}"] for a_, b_, c_, d_, e_, f_ in zip(kk, m0, m1, e1, th, res)]
-        ok = np.isfinite(res)
-        report.append(f"| {key}(k) | {int((abs(res[ok]) < 2).sum())} of {int(ok.sum())} | "
-                      f"{res[ok].mean():+.2f} | {res[ok][np.argmax(abs(res[ok]))]:+.2f} |")
     # G_par(r), G_perp(r): G_ab(r) = (1/N) sum_k S_ab(k) e^{ik.r} over the grid's modes (the
     # analysis' normalisations), the tensor S_par k k + S_perp (1 - k k) per mode from its
     # shell. The particles' tau = 40 shells go through the same sum, so that the comparison
@@ -690,36 +701,39 @@ def main():
     per_member = [g_of_r(p_, q_) for p_, q_ in zip(spectra["S_par"][1], spectra["S_perp"][1])]
     p0 = np.array(spectra["S_par"][0]).mean(axis=0)
     q0 = np.array(spectra["S_perp"][0]).mean(axis=0)
-    g_th = g_of_r(p0 * theory_k["S_par"], q0 * theory_k["S_perp"])
+    g_th = {label: g_of_r(p0 * t_["S_par"], q0 * t_["S_perp"]) for label, t_ in theory_k.items()}
     far = (r_mean > 2.0) & (r_mean < Lb / 2)
     for col, (name, which) in enumerate((("G_par", 0), ("G_perp", 1))):
         gm = np.array([x[which] for x in per_member])
         mean, err = gm.mean(axis=0), gm.std(axis=0, ddof=1) / math.sqrt(len(gm))
-        res = (mean - g_th[which]) / err
         direct = np.array([analyse(exe, os.path.join(m_, "particles.h5"))[40][name]
                            for m_ in mem4]).mean(axis=0)
         rd = analyse(exe, os.path.join(mem4[0], "particles.h5"))[40]["r"]
         ax[1][col].errorbar(r_mean[far], mean[far], yerr=err[far], fmt="o", ms=3, capsize=2,
                             label="particles tau = 40 (from their shells)")
         ax[1][col].plot(rd, direct, "x", ms=4, label="particles tau = 40 (direct)")
-        ax[1][col].plot(r_mean[far], g_th[which][far], "-", label="noisy linear theory")
+        for t_i, (label, g_t) in enumerate(g_th.items()):
+            res = (mean - g_t[which]) / err
+            ax[1][col].plot(r_mean[far], g_t[which][far], "-" if t_i == 0 else "--",
+                            label=f"theory, {label}")
+            rows += [[name, label, f"{a_:.6g}", "", f"{b_:.6g}", f"{c_:.3g}", f"{d_:.6g}",
+                      f"{e_:.3g}"]
+                     for a_, b_, c_, d_, e_ in zip(r_mean[far], mean[far], err[far],
+                                                    g_t[which][far], res[far])]
+            r_ = res[far]
+            report.append(f"| {name}(r), 5 sigma bins beyond 2 sigma | {label} | "
+                          f"{int((abs(r_) < 2).sum())} of {len(r_)} | {r_.mean():+.2f} | "
+                          f"{r_[np.argmax(abs(r_))]:+.2f} |")
         ax[1][col].axhline(0, color="k", lw=0.5)
         ax[1][col].set(xlabel="r (sigma)", ylabel=name, xlim=(0, Lb / 2))
         ax[1][col].legend(fontsize=7)
-        rows += [[name, f"{a_:.6g}", "", f"{b_:.6g}", f"{c_:.3g}", f"{d_:.6g}", f"{e_:.3g}"]
-                 for a_, b_, c_, d_, e_ in zip(r_mean[far], mean[far], err[far], g_th[which][far],
-                                                res[far])]
-        r_ = res[far]
-        report.append(f"| {name}(r), 5 sigma bins beyond 2 sigma | "
-                      f"{int((abs(r_) < 2).sum())} of {len(r_)} | {r_.mean():+.2f} | "
-                      f"{r_[np.argmax(abs(r_))]:+.2f} |")
     ax[1][2].axis("off")
     fig.tight_layout()
     fig.savefig(os.path.join(out, "theory_tau40.png"), dpi=110)
     plt.close(fig)
     write_csv(os.path.join(out, "theory_tau40.csv"),
-              ["function", "k_or_r", "particles_tau0", "particles_tau40", "error", "theory",
-               "residual_over_error"], rows)
+              ["function", "transport", "k_or_r", "particles_tau0", "particles_tau40", "error",
+               "theory", "residual_over_error"], rows)
     report.append("")
 
     # 6. The transition to the shearing state (N = 5000, L = 126).
