@@ -42,6 +42,7 @@ std::string run_coupled(const Scene& scene, const std::filesystem::path& out, bo
     const double cell = pc.system.L / cc.hydro.grid;
     const double smoothing = scene.get_double("coupling.smoothing", cell);
     if (!(smoothing >= 0)) scene.fail("coupling.smoothing", "must be >= 0 (a length in sigma)");
+    const bool keep_unstable = scene.get_bool("coupling.keep_unstable", false);
     if (scene.has("observables.fields_grid") && pc.observables.fields_grid != cc.hydro.grid)
         scene.fail("observables.fields_grid",
                    "must equal continuum.grid in a coupled run (or be left out)");
@@ -100,6 +101,7 @@ std::string run_coupled(const Scene& scene, const std::filesystem::path& out, bo
     cc.initial.path = (out / "particles" / "particles.h5").string();
     cc.initial.frame = static_cast<std::int64_t>(frame);
     cc.initial.smoothing = smoothing;
+    cc.initial.keep_unstable = keep_unstable;
     continuum::check_initial_file(cc);
     // A continuum that stops early (its message says where and why) keeps its frames; the
     // comparison is made on those, and the run then fails with the continuum's message.
@@ -130,6 +132,7 @@ std::string run_coupled(const Scene& scene, const std::filesystem::path& out, bo
     nlohmann::json s = {{"kind", "coupled"},
                         {"tau_0", tau0},
                         {"smoothing", smoothing},
+                        {"keep_unstable", keep_unstable},
                         {"particles", nlohmann::json::parse(p_summary)},
                         {"continuum", nlohmann::json::parse(c_summary)},
                         {"report", (out / "compare" / "report.md").string()}};

@@ -258,6 +258,9 @@ ContinuumConfig read_continuum_config(const Scene& scene) {
     ic.smoothing = scene.get_double("continuum.initial.smoothing", 0.0);
     if (!(ic.smoothing >= 0))
         scene.fail("continuum.initial.smoothing", "must be >= 0 (a length in sigma)");
+    ic.keep_unstable = scene.get_bool("continuum.initial.keep_unstable", false);
+    if (ic.keep_unstable && ic.kind != InitialKind::noise && ic.kind != InitialKind::file)
+        scene.fail("continuum.initial.keep_unstable", "applies to noise and file starts only");
     ic.field = read_choice(scene, "continuum.initial.field", "uy", kFields,
                            "must be one of n, T, ux, uy, uz");
     if (ic.field == FieldName::uz && c.system.dimension == 2)

@@ -298,6 +298,20 @@ std::string PeriodicDriver::finish(const LoopResult& r, const Stepper& stepper) 
     put("energy_balance", s_balance_, {frames});
     put("momentum", s_momentum_, {frames, static_cast<std::uint64_t>(hydro_.dimension())});
     output_.put_step_series(r.steps);
+    if (!start_.smoothing_k.empty()) {
+        // What the start's smoothing kept of each shell (initial_fields.hpp).
+        auto g = output_.root().group("initial_smoothing");
+        const h5::Dims dims{static_cast<std::uint64_t>(start_.smoothing_k.size())};
+        g.write("k", start_.smoothing_k, dims);
+        g.write("flow_kept", start_.smoothing_flow_kept, dims);
+        g.write("density_kept", start_.smoothing_density_kept, dims);
+        g.attribute("k_c", start_.smoothing_k_c);
+        g.attribute("description",
+                    std::string("share of each shell's velocity power (flow_kept) and log-density "
+                                "power (density_kept) the start's smoothing kept; k in 1/sigma; "
+                                "k_c: shells below it kept whole (continuum.initial."
+                                "keep_unstable), 0: all smoothed"));
+    }
     if (hydro_.packing_on()) {
         output_.put_series("packing_store", s_store_, s_tau_, {frames},
                            "energy held by the packed-phase pressure over the gas's energy E");

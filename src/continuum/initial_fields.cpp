@@ -3,8 +3,10 @@
 #include "granflow/analysis/field_file.hpp"
 #include "granflow/input_error.hpp"
 #include "granflow/io/hdf5.hpp"
+#include "granflow/linear_theory.hpp"
 #include "granflow/random.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -235,12 +237,45 @@ PeriodicStart periodic_start(const Hydrodynamics& hydro, const ContinuumConfig& 
     hydro.dissipated(state) = 0.0;
     if ((ic.kind == InitialKind::noise || from_particles) && ic.smoothing > 0) {
         // Gaussian smoothing exp(-k^2 s^2/2) (s in units of l0 on the grid): the statistics of
-        // averages over a larger volume, with no grid-scale noise left for the filter.
+        // averages over a larger volume, with no grid-scale noise left for the filter. With
+        // keep_unstable only above k_c, exp(-(k^2 - k_c^2) s^2/2): the shells the linear
+        // theory says grow are handed over whole.
         const double s = ic.smoothing / hydro.length_unit();
+        double kc = 0.0; // 1/sigma
+        if (ic.keep_unstable && c.hydro.model.alpha < 1) {
+            const LinearTheory lt(c.hydro.model, c.hydro.phi0);
+            const double q = std::max(lt.q_perp_star(), lt.q_heat_star().value_or(0.0));
+            kc = q * std::sqrt(lt.gamma0());
+        }
+        const double kc2 = std::pow(kc * hydro.length_unit(), 2); // in 1/l0
+        // Per shell, the power before and after (the log density; the velocity components).
+        const double k1 = 2.0 * std::numbers::pi / g.side();
+        const auto shells = static_cast<std::size_t>(g.points_per_side() / 2);
+        std::vector<double> flow0(shells, 0.0), flow1(shells, 0.0), dens0(shells, 0.0),
+            dens1(shells, 0.0);
         for (std::size_t k = 0; k < f.size(); ++k) {
+            const bool velocity = k >= 1 && k <= static_cast<std::size_t>(d);
             auto* coeff = hydro.field(state, k);
-            for (std::size_t m = 0; m < g.spectral_size(); ++m)
-                coeff[m] *= std::exp(-0.5 * g.k_squared(m) * s * s);
+            for (std::size_t m = 0; m < g.spectral_size(); ++m) {
+                const double k2 = g.k_squared(m);
+                const double factor = k2 <= kc2 ? 1.0 : std::exp(-0.5 * (k2 - kc2) * s * s);
+                const auto shell = static_cast<std::size_t>(std::lround(std::sqrt(k2) / k1));
+                const double weight = (g.k(0, m) == 0.0 || g.nyquist(m)) ? 1.0 : 2.0;
+                const double before = weight * std::norm(coeff[m]);
+                coeff[m] *= factor;
+                if (shell >= 1 && shell <= shells && (k == 0 || velocity)) {
+                    auto& b = k == 0 ? dens0 : flow0;
+                    auto& a = k == 0 ? dens1 : flow1;
+                    b[shell - 1] += before;
+                    a[shell - 1] += before * factor * factor;
+                }
+            }
+        }
+        start.smoothing_k_c = kc;
+        for (std::size_t m = 0; m < shells; ++m) {
+            start.smoothing_k.push_back((m + 1) * k1 / hydro.length_unit());
+            start.smoothing_flow_kept.push_back(flow0[m] > 0 ? flow1[m] / flow0[m] : 1.0);
+            start.smoothing_density_kept.push_back(dens0[m] > 0 ? dens1[m] / dens0[m] : 1.0);
         }
     }
     // Restore mass and momentum exactly: the file's (cell averages conserve both; the log, the

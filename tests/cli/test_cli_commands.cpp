@@ -100,6 +100,77 @@ fields_tau = [8.0]
                    dir, "coupling.tau_0");
 }
 
+// The hand-over's smoothing, per shell (continuum.h5 initial_smoothing): by default every shell
+// is smoothed by exp(-k^2 s^2/2); with coupling.keep_unstable the shells below the larger of
+// the linear theory's thresholds are handed over whole and those above lose less. The hand-over
+// energy is matched either way, and keep_unstable is refused where nothing is smoothed.
+TEST(CliCommands, HandOverKeepsTheUnstableShellsWhenAsked) {
+    const auto dir = scratch("keep_unstable");
+    const std::string text = R"([run]
+kind = "coupled"
+tau_end = 4.0
+[system]
+dimension = 2
+N = 4000
+L = 120.0
+epsilon = 0.1
+[particles]
+equilibration = 2.0
+[coupling]
+tau_0 = 2.0
+[continuum]
+grid = 32
+[observables]
+series_dtau = 1.0
+fields_tau = [4.0]
+)";
+    const auto scene = write_scene(dir, text);
+    struct Kept {
+        std::vector<double> k, flow, density;
+        double k_c;
+    };
+    auto kept = [&](const std::string& name, const std::string& extra) {
+        const auto r =
+            run("run " + scene.string() + " --out " + (dir / name).string() + extra, dir);
+        EXPECT_EQ(r.code, 0) << r.err;
+        auto f = granflow::h5::File::open((dir / name / "continuum" / "continuum.h5").string());
+        auto g = f.root().group("initial_smoothing");
+        return Kept{g.read_doubles("k"), g.read_doubles("flow_kept"),
+                    g.read_doubles("density_kept"), g.attribute_double("k_c")};
+    };
+    const auto all = kept("all", "");
+    const auto unstable = kept("unstable", " --set coupling.keep_unstable=true");
+    const double s = 120.0 / 32; // the default smoothing: one cell
+    EXPECT_EQ(all.k_c, 0.0);
+    const granflow::LinearTheory lt(
+        granflow::physics::GasModel{2, 0.9, granflow::physics::TransportModel::elastic_enskog},
+        granflow::physics::volume_fraction(2, 4000 / (120.0 * 120.0)));
+    const double kc =
+        std::max(lt.q_perp_star(), lt.q_heat_star().value_or(0.0)) * std::sqrt(lt.gamma0());
+    EXPECT_NEAR(unstable.k_c, kc, 1e-12 * kc);
+    ASSERT_EQ(all.k.size(), 16u);
+    int below = 0;
+    for (std::size_t m = 0; m < all.k.size(); ++m) {
+        const double k = all.k[m];
+        EXPECT_NEAR(k, 2 * std::numbers::pi * (m + 1) / 120.0, 1e-12);
+        // A shell holds modes with |k| within half a shell of its own: the factor spans them.
+        const double lo = std::exp(-std::pow((m + 1.5) * 2 * std::numbers::pi / 120.0 * s, 2)),
+                     hi = std::exp(-std::pow((m + 0.5) * 2 * std::numbers::pi / 120.0 * s, 2));
+        EXPECT_GE(all.flow[m], lo) << m;
+        EXPECT_LE(all.flow[m], hi) << m;
+        if ((m + 1.5) * 2 * std::numbers::pi / 120.0 <= kc) {
+            ++below;
+            EXPECT_DOUBLE_EQ(unstable.flow[m], 1.0) << m;
+            EXPECT_DOUBLE_EQ(unstable.density[m], 1.0) << m;
+        }
+        EXPECT_GE(unstable.flow[m], all.flow[m]) << m;
+    }
+    EXPECT_GE(below, 3); // k_c = 0.25: shells 1-3 lie wholly below it
+    expect_refused("run " + scene.string() + " --out " + (dir / "bad").string() +
+                       " --set coupling.keep_unstable=1.5",
+                   dir, "coupling.keep_unstable");
+}
+
 // compare and analyze take the continuum's gas model from the file's stored settings (not by
 // re-parsing its scene text): a coupled run with the dilute model and Torquato's contact value
 // is compared with that model, its report says so, and a continuum file whose stored settings

@@ -35,7 +35,11 @@ struct InitialCondition {
     double amplitude = 1.0;          // noise: multiple of the equilibrium standard deviations
     FieldName field = FieldName::uy; // mode
     std::vector<int> wavevector{1, 0};
-    double smoothing = 0.0;  // noise, file: Gaussian smoothing length in sigma (0: none)
+    double smoothing = 0.0; // noise, file: Gaussian smoothing length in sigma (0: none)
+    // noise, file: smooth only above the linearly unstable shells (|k| above the larger of the
+    // linear theory's k_perp* and k_H*), exp(-(k^2 - k_c^2) s^2/2), and leave those the
+    // instability grows from as they are.
+    bool keep_unstable = false;
     std::string path;        // file: particles.h5; restart: continuum.h5
     std::int64_t frame = -1; // file, restart: frame index (-1: the last)
 };

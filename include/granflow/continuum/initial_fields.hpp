@@ -35,6 +35,11 @@ struct PeriodicStart {
     // ln(E/E(0)) relative to a particle run's initial energy when starting from its fields
     // (added to ln(E/E_start) everywhere), and real time t = time_offset + time_scale t_HCS.
     double ln_energy_offset = 0.0, time_offset = 0.0, time_scale = 1.0;
+    // What the smoothing removed, per shell m = |k| L/(2 pi) (1, 2, ...): the share of the flow
+    // energy (velocity power) and of the log-density power it kept, and k_c (1/sigma, 0 when
+    // every shell was smoothed). Empty without smoothing.
+    std::vector<double> smoothing_k, smoothing_flow_kept, smoothing_density_kept;
+    double smoothing_k_c = 0.0;
 };
 PeriodicStart periodic_start(const Hydrodynamics& hydro, const ContinuumConfig& config);
 
