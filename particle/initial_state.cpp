@@ -21,7 +21,16 @@ std::vector<Vec<D>> sequential_addition(std::size_t n, double L, Random& rng) {
     const double w = L / nc;
     std::size_t ncell = 1;
     for (int k = 0; k < D; ++k) ncell *= static_cast<std::size_t>(nc);
-    std::vector<std::vector<std::uint32_t>> cells(ncell);
+    // Flat cells of a fixed capacity (one allocation, no per-cell vectors: at N = 10^6 those
+    // were most of the setup). The capacity is a packing bound: balls of radius 1/2 about points
+    // at least 1 apart are disjoint and lie in the cell grown by 1/2 a side, at no more than
+    // the densest packing's density, so a cell holds at most (w + 1)^D rho_max points with
+    // rho_max = 2/sqrt(3) (2D), sqrt(2) (3D) per unit volume of unit-diameter spheres.
+    const double rho_max = D == 2 ? 2.0 / std::sqrt(3.0) : std::sqrt(2.0);
+    const auto capacity = static_cast<std::size_t>(std::pow(w + 1.0, D) * rho_max) + 1;
+    std::vector<std::uint32_t> members(ncell * capacity);
+    std::vector<std::uint8_t> count(ncell, 0);
+    if (capacity > 255) throw std::logic_error("sequential addition: cells too wide");
     std::vector<Vec<D>> r;
     r.reserve(n);
     const std::size_t max_attempts = 2000 * n + 10000;
@@ -46,7 +55,9 @@ std::vector<Vec<D>> sequential_addition(std::size_t n, double L, Random& rng) {
                 rem /= 3;
             }
             for (int k = D - 1; k >= 0; --k) idx = idx * static_cast<std::size_t>(nc) + cc[k];
-            for (std::uint32_t j : cells[idx]) {
+            const std::uint32_t* in = members.data() + idx * capacity;
+            for (std::size_t q = 0; q < count[idx]; ++q) {
+                const std::uint32_t j = in[q];
                 double d2 = 0.0;
                 for (int k = 0; k < D; ++k) {
                     double d = x[k] - r[j][k];
@@ -62,7 +73,8 @@ std::vector<Vec<D>> sequential_addition(std::size_t n, double L, Random& rng) {
         if (!free) continue;
         std::size_t idx = 0;
         for (int k = D - 1; k >= 0; --k) idx = idx * static_cast<std::size_t>(nc) + c[k];
-        cells[idx].push_back(static_cast<std::uint32_t>(r.size()));
+        if (count[idx] >= capacity) throw std::logic_error("sequential addition: cell overfull");
+        members[idx * capacity + count[idx]++] = static_cast<std::uint32_t>(r.size());
         r.push_back(x);
     }
     return r;
