@@ -272,6 +272,14 @@ def linear_xi(L, gamma0, nu_hat, tau, dr=1.0, M=256):
     return math.nan
 
 
+def dispersion(exe, directory, N, L, alpha, *extra, plot=False):
+    """`granflow dispersion --json` for N disks in a box of side L at restitution alpha, its
+    CSV (and with plot its figure) in `directory`."""
+    return json.loads(run([exe, "dispersion", "--dim", "2", "--phi", str(math.pi / 4 * N / L**2),
+                           "--alpha", str(alpha), "--L", f"{L:g}", "--json", "--quiet",
+                           "--out", directory] + ([] if plot else ["--no-plot"]) + list(extra)))
+
+
 def ensemble(exe, out, name, scene, sets, realisations, reuse):
     """Runs the ensemble into OUT/NAME (replacing what an earlier run left there), or with
     --reuse takes the members a complete earlier run left."""
@@ -342,10 +350,7 @@ def main():
     taus = [t for t in TAUS if t <= tau_end]
     os.makedirs(out, exist_ok=True)
 
-    theory = json.loads(run([exe, "dispersion", "--dim", "2",
-                             "--phi", str(math.pi / 4 * 20000 / 253.0**2),
-                             "--alpha", str(1 - 0.025), "--L", "253", "--out",
-                             os.path.join(out, "dispersion"), "--json"]))
+    theory = dispersion(exe, os.path.join(out, "dispersion"), 20000, 253.0, 1 - 0.025, plot=True)
     nu_hat, t0 = theory["nu_hat"], theory["t0"]
     frame_list = [0.0, 40.0] + taus + ([tau_end] if tau_end not in taus else [])
     frames_tau = "[" + ",".join(str(t) for t in frame_list) + "]"
@@ -612,11 +617,8 @@ def main():
     transports = [("elastic Enskog", "elastic_enskog"), ("Garzo-Dufty", "garzo_dufty")]
     ratios = {}
     for label, tr in transports:
-        lt = json.loads(run([exe, "dispersion", "--dim", "2", "--phi",
-                             str(math.pi / 4 * 5000 / 126.0**2), "--alpha", "0.9", "--L", "126",
-                             "--transport", tr, "--spectra-tau", "40", "--shells", "16",
-                             "--json", "--no-plot", "--quiet", "--out",
-                             os.path.join(out, "dispersion_L126")]))
+        lt = dispersion(exe, os.path.join(out, "dispersion_L126"), 5000, 126.0, 0.9,
+                        "--transport", tr, "--spectra-tau", "40", "--shells", "16")
         ratios[label] = {"S_nn": np.array(lt["noisy_spectra"]["nn"]),
                          "S_par": np.array(lt["noisy_spectra"]["par"]),
                          "S_perp": np.array(lt["noisy_spectra"]["perp"])}
@@ -757,10 +759,7 @@ def main():
         with open(scene, "w") as f:
             f.write(SHEAR_SCENE.format(eps=eps, tau_end=end, fields_tau=ft))
         mem = ensemble(exe, out, f"shear_eps{eps:g}", scene, [], members_n, a.reuse)
-        est = json.loads(run([exe, "dispersion", "--dim", "2", "--phi",
-                              str(math.pi / 4 * 5000 / 126.0**2), "--alpha", str(1 - eps),
-                              "--L", "126", "--json", "--no-plot", "--quiet", "--out",
-                              os.path.join(out, "dispersion_L126")]))["tau_tr"]
+        est = dispersion(exe, os.path.join(out, "dispersion_L126"), 5000, 126.0, 1 - eps)["tau_tr"]
         onsets = {sh: [] for sh in SHARES}
         for i, m in enumerate(mem):
             modes = box_modes(os.path.join(m, "particles.h5"))

@@ -339,10 +339,7 @@ std::string PeriodicDriver::finish(const LoopResult& r, const Stepper& stepper) 
     summary["energy_balance_residual"] = energy_residual;
     summary["frames"] = frames_;
     summary["grid"] = c_.hydro.grid;
-    const std::string xdmf = describe_frames();
-    return output_.finish(summary, [&] {
-        if (!xdmf.empty()) write_text_file(output_.directory() / "continuum.xdmf", xdmf);
-    });
+    return output_.finish(summary, describe_frames());
 }
 
 } // namespace

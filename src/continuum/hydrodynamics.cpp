@@ -288,10 +288,7 @@ StepLimits Hydrodynamics::step_limits(const double* y, bool implicit_diffusion) 
         // c~^2 = theta c^2/2 in units of v_H^2 (c^2 in T/m, v_H^2 = 2 T_H/m).
         // The packed-phase pressure adds (1/2) d p_s/d rho (units n0 T_H over n0 m).
         double c2 = 0.5 * theta * m.sound_speed_squared(phi);
-        if (local_.packing_k > 0) {
-            const double x = std::max(0.0, phi - local_.packing_onset) / local_.packing_span;
-            c2 += 0.5 * local_.packing_k * 2.0 * x * o_.phi0 / local_.packing_span;
-        }
+        c2 += 0.5 * packed_pressure_slope(local_, phi) * o_.phi0; // d phi/d rho = phi0
         speed += std::sqrt(d_ * c2);
         adv = std::max(adv, kmax * speed);
         const auto tr = m.transport(units_.n0 * rho, 1.0);
@@ -324,8 +321,9 @@ bool Hydrodynamics::pointwise(std::size_t p0, std::size_t nb, std::size_t worker
     for (std::size_t j = 0; j < D; ++j) blk.G[j] = pad_[NF + NFlux + j].data() + p0;
     if constexpr (Noisy)
         for (std::size_t q = 0; q < noise_count(); ++q) blk.noise[q] = (*noise_)[q].data() + p0;
-    for (std::size_t s = 0; s < 11; ++s) blk.scratch[s] = block_[worker * kScratch + s].data();
-    double* work = block_[worker * kScratch + 11].data();
+    for (std::size_t s = 0; s < kLocalScratch; ++s)
+        blk.scratch[s] = block_[worker * kScratch + s].data();
+    double* work = block_[worker * kScratch + kLocalScratch].data();
     if (local_.packing_k > 0) blk.packing_work = work;
     if (local_.shock_q > 0) blk.compression = compression_.data() + p0;
     if (!local_terms<D, Noisy>(local_, blk, nb, clock, loss)) return false;

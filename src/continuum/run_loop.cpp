@@ -187,12 +187,11 @@ double ContinuumOutput::seconds() const {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - begin_).count();
 }
 
-std::string ContinuumOutput::finish(const nlohmann::json& summary,
-                                    const std::function<void()>& after_commit) {
+std::string ContinuumOutput::finish(const nlohmann::json& summary, const std::string& xdmf) {
     parameters_.write("summary", summary.dump(2));
     file_.close();
     pending_->commit();
-    after_commit();
+    if (!xdmf.empty()) write_text_file(dir_ / "continuum.xdmf", xdmf);
     const std::string text = summary.dump(2) + "\n";
     write_text_file(dir_ / "summary.json", text);
     return text;

@@ -165,9 +165,9 @@ class ContinuumOutput {
                     const std::vector<double>& tau, const h5::Dims& dims,
                     const std::string& description = "");
     // The summary into parameters/summary, the file closed and renamed into place (on
-    // failure too: the frames written so far are complete and stay), `after_commit` (the
-    // XDMF that refers to it), then summary.json. Returns the summary text.
-    std::string finish(const nlohmann::json& summary, const std::function<void()>& after_commit);
+    // failure too: the frames written so far are complete and stay), then continuum.xdmf (the
+    // XDMF text that refers to it; none when empty) and summary.json. Returns the summary text.
+    std::string finish(const nlohmann::json& summary, const std::string& xdmf);
     // observables/integrator/{steps, rhs_evaluations, rejected, next_step} against tau.
     void put_step_series(const StepSeries& s);
     const std::filesystem::path& directory() const { return dir_; }

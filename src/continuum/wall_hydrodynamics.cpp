@@ -177,7 +177,7 @@ void WallHydrodynamics::rhs(const double* y, double* ydot) const {
     }
     for (std::size_t c = 0; c < 3; ++c) blk.F[c] = W(kFlux + c);
     for (std::size_t j = 0; j < 2; ++j) blk.G[j] = W(kHeat + j);
-    for (std::size_t s = 0; s < 11; ++s) blk.scratch[s] = W(kScratch + s);
+    for (std::size_t s = 0; s < kLocalScratch; ++s) blk.scratch[s] = W(kScratch + s);
     if (o_.tc > 0) {
         // T_g/T_ref (quadrature means), for the TC model's duration in mean free times.
         const double* a = field(y, kA);

@@ -211,10 +211,7 @@ std::string WallDriver::finish(const LoopResult& r, const Stepper& stepper) {
     summary["energy_balance_residual"] = residual;
     summary["frames"] = frames_;
     summary["grid"] = std::vector<int>(c_.hydro.grid.begin(), c_.hydro.grid.end());
-    const std::string xdmf = describe_frames();
-    return output_.finish(summary, [&] {
-        if (!xdmf.empty()) write_text_file(output_.directory() / "continuum.xdmf", xdmf);
-    });
+    return output_.finish(summary, describe_frames());
 }
 
 } // namespace

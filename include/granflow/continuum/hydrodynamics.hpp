@@ -160,8 +160,9 @@ class Hydrodynamics {
     template <int D, bool Noisy>
     bool pointwise(std::size_t p0, std::size_t nb, std::size_t worker, double& clock, double& loss,
                    double& packing) const;
-    static constexpr std::size_t kBlock = 512;  // padded points per pass of the pointwise terms
-    static constexpr std::size_t kScratch = 12; // block arrays per worker
+    static constexpr std::size_t kBlock = 512; // padded points per pass of the pointwise terms
+    // Block arrays per worker: the kernel's, and the packed-phase pressure's work.
+    static constexpr std::size_t kScratch = kLocalScratch + 1;
     spectral::RealField density(const double* state) const; // e^a on the n-grid
     std::vector<double> scaled_momentum(const double* state, const spectral::RealField& rho) const;
     void linear_rhs(const double* y, double* ydot) const;

@@ -104,6 +104,9 @@ inline double tc_rate_for(double tc, double mean_ratio) {
 // tendencies, F[c] the upper triangle of F_ij (row by row), G[j]; noise[q] the random fields
 // (fluctuating runs). The outputs may alias the inputs: every input of point i is read before
 // any output of point i is written. scratch: 11 arrays of nb doubles.
+// Block arrays the pointwise kernel works in (LocalBlock::scratch).
+inline constexpr std::size_t kLocalScratch = 11;
+
 template <int D>
 struct LocalBlock {
     const double* in[D + 2];
@@ -112,17 +115,22 @@ struct LocalBlock {
     double* F[D * (D + 1) / 2];
     double* G[D];
     const double* noise[D + D * (D - 1) / 2 + 1 + D] = {};
-    double* scratch[11];
+    double* scratch[kLocalScratch];
     // With the packed-phase pressure: p_s div u~ per point (nullptr: not wanted).
     double* packing_work = nullptr;
     // With the shock viscosity: the smoothed compression rate C per point.
     const double* compression = nullptr;
 };
 
-// The packed-phase pressure p_s/(n0 T_H) at volume fraction phi (LocalConstants).
+// The packed-phase pressure p_s/(n0 T_H) at volume fraction phi (LocalConstants), and its
+// slope d p_s/d phi (what it adds to the sound speed).
 inline double packed_pressure(const LocalConstants& k, double phi) {
     const double x = std::max(0.0, phi - k.packing_onset) / k.packing_span;
     return k.packing_k * x * x;
+}
+inline double packed_pressure_slope(const LocalConstants& k, double phi) {
+    const double x = std::max(0.0, phi - k.packing_onset) / k.packing_span;
+    return 2.0 * k.packing_k * x / k.packing_span;
 }
 
 // Three passes: the exponentials (scalar library calls), the gas
