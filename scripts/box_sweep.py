@@ -1,13 +1,22 @@
 #!/usr/bin/python3
-"""Continuum against particles as the box grows (issue: the speed-accuracy trade).
+"""Continuum against particles as the box grows, at several continuum cell sizes.
 
-    /usr/bin/python3 scripts/box_sweep.py [--L 100,200,400] [--tau 150] [--cells 4,8] [--eps 0.1] [--tc 0]
+    /usr/bin/python3 scripts/box_sweep.py [--L 500,1000,2000] [--tau 400] [--cells 4,8,16]
+        [--eps 0.1] [--keep-unstable] [--out out/box_sweep] [--granflow build/granflow]
+        [--reuse]
 
-Runs one coupled scene per box side L and continuum cell size (phi = 0.25, hand-over at
-tau = 10) and prints the wall time of each instrument (whole phases, as the coupled run's
-summary gives them), the largest relative difference of the continuum's E from the particles'
-over the continuum's run, at equal collision count tau and at equal real time t (from
-compare/energy.csv), and xi_c/xi_p at the last common frame where both have one.
+Per box side L (phi = 0.25): one particle run to tau_end that writes its coarse-grained
+fields on the finest grid (the power of two nearest L/4, cells of about 4 sigma) at a list of
+tau; then one continuum run per cell size, each started from the particles' tau = 10 frame
+block-averaged onto its own grid (the same sample for every grid: the cell size is the only
+difference), with the cases' settings (erk5, rtol 1e-4, the cluster closure at its defaults,
+the one-cell hand-over smoothing). `granflow compare` puts each beside the particles.
+
+Printed per run (a markdown table): the wall time of each instrument (the particle run's whole
+process from tau = 0, the continuum's from its start at tau = 10), their ratio, the
+continuum's steps and right-hand sides per tau in three windows (tau 10-100 near the HCS,
+100-200 vortices and first clusters, 200 on), the largest |E_c/E_p - 1| at equal real time,
+the largest |xi_c/xi_p - 1| over the common frames and the tau the continuum reached.
 """
 import argparse
 import csv
@@ -15,10 +24,18 @@ import json
 import math
 import os
 import subprocess
+import sys
+
+import h5py
+import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-SCENE = """[run]
-kind = "coupled"
+FIELDS_TAU = [10.0, 20.0, 40.0, 60.0, 80.0, 100.0, 120.0, 140.0, 160.0, 180.0, 200.0, 240.0,
+              280.0, 320.0, 360.0, 400.0, 500.0, 600.0, 800.0, 1000.0]
+WINDOWS = [(10.0, 100.0), (100.0, 200.0), (200.0, None)]
+
+PARTICLES = """[run]
+kind = "particles"
 tau_end = {tau}
 [system]
 dimension = 2
@@ -28,23 +45,51 @@ epsilon = {eps}
 seed = 1
 [particles]
 equilibration = 5.0
-tc = {ptc}
-tc_relative = {rel}
-[coupling]
-tau_0 = 10.0
-[continuum]
-grid = {grid}
-integrator = "imex4"
-rtol = 1e-5
-tc = {ctc}
+tc = 1e-6
 [observables]
 series_dtau = 5.0
-fields_tau = [10.0, {half}, {tau}]
+fields_grid = {grid}
+fields_tau = {frames}
+"""
+
+CONTINUUM = """[run]
+kind = "continuum"
+tau_end = {tau}
+[system]
+dimension = 2
+N = {N}
+L = {L}
+epsilon = {eps}
+seed = 1
+[continuum]
+grid = {grid}
+integrator = "erk5"
+rtol = 1e-4
+[continuum.initial]
+kind = "file"
+path = "{path}"
+frame = 0
+smoothing = {smoothing}
+keep_unstable = {keep}
+[observables]
+series_dtau = 5.0
+fields_tau = {frames}
 """
 
 
-def series(path):
-    """ln E/E0 against tau and t per source, from compare/energy.csv."""
+def run(cmd):
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    if r.returncode not in (0, 1):  # 1: a continuum run that stopped (reported, not fatal)
+        sys.exit("failed (%d): %s\n%s" % (r.returncode, " ".join(cmd), r.stderr))
+    return r.returncode
+
+
+def fine_grid(L):
+    return 2 ** int(round(math.log2(L / 4.0)))
+
+
+def energy_series(path):
+    """Per source: (tau, t, ln E/E0) rows of compare/energy.csv."""
     out = {}
     with open(path) as f:
         rows = [r for r in csv.reader(f) if r and not r[0].startswith("#")]
@@ -53,82 +98,111 @@ def series(path):
     return out
 
 
-def interp(x, xs, ys):
-    for i in range(1, len(xs)):
-        if xs[i] >= x:
-            w = (x - xs[i - 1]) / (xs[i] - xs[i - 1]) if xs[i] > xs[i - 1] else 1.0
-            return ys[i - 1] + w * (ys[i] - ys[i - 1])
-    return ys[-1]
+def worst_energy_error(path, tau0):
+    """Largest |E_c/E_p - 1| at equal real time over the continuum's series from tau0."""
+    e = energy_series(path)
+    p = e["particles"]
+    pt, plne = np.array([r[1] for r in p]), np.array([r[2] for r in p])
+    worst = 0.0
+    for tau, t, lne in e["continuum"]:
+        if tau < tau0 or t > pt[-1]:
+            continue
+        worst = max(worst, abs(math.exp(lne - np.interp(t, pt, plne)) - 1))
+    return worst
 
 
-def energy_errors(path, tau0, tol=0.05):
-    """Over the continuum's series from the hand-over on, at equal collision count tau and at
-    equal real time t: the largest |E_c/E_p - 1|, and the tau from which it exceeds tol."""
-    e = series(path)
-    p, c = e["particles"], [r for r in e["continuum"] if r[0] >= tau0]
-    ptau, pt, plne = [r[0] for r in p], [r[1] for r in p], [r[2] for r in p]
-    worst = {"tau": 0.0, "t": 0.0}
-    parts = {"tau": None, "t": None}
-    for tau, t, lne in c:
-        for key, x, xs in (("tau", tau, ptau), ("t", t, pt)):
-            if x > xs[-1]:
-                continue
-            err = abs(math.exp(lne - interp(x, xs, plne)) - 1)
-            worst[key] = max(worst[key], err)
-            if err > tol and parts[key] is None:
-                parts[key] = tau
-    return worst, parts, c[-1][0]
-
-
-def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--L", default="100,200,400")
-    ap.add_argument("--tau", type=float, default=150.0)
-    ap.add_argument("--cells", default="4", help="continuum cell sizes in sigma, one run each")
-    ap.add_argument("--eps", type=float, default=0.1)
-    ap.add_argument("--tc", type=float, default=0.0,
-                    help="the TC model in both, in mean free times (0: particles 1e-6 real, "
-                         "continuum none)")
-    ap.add_argument("--out", default=os.path.join(ROOT, "out", "box_sweep"))
-    a = ap.parse_args()
-    print("| L | N | grid | particles s | continuum s | continuum/particles cost | "
-          "max /E_c/E_p - 1/ at equal tau | at equal t | E parts by 5 %% from tau (equal tau, "
-          "equal t) | xi_c/xi_p (last common frame) | continuum reached tau |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
-    for L in [float(x) for x in a.L.split(",")]:
-        for cell in [float(x) for x in a.cells.split(",")]:
-            run_one(a, L, cell)
-
-
-def run_one(a, L, cell):
-    grid = max(8, int(round(L / cell / 4)) * 4)
-    out = os.path.join(a.out, "L%g_cell%g" % (L, cell))
-    os.makedirs(out, exist_ok=True)
-    scene = os.path.join(out, "scene.toml")
-    N = int(round(0.25 * L * L / (math.pi / 4)))  # phi = 0.25
-    with open(scene, "w") as f:
-        f.write(SCENE.format(tau=a.tau, L=L, N=N, eps=a.eps, grid=grid, half=a.tau / 2,
-                             ptc=a.tc if a.tc else 1e-6, rel="true" if a.tc else "false",
-                             ctc=a.tc))
-    r = subprocess.run([os.path.join(ROOT, "build", "granflow"), "run", scene, "--out",
-                        os.path.join(out, "run"), "--quiet"], capture_output=True, text=True)
-    s = json.load(open(os.path.join(out, "run", "summary.json")))
-    wp = s["particles"]["wall_seconds"]
-    wc = s["continuum"]["wall_seconds"]
-    worst, parts, reached = energy_errors(os.path.join(out, "run", "compare", "energy.csv"), 10.0)
-    ratio_xi = float("nan")
-    for row in csv.DictReader(open(os.path.join(out, "run", "compare", "frames.csv"))):
+def worst_xi_error(path):
+    worst, last = 0.0, float("nan")
+    for row in csv.DictReader(open(path)):
         try:
             x = float(row["xi_continuum"]) / float(row["xi_particles"])
         except (ValueError, ZeroDivisionError):
             continue
         if math.isfinite(x):
-            ratio_xi = x
-    status = "" if r.returncode == 0 else " (stopped)"
-    fmt = lambda x: "never" if x is None else "%.0f" % x
-    print("| %g | %d | %d | %.3g | %.3g | %.3g | %.3f | %.3f | %s, %s | %.3f | %.0f%s |" % (
-        L, N, grid, wp, wc, wc / wp, worst["tau"], worst["t"], fmt(parts["tau"]),
-        fmt(parts["t"]), ratio_xi, reached, status), flush=True)
+            worst, last = max(worst, abs(x - 1)), x
+    return worst, last
+
+
+def steps_per_tau(h5path):
+    """Steps and right-hand sides per tau in each window of WINDOWS."""
+    with h5py.File(h5path, "r") as f:
+        g = f["observables/integrator"]
+        tau, steps, rhs = g["tau"][:], g["steps"][:], g["rhs_evaluations"][:]
+    out = []
+    for lo, hi in WINDOWS:
+        hi = tau[-1] if hi is None else min(hi, tau[-1])
+        if hi <= lo + 1e-9:
+            out.append(None)
+            continue
+        s = np.interp([lo, hi], tau, steps)
+        r = np.interp([lo, hi], tau, rhs)
+        out.append(((s[1] - s[0]) / (hi - lo), (r[1] - r[0]) / (hi - lo)))
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--L", default="500,1000,2000")
+    ap.add_argument("--tau", type=float, default=400.0)
+    ap.add_argument("--cells", default="4,8,16",
+                    help="continuum cell sizes in sigma (rounded to the fine grid / 2^j)")
+    ap.add_argument("--eps", type=float, default=0.1)
+    ap.add_argument("--keep-unstable", action="store_true",
+                    help="hand over the linearly unstable shells unsmoothed")
+    ap.add_argument("--out", default=os.path.join(ROOT, "out", "box_sweep"))
+    ap.add_argument("--granflow", default=os.path.join(ROOT, "build", "granflow"))
+    ap.add_argument("--reuse", action="store_true", help="keep runs whose summary exists")
+    a = ap.parse_args()
+    print("| L | N | grid (cell σ) | particles s | continuum s | continuum/particles | "
+          "steps/τ 10–100, 100–200, 200– | RHS/τ (same windows) | max abs(E_c/E_p − 1), "
+          "equal t | max abs(ξ_c/ξ_p − 1) | ξ_c/ξ_p last | continuum reached τ |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for L in [float(x) for x in a.L.split(",")]:
+        sweep(a, L)
+
+
+def sweep(a, L):
+    N = int(round(0.25 * L * L / (math.pi / 4)))
+    fine = fine_grid(L)
+    frames = "[" + ", ".join("%g" % x for x in FIELDS_TAU if x <= a.tau) + "]"
+    base = os.path.join(a.out, "L%g" % L)
+    os.makedirs(base, exist_ok=True)
+    pdir = os.path.join(base, "particles")
+    if not (a.reuse and os.path.exists(os.path.join(pdir, "summary.json"))):
+        scene = os.path.join(base, "particles.toml")
+        with open(scene, "w") as f:
+            f.write(PARTICLES.format(tau=a.tau, N=N, L=L, eps=a.eps, grid=fine, frames=frames))
+        run([a.granflow, "run", scene, "--out", pdir, "--quiet"])
+    wp = json.load(open(os.path.join(pdir, "summary.json")))["wall_seconds"]
+    ph5 = os.path.join(pdir, "particles.h5")
+    for cell in [float(x) for x in a.cells.split(",")]:
+        grid = fine
+        while grid > 8 and abs(math.log(L / (grid / 2) / cell)) < abs(math.log(L / grid / cell)):
+            grid //= 2
+        name = "grid%d%s" % (grid, "_keep" if a.keep_unstable else "")
+        cdir = os.path.join(base, name)
+        code = 0
+        if not (a.reuse and os.path.exists(os.path.join(cdir, "summary.json"))):
+            scene = os.path.join(base, name + ".toml")
+            with open(scene, "w") as f:
+                f.write(CONTINUUM.format(tau=a.tau, N=N, L=L, eps=a.eps, grid=grid, path=ph5,
+                                         smoothing=L / grid, frames=frames,
+                                         keep="true" if a.keep_unstable else "false"))
+            code = run([a.granflow, "run", scene, "--out", cdir, "--quiet"])
+        s = json.load(open(os.path.join(cdir, "summary.json")))
+        ch5 = os.path.join(cdir, "continuum.h5")
+        cmp = os.path.join(cdir, "compare")
+        run([a.granflow, "compare", ph5, ch5, "--out", cmp, "--no-plot", "--quiet"])
+        wc = s["wall_seconds"]
+        e_worst = worst_energy_error(os.path.join(cmp, "energy.csv"), 10.0)
+        xi_worst, xi_last = worst_xi_error(os.path.join(cmp, "frames.csv"))
+        spt = steps_per_tau(ch5)
+        fmt = lambda w, i: "–" if w is None else "%.1f" % w[i]
+        stopped = "" if code == 0 and s["status"] == "tau_end reached" else " (" + s["status"] + ")"
+        print("| %g | %d | %d (%.1f) | %.4g | %.4g | %.3g | %s | %s | %.3f | %.3f | %.3f | %.0f%s |"
+              % (L, N, grid, L / grid, wp, wc, wc / wp, ", ".join(fmt(w, 0) for w in spt),
+                 ", ".join(fmt(w, 1) for w in spt), e_worst, xi_worst, xi_last, s["tau"],
+                 stopped), flush=True)
 
 
 if __name__ == "__main__":

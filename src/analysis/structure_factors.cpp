@@ -2,6 +2,7 @@
 
 #include "granflow/spectral/fft.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <numbers>
@@ -93,6 +94,50 @@ ShellSpectra structure_factors(const GridFields& f, double temperature) {
         if (!s.ee.empty()) s.ee[b] *= w / (temperature * temperature);
     }
     return s;
+}
+
+GridFields block_average(const GridFields& f, int factor) {
+    const int d = f.d;
+    if ((d != 2 && d != 3) || factor < 1 || f.M % factor)
+        throw std::invalid_argument("block_average: grid " + std::to_string(f.M) +
+                                    " is not divisible by " + std::to_string(factor));
+    GridFields c;
+    c.d = d;
+    c.M = f.M / factor;
+    c.L = f.L;
+    const auto dd = static_cast<std::size_t>(d);
+    const auto M = static_cast<std::size_t>(f.M), Mc = static_cast<std::size_t>(c.M);
+    const std::size_t nz = d == 3 ? M : 1, ncz = d == 3 ? Mc : 1;
+    const bool energy = !f.energy.empty();
+    c.n.assign(Mc * Mc * ncz, 0.0);
+    c.g.assign(c.n.size() * dd, 0.0);
+    if (energy) c.energy.assign(c.n.size(), 0.0);
+    const double w = 1.0 / std::pow(static_cast<double>(factor), d);
+    const auto r = static_cast<std::size_t>(factor);
+    for (std::size_t z = 0; z < nz; ++z)
+        for (std::size_t y = 0; y < M; ++y)
+            for (std::size_t x = 0; x < M; ++x) {
+                const std::size_t p = (z * M + y) * M + x;
+                const std::size_t q = ((z / r) * Mc + y / r) * Mc + x / r;
+                c.n[q] += w * f.n[p];
+                for (std::size_t i = 0; i < dd; ++i) c.g[q * dd + i] += w * f.g[p * dd + i];
+                if (energy) c.energy[q] += w * f.energy[p];
+            }
+    return c;
+}
+
+std::vector<double> cell_temperature(const GridFields& f) {
+    const auto dd = static_cast<std::size_t>(f.d);
+    std::vector<double> T(f.n.size(), 0.0);
+    if (f.energy.size() != f.n.size())
+        throw std::invalid_argument("cell_temperature: the fields carry no energy density");
+    for (std::size_t p = 0; p < T.size(); ++p) {
+        if (!(f.n[p] > 0.0)) continue;
+        double u2 = 0.0;
+        for (std::size_t i = 0; i < dd; ++i) u2 += std::pow(f.g[p * dd + i] / f.n[p], 2);
+        T[p] = std::max(0.0, (2.0 / f.d) * (f.energy[p] / f.n[p] - 0.5 * u2));
+    }
+    return T;
 }
 
 } // namespace granflow::analysis

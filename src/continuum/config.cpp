@@ -386,9 +386,9 @@ void check_initial_file(ContinuumConfig& c) {
             fail_file(key, ic.path, "holds no particle fields");
         if (f.d != c.system.dimension)
             fail_file(key, ic.path, "fields of dimension " + std::to_string(f.d));
-        if (f.M != c.hydro.grid)
+        if (f.M % c.hydro.grid)
             fail_file("continuum.grid", ic.path,
-                      "does not match the file's grid " + std::to_string(f.M));
+                      "neither matches nor divides the file's grid " + std::to_string(f.M));
         if (std::abs(f.L / c.system.L - 1.0) > 1e-9)
             fail_file("system.L", ic.path,
                       "does not match the file's box side " + std::to_string(f.L));

@@ -97,7 +97,8 @@ struct ParticleFrame {
 };
 
 // Initial fields from a particle run's coarse-grained fields (particles.h5: n, g, e, T on an
-// M^d grid with M = continuum.grid and the same L, checked by the configuration). The HCS
+// M^d grid with M = continuum.grid or a multiple of it, and the same L, checked by the
+// configuration). The HCS
 // reference starts at the frame's mass-weighted temperature T_p: theta = T/T_p,
 // u~ = (g/n)/sqrt(2 T_p); empty cells get n = 1e-3 n0 and T = T_p (their number is reported).
 // The collision clock continues from the frame's tau.
@@ -109,11 +110,14 @@ ParticleFrame particle_fields(const Hydrodynamics& hydro, const ContinuumConfig&
     const std::size_t np = hydro.grid().real_size();
     const auto file = analysis::open_field_file(ic.path);
     const auto k = static_cast<std::size_t>(ic.frame);
-    if (file.kind != analysis::FieldSource::particles || file.M != hydro.grid().points_per_side() ||
-        k >= file.frames())
+    const int grid = hydro.grid().points_per_side();
+    if (file.kind != analysis::FieldSource::particles || file.M % grid || k >= file.frames())
         bad_file(ic.path, "not the particle frame the configuration checked");
-    const auto fields = file.frame(k);
-    const auto T = file.cell_temperature(k);
+    // A finer file grid is block-averaged onto the continuum's (the same sample for every
+    // continuum grid: docs/tradeoff.md, cell sizes); on equal grids the file's T is taken as is.
+    const auto fields =
+        file.M == grid ? file.frame(k) : analysis::block_average(file.frame(k), file.M / grid);
+    const auto T = file.M == grid ? file.cell_temperature(k) : analysis::cell_temperature(fields);
     const auto& n = fields.n;
     const auto& g = fields.g;
     ParticleFrame pf;

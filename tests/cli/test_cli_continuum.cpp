@@ -426,7 +426,39 @@ fields_tau = [6.0, 10.0]
     const auto missing = run("analyze " + (dir / "nothing.h5").string(), dir);
     EXPECT_EQ(missing.code, 2);
     EXPECT_NE(missing.err.find("nothing.h5"), std::string::npos) << missing.err;
-    // A grid that does not match the file is refused, naming the key.
+    // A continuum grid that divides the file's starts from the block average of its cells
+    // (analysis::block_average): the same mean density and energy, and the same density field
+    // up to the modes the continuum's grid drops (its Nyquist modes: 15 of 64 on 8^2).
+    ASSERT_EQ(run("run " + (dir / "c.toml").string() + " --out " + (dir / "c8").string() +
+                      " --set continuum.grid=8 --set continuum.initial.smoothing=0 --set "
+                      "run.tau_end=6.5 --set observables.fields_tau=[6.0]",
+                  dir)
+                  .code,
+              0);
+    {
+        auto f8 = granflow::h5::File::open((dir / "c8" / "continuum.h5").string());
+        const auto n8 = f8.root().group("fields/n").read_doubles("value");
+        const auto n16 = pf.root().group("fields/n").read_doubles("value");
+        ASSERT_EQ(n8.size(), 64u);
+        std::vector<double> block(64, 0.0);
+        for (std::size_t y = 0; y < 16; ++y)
+            for (std::size_t x = 0; x < 16; ++x) block[(y / 2) * 8 + x / 2] += n16[y * 16 + x] / 4;
+        double m8 = 0, mb = 0;
+        for (std::size_t i = 0; i < 64; ++i) {
+            m8 += n8[i] / 64;
+            mb += block[i] / 64;
+        }
+        EXPECT_NEAR(m8 / mb, 1.0, 1e-12);
+        double cov = 0, v8 = 0, vb = 0;
+        for (std::size_t i = 0; i < 64; ++i) {
+            cov += (n8[i] - m8) * (block[i] - mb);
+            v8 += (n8[i] - m8) * (n8[i] - m8);
+            vb += (block[i] - mb) * (block[i] - mb);
+        }
+        EXPECT_GT(cov / std::sqrt(v8 * vb), 0.8);
+        EXPECT_NEAR(f8.root().group("fields").read_doubles("ln_energy_ratio")[0], lnE_p, 1e-12);
+    }
+    // A grid that neither matches nor divides the file's is refused, naming the key.
     const auto bad = run("run " + (dir / "c.toml").string() + " --out " + (dir / "bad").string() +
                              " --set continuum.grid=32",
                          dir);

@@ -1,5 +1,6 @@
 #include "observables.hpp"
 
+#include "granflow/analysis/structure_factors.hpp"
 #include "granflow/random.hpp"
 
 #include <gtest/gtest.h>
@@ -59,6 +60,45 @@ TEST(CoarseGraining, TemperatureIsThePeculiarKineticEnergy) {
     EXPECT_NEAR(f.T[0], 0.5 * 0.25, 1e-15);
     EXPECT_EQ(f.n[1], 0.0);
     EXPECT_EQ(f.T[1], 0.0);
+}
+
+// Block-averaging binned fields onto a grid r times coarser is binning on that grid: the
+// continuum's start from a finer particle frame (analysis::block_average) takes the same
+// sample as a particle run that binned on the continuum's grid.
+TEST(CoarseGraining, BlockAverageOfBinnedFieldsIsBinningOnTheCoarseGrid) {
+    Random rng(7);
+    const double L = 24.0;
+    std::vector<Vec<2>> r(3000), v(3000);
+    for (std::size_t i = 0; i < r.size(); ++i) {
+        r[i] = {rng.uniform() * L, rng.uniform() * L};
+        v[i] = {rng.normal() + 0.2 * std::sin(r[i][1]), rng.normal()};
+    }
+    auto as_grid = [](const CoarseFields& f) {
+        analysis::GridFields g;
+        g.d = 2;
+        g.M = f.M;
+        g.L = f.L;
+        g.n = f.n;
+        g.g = f.g;
+        for (std::size_t c = 0; c < f.n.size(); ++c) g.energy.push_back(f.n[c] * f.e[c]);
+        return g;
+    };
+    const auto fine = coarse_grain<2>(r, v, L, 24, "bin");
+    for (int factor : {2, 3, 4}) {
+        const auto coarse = coarse_grain<2>(r, v, L, 24 / factor, "bin");
+        const auto b = analysis::block_average(as_grid(fine), factor);
+        ASSERT_EQ(b.M, 24 / factor);
+        ASSERT_EQ(b.n.size(), coarse.n.size());
+        const auto T = analysis::cell_temperature(b);
+        for (std::size_t c = 0; c < coarse.n.size(); ++c) {
+            EXPECT_NEAR(b.n[c], coarse.n[c], 1e-12) << factor << " " << c;
+            for (int k = 0; k < 2; ++k)
+                EXPECT_NEAR(b.g[2 * c + k], coarse.g[2 * c + k], 1e-12) << factor << " " << c;
+            EXPECT_NEAR(b.energy[c], coarse.n[c] * coarse.e[c], 1e-11) << factor << " " << c;
+            EXPECT_NEAR(T[c], coarse.T[c], 1e-11) << factor << " " << c;
+        }
+    }
+    EXPECT_THROW(analysis::block_average(as_grid(fine), 5), std::invalid_argument);
 }
 
 TEST(VelocityHistogram, GaussianSampleGivesNormalisedMaxwellPdf) {

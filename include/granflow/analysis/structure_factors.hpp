@@ -33,4 +33,13 @@ struct ShellSpectra {
 
 ShellSpectra structure_factors(const GridFields& f, double temperature);
 
+// The same fields on a grid `factor` times coarser per side (f.M divisible by factor): each
+// coarse cell holds the mean density, momentum and energy density of its factor^d cells. For
+// fields binned per cell (the particles' "bin" kernel) this is exactly what binning on the
+// coarse grid gives, so grids of different cell size can start from one sample.
+GridFields block_average(const GridFields& f, int factor);
+// Per cell, T = (2/d)(e - u^2/2) with e = energy/n and u = g/n (0 in empty cells): the
+// particles' cell temperature (particle/observables.cpp) of fields with an energy density.
+std::vector<double> cell_temperature(const GridFields& f);
+
 } // namespace granflow::analysis
