@@ -420,6 +420,15 @@ void check_initial_file(ContinuumConfig& c) {
                                                     {"continuum.packing_pressure", 0.0}};
             if (!then.contains(name) && defaults.contains(name) && defaults[name] == value)
                 continue;
+            if (name == "continuum.grid" && then.contains(name)) {
+                // Another grid: the state is carried over spectrally (initial_fields.cpp).
+                const int g = then[name].get<int>();
+                if (g < 4 || g % 4)
+                    fail_file(key, ic.path,
+                              "restart frame on an invalid grid " + std::to_string(g));
+                ic.restart_grid = g;
+                continue;
+            }
             if (!then.contains(name) || then[name] != value)
                 throw InputError(name + " is " + value.dump() + " but " + ic.path +
                                  " was run with " +

@@ -312,6 +312,17 @@ std::string PeriodicDriver::finish(const LoopResult& r, const Stepper& stepper) 
                                 "k_c: shells below it kept whole (continuum.initial."
                                 "keep_unstable), 0: all smoothed"));
     }
+    if (start_.regrid_from != 0) {
+        // A restart carried over from another grid (initial_fields.hpp).
+        auto g = output_.root().group("initial_regrid");
+        g.attribute("from_grid", static_cast<std::int64_t>(start_.regrid_from));
+        g.attribute("flow_kept", start_.regrid_flow_kept);
+        g.attribute("heat", start_.regrid_heat);
+        g.attribute("description",
+                    std::string("restart from a frame on from_grid: the share of the flow energy "
+                                "this grid kept, and the energy moved to the heat over the total "
+                                "(mass, momentum and energy restored)"));
+    }
     if (hydro_.packing_on()) {
         output_.put_series("packing_store", s_store_, s_tau_, {frames},
                            "energy held by the packed-phase pressure over the gas's energy E");

@@ -159,8 +159,52 @@ ParticleFrame particle_fields(const Hydrodynamics& hydro, const ContinuumConfig&
     return pf;
 }
 
+// A restart state of another grid carried onto this one: each field's Fourier coefficients
+// where both grids resolve the mode (below the smaller grid's Nyquist index on every axis),
+// scaled by (n/n_src)^d for FFTW's unnormalised convention; zero elsewhere. The clocks and the
+// booked energies are taken as they are; `s` gets the source's energies (restart_state then
+// restores mass, momentum and energy on this grid).
+std::vector<double> regridded(const Hydrodynamics& hydro, const ContinuumConfig& c,
+                              const std::vector<double>& src, const std::string& path,
+                              PeriodicStart& s) {
+    HydroOptions o = c.hydro;
+    o.grid = c.initial.restart_grid;
+    const Hydrodynamics from(o);
+    if (src.size() != from.size())
+        bad_file(path, "restart state of " + std::to_string(src.size()) + " values, expected " +
+                           std::to_string(from.size()) + " for its grid " + std::to_string(o.grid));
+    const auto before = field_means(from, src.data());
+    s.regrid_from = o.grid;
+    s.regrid_energy = before.thermal + before.flow;
+    s.regrid_flow = before.flow;
+    s.first_step = 0.0; // the other grid's step limits: let the integrator choose
+    const int d = hydro.dimension(), n = hydro.grid().points_per_side(), m = o.grid;
+    const int keep = std::min(n, m) / 2; // |index| < keep on every axis
+    const int hx = n / 2 + 1, hm = m / 2 + 1;
+    const int ny = n, nz = d == 3 ? n : 1;
+    const double scale = std::pow(static_cast<double>(n) / m, d);
+    std::vector<double> out(hydro.size(), 0.0);
+    auto signed_index = [](int j, int len) { return j <= len / 2 ? j : j - len; };
+    for (std::size_t f = 0; f < hydro.field_count(); ++f) {
+        const auto* a = from.field(src.data(), f);
+        auto* b = hydro.field(out.data(), f);
+        for (int z = 0; z < nz; ++z)
+            for (int y = 0; y < ny; ++y) {
+                const int iy = signed_index(y, n), iz = d == 3 ? signed_index(z, n) : 0;
+                if (std::abs(iy) >= keep || std::abs(iz) >= keep) continue;
+                const int sy = iy < 0 ? iy + m : iy, sz = iz < 0 ? iz + m : iz;
+                for (int x = 0; x < keep; ++x)
+                    b[(static_cast<std::size_t>(z) * ny + y) * hx + x] =
+                        scale * a[(static_cast<std::size_t>(sz) * (d == 3 ? m : 1) + sy) * hm + x];
+            }
+    }
+    for (std::size_t i = from.clock_index(); i < src.size(); ++i)
+        out[hydro.clock_index() + (i - from.clock_index())] = src[i];
+    return out;
+}
+
 // Continues from a frame of an earlier continuum.h5 (its dynamics checked by the
-// configuration).
+// configuration), on its grid or carried onto another (regridded).
 PeriodicStart restart_state(const Hydrodynamics& hydro, const ContinuumConfig& c) {
     const auto& ic = c.initial;
     PeriodicStart s;
@@ -168,6 +212,9 @@ PeriodicStart restart_state(const Hydrodynamics& hydro, const ContinuumConfig& c
         auto file = h5::File::open(ic.path);
         auto fr = file.root().group("restart").group("frame_" + std::to_string(ic.frame));
         s.state = fr.read_doubles("state");
+        if (ic.restart_grid != 0 && ic.restart_grid != hydro.grid().points_per_side()) {
+            s.state = regridded(hydro, c, s.state, ic.path, s);
+        }
         if (s.state.size() != hydro.size())
             bad_file(ic.path, "restart state of " + std::to_string(s.state.size()) +
                                   " values, expected " + std::to_string(hydro.size()));
@@ -192,6 +239,19 @@ PeriodicStart restart_state(const Hydrodynamics& hydro, const ContinuumConfig& c
         if (!std::isfinite(v))
             bad_file(ic.path,
                      "restart frame " + std::to_string(ic.frame) + " holds a non-finite value");
+    if (s.regrid_from != 0) {
+        // Mass and momentum as the run had them, and its energy: what the truncation took from
+        // the flow and the log fields goes to the heat, a uniform factor on theta.
+        hydro.project(s.state.data(), s.mass_target, s.momentum_target);
+        const auto m = field_means(hydro, s.state.data());
+        const double target = s.regrid_energy;
+        if (!(target > m.flow && m.thermal > 0))
+            bad_file(ic.path, "regridded frame's energy below its flow energy");
+        s.regrid_flow_kept = s.regrid_flow > 0 ? m.flow / s.regrid_flow : 1.0;
+        s.regrid_heat = (target - m.flow - m.thermal) / target;
+        hydro.field(s.state.data(), static_cast<std::size_t>(hydro.dimension() + 1))[0] +=
+            static_cast<double>(hydro.grid().real_size()) * std::log((target - m.flow) / m.thermal);
+    }
     return s;
 }
 

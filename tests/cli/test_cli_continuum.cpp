@@ -149,6 +149,91 @@ fields_tau = [0.0, 10.0, 20.0, 30.0]
     EXPECT_NE(missing.err.find("nope.h5"), std::string::npos) << missing.err;
 }
 
+// A restart may change the grid: the state is carried over spectrally, with the run's mass,
+// momentum and energy. Refining (zero padding) and coarsening back recovers the coefficients
+// of a and u exactly, and those of b up to its k = 0 mode (the energy's uniform factor);
+// coarsening drops flow energy, which the heat takes (initial_regrid).
+TEST(CliContinuum, RestartOntoAnotherGridKeepsTheResolvedModesAndTheEnergy) {
+    const auto dir = scratch("continuum_regrid");
+    const auto scene = write_scene(dir, R"([run]
+kind = "continuum"
+tau_end = 8.0
+[system]
+dimension = 2
+L = 120.0
+phi = 0.25
+epsilon = 0.1
+seed = 5
+[continuum]
+grid = 32
+integrator = "erk5"
+rtol = 1e-5
+[continuum.initial]
+kind = "noise"
+smoothing = 4.0
+[observables]
+series_dtau = 1.0
+fields_tau = [0.0, 4.0, 8.0]
+)");
+    ASSERT_EQ(run("run " + scene.string() + " --out " + (dir / "g32").string(), dir).code, 0);
+    auto restart = [&](const std::string& from, int grid, const std::string& out, int frame) {
+        return run("run " + scene.string() + " --out " + (dir / out).string() +
+                       " --set continuum.initial.kind=\"restart\" --set continuum.initial.path=\"" +
+                       (dir / from / "continuum.h5").string() +
+                       "\" --set continuum.initial.frame=" + std::to_string(frame) +
+                       " --set continuum.grid=" + std::to_string(grid),
+                   dir);
+    };
+    const auto up = restart("g32", 64, "g64", 1);
+    ASSERT_EQ(up.code, 0) << up.err;
+    const auto down = restart("g64", 32, "back", 0);
+    ASSERT_EQ(down.code, 0) << down.err;
+    const auto coarse = restart("g32", 16, "g16", 1);
+    ASSERT_EQ(coarse.code, 0) << coarse.err;
+    auto a = granflow::h5::File::open((dir / "g32" / "continuum.h5").string());
+    auto b = granflow::h5::File::open((dir / "back" / "continuum.h5").string());
+    const auto sa = a.root().group("restart/frame_1").read_doubles("state");
+    const auto sb = b.root().group("restart/frame_0").read_doubles("state");
+    ASSERT_EQ(sa.size(), sb.size());
+    const std::size_t spec = 17 * 32, field = 2 * spec; // doubles per field
+    double worst = 0, scale = 0;
+    for (std::size_t i = 0; i < 4 * field; ++i) {
+        if (i == 0 || i == 3 * field) continue; // the k = 0 modes of a (mass) and b (energy)
+        worst = std::max(worst, std::abs(sa[i] - sb[i]));
+        scale = std::max(scale, std::abs(sa[i]));
+    }
+    EXPECT_LT(worst, 1e-10 * scale) << worst << " of " << scale;
+    // Each restart starts with the energy, mass and clock of the frame it came from.
+    auto lnE = [&](const std::string& out) {
+        auto f = granflow::h5::File::open((dir / out / "continuum.h5").string());
+        return f.root().group("fields").read_doubles("ln_energy_ratio")[0];
+    };
+    const double lnE32 = a.root().group("fields").read_doubles("ln_energy_ratio")[1];
+    for (const char* out : {"g64", "g16"}) EXPECT_NEAR(lnE(out), lnE32, 1e-12) << out;
+    auto c = granflow::h5::File::open((dir / "g16" / "continuum.h5").string());
+    auto g = c.root().group("initial_regrid");
+    EXPECT_EQ(g.attribute_integer("from_grid"), 32);
+    EXPECT_LT(g.attribute_double("flow_kept"), 1.0);
+    EXPECT_GT(g.attribute_double("heat"), 0.0);
+    const auto s16 = summary(dir / "g16"), s32 = summary(dir / "g32");
+    EXPECT_EQ(s16["status"].get<std::string>(), "tau_end reached");
+    // The booking carries over: each restart's energy balance starts where the frame's stood
+    // (what the coarse grid's filter takes afterwards is its resolution's, as on any grid).
+    auto balance = [&](granflow::h5::File& f, std::size_t k) {
+        return f.root().group("observables/energy_balance").read_doubles("value")[k];
+    };
+    auto f64 = granflow::h5::File::open((dir / "g64" / "continuum.h5").string());
+    const double b32 = balance(a, 4); // series point tau = 4
+    EXPECT_NEAR(balance(c, 0), b32, 1e-12);
+    EXPECT_NEAR(balance(f64, 0), b32, 1e-12);
+    EXPECT_LT(std::abs(s16["mass_drift"].get<double>()), 1e-12);
+    EXPECT_NEAR(s16["tau"].get<double>(), s32["tau"].get<double>(), 1e-9);
+    // A frame whose state does not fit the grid its settings name is refused, naming the file.
+    const auto fine = restart("g32", 30, "bad", 1);
+    EXPECT_EQ(fine.code, 2);
+    EXPECT_NE(fine.err.find("continuum.grid"), std::string::npos) << fine.err;
+}
+
 // Equilibrium noise as the spectra see it: S_nn = 1/C_n (elastic Enskog, Henderson chi) and
 // S_par = S_perp = 1 in units of T_H, within the statistical error of ~2000 modes.
 TEST(CliContinuum, ContinuumNoiseHasTheEquilibriumStructureFactors) {

@@ -42,6 +42,9 @@ struct InitialCondition {
     bool keep_unstable = false;
     std::string path;        // file: particles.h5; restart: continuum.h5
     std::int64_t frame = -1; // file, restart: frame index (-1: the last)
+    // restart: the grid the frame was run on (set by check_initial_file); a restart onto
+    // another grid carries the state over by spectral truncation or zero padding.
+    int restart_grid = 0;
 };
 
 // The scene as written and after --set, stored in every output (every output is a restart).
@@ -80,8 +83,9 @@ ContinuumConfig read_continuum_config(const Scene& scene);
 WallContinuumConfig read_wall_continuum_config(const Scene& scene);
 
 // Checks a file start against the configuration and resolves its frame (-1: the last): a
-// particles.h5 frame (kind file) must hold fields on this grid and box; a continuum.h5
-// restart frame must have been run with the same dynamics (restart_dynamics, key by key).
+// particles.h5 frame (kind file) must hold fields on this grid (or one it divides) and box; a
+// continuum.h5 restart frame must have been run with the same dynamics (restart_dynamics, key
+// by key), except continuum.grid: a restart may change the grid (the run coarsens or refines).
 // read_continuum_config calls it; a coupled run calls it again once the particles wrote their
 // file. Throws InputError naming the key and the file.
 void check_initial_file(ContinuumConfig& config);

@@ -40,6 +40,11 @@ struct PeriodicStart {
     // every shell was smoothed). Empty without smoothing.
     std::vector<double> smoothing_k, smoothing_flow_kept, smoothing_density_kept;
     double smoothing_k_c = 0.0;
+    // A restart onto another grid (coarsening or refining): the frame's grid (0: none), its
+    // energy and flow energy per particle (units of T_H), the share of the flow energy the
+    // new grid kept, and the energy moved to the heat, relative to the total.
+    int regrid_from = 0;
+    double regrid_energy = 0.0, regrid_flow = 0.0, regrid_flow_kept = 1.0, regrid_heat = 0.0;
 };
 PeriodicStart periodic_start(const Hydrodynamics& hydro, const ContinuumConfig& config);
 
