@@ -33,6 +33,21 @@ pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 find_library(FFTW3_THREADS_LIBRARY NAMES fftw3_threads REQUIRED)
 find_package(SUNDIALS REQUIRED CONFIG)
 find_package(GTest REQUIRED)
+
+# MPI (optional): periodic continuum runs on several ranks (mpirun), with FFTW's MPI transforms
+# and SUNDIALS' parallel vectors. On by default where Open MPI, libfftw3-mpi and the parallel
+# vectors are installed (scripts/install-deps.sh installs them); without them, or with
+# -DGRANFLOW_MPI=OFF, the program is the same on one rank.
+option(GRANFLOW_MPI "Build with MPI where it is installed" ON)
+set(GRANFLOW_HAVE_MPI OFF)
+if(GRANFLOW_MPI)
+  find_package(MPI QUIET COMPONENTS CXX)
+  find_library(FFTW3_MPI_LIBRARY NAMES fftw3_mpi)
+  if(MPI_CXX_FOUND AND FFTW3_MPI_LIBRARY AND TARGET SUNDIALS::nvecparallel)
+    set(GRANFLOW_HAVE_MPI ON)
+  endif()
+endif()
+message(STATUS "granflow: MPI ${GRANFLOW_HAVE_MPI}")
 find_package(benchmark QUIET)
 
 # One library per module (ARCHITECTURE.md); each foreign library is linked by the one module
@@ -58,14 +73,27 @@ target_include_directories(granflow_physics PUBLIC include)
 target_link_libraries(granflow_physics PUBLIC granflow_warnings granflow_optimise
                       PRIVATE Eigen3::Eigen)
 
-# spectral: the FFTW adapter, periodic grids, collocation axes.
+# parallel: the ranks of a run (the only mpi.h user: src/parallel/communicator.cpp).
+add_library(granflow_parallel STATIC src/parallel/communicator.cpp)
+target_include_directories(granflow_parallel PUBLIC include)
+target_link_libraries(granflow_parallel PUBLIC granflow_warnings granflow_optimise)
+if(GRANFLOW_HAVE_MPI)
+  target_compile_definitions(granflow_parallel PUBLIC GRANFLOW_HAVE_MPI)
+  target_link_libraries(granflow_parallel PUBLIC MPI::MPI_CXX)
+endif()
+
+# spectral: the FFTW adapter (serial and MPI transforms), periodic grids, collocation axes.
 add_library(granflow_spectral STATIC
   src/spectral/fft.cpp
   src/spectral/grid.cpp
   src/spectral/collocation.cpp)
 target_include_directories(granflow_spectral PUBLIC include)
-target_link_libraries(granflow_spectral PUBLIC granflow_warnings granflow_optimise
+target_link_libraries(granflow_spectral PUBLIC granflow_parallel granflow_warnings
+                      granflow_optimise
                       PRIVATE Eigen3::Eigen ${FFTW3_THREADS_LIBRARY} PkgConfig::FFTW3)
+if(GRANFLOW_HAVE_MPI)
+  target_link_libraries(granflow_spectral PRIVATE ${FFTW3_MPI_LIBRARY})
+endif()
 
 # analysis: structure factors, correlations, the field-file reader of both instruments.
 add_library(granflow_analysis STATIC
@@ -100,6 +128,9 @@ target_link_libraries(granflow_continuum
                       PUBLIC granflow_analysis granflow_spectral granflow_physics granflow_io
                       PRIVATE Eigen3::Eigen SUNDIALS::arkode SUNDIALS::nvecserial
                               OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json)
+if(GRANFLOW_HAVE_MPI)
+  target_link_libraries(granflow_continuum PRIVATE SUNDIALS::nvecparallel)
+endif()
 
 # particle: the event-driven engine and its runs.
 add_library(granflow_particle STATIC

@@ -2,8 +2,8 @@
 """Continuum against particles as the box grows, at several continuum cell sizes.
 
     /usr/bin/python3 scripts/box_sweep.py [--L 500,1000,2000] [--tau 400] [--cells 4,8,16]
-        [--eps 0.1] [--keep-unstable] [--out out/box_sweep] [--granflow build/granflow]
-        [--reuse]
+        [--eps 0.1] [--keep-unstable] [--coarsen TAU] [--out out/box_sweep]
+        [--granflow build/granflow] [--reuse]
 
 Per box side L (phi = 0.25): one particle run to tau_end that writes its coarse-grained
 fields on the finest grid (the power of two nearest L/4, cells of about 4 sigma) at a list of
@@ -11,6 +11,9 @@ tau; then one continuum run per cell size, each started from the particles' tau 
 block-averaged onto its own grid (the same sample for every grid: the cell size is the only
 difference), with the cases' settings (erk5, rtol 1e-4, the cluster closure at its defaults,
 the one-cell hand-over smoothing). `granflow compare` puts each beside the particles.
+With --coarsen TAU one more continuum run per L: the finest grid to TAU, then a restart of its
+last frame onto the grid of twice the cell size to tau_end (a run that coarsens as its
+structures grow); its cost is the sum of both segments.
 
 Printed per run (a markdown table): the wall time of each instrument (the particle run's whole
 process from tau = 0, the continuum's from its start at tau = 10), their ratio, the
@@ -123,11 +126,18 @@ def worst_xi_error(path):
     return worst, last
 
 
-def steps_per_tau(h5path):
-    """Steps and right-hand sides per tau in each window of WINDOWS."""
-    with h5py.File(h5path, "r") as f:
-        g = f["observables/integrator"]
-        tau, steps, rhs = g["tau"][:], g["steps"][:], g["rhs_evaluations"][:]
+def steps_per_tau(h5paths):
+    """Steps and right-hand sides per tau in each window of WINDOWS, over the runs in order (a
+    restart's counts continue its source's; each later run takes over from its start)."""
+    tau, steps, rhs = np.zeros(0), np.zeros(0), np.zeros(0)
+    for path in h5paths:
+        with h5py.File(path, "r") as f:
+            g = f["observables/integrator"]
+            t = g["tau"][:]
+            keep = tau < t[0] - 1e-9
+            tau = np.concatenate([tau[keep], t])
+            steps = np.concatenate([steps[keep], g["steps"][:]])
+            rhs = np.concatenate([rhs[keep], g["rhs_evaluations"][:]])
     out = []
     for lo, hi in WINDOWS:
         hi = tau[-1] if hi is None else min(hi, tau[-1])
@@ -149,6 +159,8 @@ def main():
     ap.add_argument("--eps", type=float, default=0.1)
     ap.add_argument("--keep-unstable", action="store_true",
                     help="hand over the linearly unstable shells unsmoothed")
+    ap.add_argument("--coarsen", type=float, default=0.0,
+                    help="also run the finest grid to this tau, then twice the cell size")
     ap.add_argument("--out", default=os.path.join(ROOT, "out", "box_sweep"))
     ap.add_argument("--granflow", default=os.path.join(ROOT, "build", "granflow"))
     ap.add_argument("--reuse", action="store_true", help="keep runs whose summary exists")
@@ -175,34 +187,69 @@ def sweep(a, L):
         run([a.granflow, "run", scene, "--out", pdir, "--quiet"])
     wp = json.load(open(os.path.join(pdir, "summary.json")))["wall_seconds"]
     ph5 = os.path.join(pdir, "particles.h5")
+    grids = []
     for cell in [float(x) for x in a.cells.split(",")]:
         grid = fine
         while grid > 8 and abs(math.log(L / (grid / 2) / cell)) < abs(math.log(L / grid / cell)):
             grid //= 2
-        name = "grid%d%s" % (grid, "_keep" if a.keep_unstable else "")
-        cdir = os.path.join(base, name)
-        code = 0
-        if not (a.reuse and os.path.exists(os.path.join(cdir, "summary.json"))):
-            scene = os.path.join(base, name + ".toml")
-            with open(scene, "w") as f:
-                f.write(CONTINUUM.format(tau=a.tau, N=N, L=L, eps=a.eps, grid=grid, path=ph5,
-                                         smoothing=L / grid, frames=frames,
-                                         keep="true" if a.keep_unstable else "false"))
-            code = run([a.granflow, "run", scene, "--out", cdir, "--quiet"])
+        grids.append(grid)
+    suffix = "_keep" if a.keep_unstable else ""
+    for grid in grids:
+        cdir = continuum(a, base, "grid%d%s" % (grid, suffix), L, N, grid, a.tau, frames,
+                         ("file", ph5))
+        report(a, L, N, [grid], wp, ph5, [cdir])
+    if a.coarsen > 0:
+        first = [x for x in FIELDS_TAU if x < a.coarsen] + [a.coarsen]
+        c1 = continuum(a, base, "grid%d%s_to%g" % (fine, suffix, a.coarsen), L, N, fine,
+                       a.coarsen, "[" + ", ".join("%g" % x for x in first) + "]",
+                       ("file", ph5))
+        c2 = continuum(a, base, "grid%d%s_from%g" % (fine // 2, suffix, a.coarsen), L, N,
+                       fine // 2, a.tau, "[" + ", ".join(
+                           "%g" % x for x in [a.coarsen] + FIELDS_TAU
+                           if a.coarsen <= x <= a.tau) + "]",
+                       ("restart", os.path.join(c1, "continuum.h5")))
+        report(a, L, N, [fine, fine // 2], wp, ph5, [c1, c2])
+
+
+def continuum(a, base, name, L, N, grid, tau_end, frames, start):
+    """One continuum run (start: ("file", particles.h5) or ("restart", continuum.h5))."""
+    cdir = os.path.join(base, name)
+    if a.reuse and os.path.exists(os.path.join(cdir, "summary.json")):
+        return cdir
+    scene = os.path.join(base, name + ".toml")
+    text = CONTINUUM.format(tau=tau_end, N=N, L=L, eps=a.eps, grid=grid,
+                            path=os.path.abspath(start[1]), smoothing=L / grid, frames=frames,
+                            keep="true" if a.keep_unstable else "false")
+    if start[0] == "restart":  # the frame carries its state: no smoothing, the last frame
+        head, tail = text.split("[continuum.initial]")
+        text = head + '[continuum.initial]\nkind = "restart"\npath = "%s"\n\n[observables]' % (
+            os.path.abspath(start[1])) + tail.split("[observables]")[1]
+    with open(scene, "w") as f:
+        f.write(text)
+    run([a.granflow, "run", scene, "--out", cdir, "--quiet"])
+    return cdir
+
+
+def report(a, L, N, grids, wp, ph5, cdirs):
+    """One table row for a continuum run or a chain of restarts (cost: their sum)."""
+    wc, e_worst, xi_worst, xi_last, s = 0.0, 0.0, 0.0, float("nan"), None
+    for cdir in cdirs:
         s = json.load(open(os.path.join(cdir, "summary.json")))
-        ch5 = os.path.join(cdir, "continuum.h5")
         cmp = os.path.join(cdir, "compare")
-        run([a.granflow, "compare", ph5, ch5, "--out", cmp, "--no-plot", "--quiet"])
-        wc = s["wall_seconds"]
-        e_worst = worst_energy_error(os.path.join(cmp, "energy.csv"), 10.0)
-        xi_worst, xi_last = worst_xi_error(os.path.join(cmp, "frames.csv"))
-        spt = steps_per_tau(ch5)
-        fmt = lambda w, i: "–" if w is None else "%.1f" % w[i]
-        stopped = "" if code == 0 and s["status"] == "tau_end reached" else " (" + s["status"] + ")"
-        print("| %g | %d | %d (%.1f) | %.4g | %.4g | %.3g | %s | %s | %.3f | %.3f | %.3f | %.0f%s |"
-              % (L, N, grid, L / grid, wp, wc, wc / wp, ", ".join(fmt(w, 0) for w in spt),
-                 ", ".join(fmt(w, 1) for w in spt), e_worst, xi_worst, xi_last, s["tau"],
-                 stopped), flush=True)
+        run([a.granflow, "compare", ph5, os.path.join(cdir, "continuum.h5"), "--out", cmp,
+             "--no-plot", "--quiet"])
+        wc += s["wall_seconds"]
+        e_worst = max(e_worst, worst_energy_error(os.path.join(cmp, "energy.csv"), 10.0))
+        xw, xl = worst_xi_error(os.path.join(cmp, "frames.csv"))
+        xi_worst, xi_last = max(xi_worst, xw), xl
+    spt = steps_per_tau([os.path.join(c, "continuum.h5") for c in cdirs])
+    fmt = lambda w, i: "–" if w is None else "%.1f" % w[i]
+    stopped = "" if s["status"] == "tau_end reached" else " (" + s["status"] + ")"
+    label = " → ".join("%d (%.1f)" % (g, L / g) for g in grids)
+    print("| %g | %d | %s | %.4g | %.4g | %.3g | %s | %s | %.3f | %.3f | %.3f | %.0f%s |"
+          % (L, N, label, wp, wc, wc / wp, ", ".join(fmt(w, 0) for w in spt),
+             ", ".join(fmt(w, 1) for w in spt), e_worst, xi_worst, xi_last, s["tau"],
+             stopped), flush=True)
 
 
 if __name__ == "__main__":

@@ -5,7 +5,8 @@ set -euo pipefail
 
 packages=(
   build-essential cmake pkg-config
-  libfftw3-dev libsundials-dev libeigen3-dev libhdf5-dev hdf5-tools
+  libfftw3-dev libfftw3-mpi-dev libsundials-dev libeigen3-dev libhdf5-dev hdf5-tools
+  libopenmpi-dev openmpi-bin
   libgtest-dev libgmock-dev libbenchmark-dev
   libtomlplusplus-dev libcli11-dev libfmt-dev nlohmann-json3-dev
   clang libclang-rt-14-dev

@@ -6,6 +6,7 @@
 #include "dispersion_command.hpp"
 #include "granflow/interrupt.hpp"
 #include "granflow/output.hpp"
+#include "granflow/parallel/communicator.hpp"
 #include "granflow/scene.hpp"
 #include "granflow/version.hpp"
 
@@ -55,6 +56,16 @@ int run_scene(const std::string& scene_path, const std::string& out_dir,
     if (parallel < 1) scene.fail("run.parallel", "must be >= 1");
     // The whole scene is read and checked before any work starts; `work` then runs it.
     std::function<std::string()> work;
+    const auto& world = granflow::parallel::Communicator::world();
+    if (world.distributed() &&
+        (kind != "continuum" || continuum::has_walls(scene) || realisations > 1))
+        scene.fail("run.kind", std::string(realisations > 1 ? "with run.realisations > 1: " : "") +
+                                   (continuum::has_walls(scene) ? "between walls: " : "") +
+                                   "only single periodic continuum runs go on several ranks "
+                                   "(mpirun -np " +
+                                   std::to_string(world.size()) + "); run it on one");
+    // On several ranks rank 0 speaks and writes; the others compute.
+    if (!world.root()) quiet = true;
     if (realisations > 1) {
         // Check the whole scene here once, then run the members as separate processes.
         if (kind == "particles")
@@ -122,6 +133,10 @@ int run_scene(const std::string& scene_path, const std::string& out_dir,
     } else {
         scene.fail("run.kind", "unknown kind of run (known: particles, continuum, coupled)");
     }
+    if (!world.root()) {
+        (void)work();
+        return 0;
+    }
     // The last complete output in `out` survives a run that stops early or is killed.
     granflow::OutputGuard guard(out);
     auto keep_previous = [&] {
@@ -150,6 +165,7 @@ int run_scene(const std::string& scene_path, const std::string& out_dir,
 } // namespace
 
 int main(int argc, char** argv) {
+    granflow::parallel::Session mpi(argc, argv); // MPI when started by mpirun
     CLI::App app{"granflow: freely cooling granular gases, particles and continuum"};
     app.set_version_flag("--version", granflow::kVersion);
     app.require_subcommand(1);
@@ -266,11 +282,15 @@ int main(int argc, char** argv) {
             disp.plot = !no_plot;
             return granflow::run_dispersion(disp);
         }
+    } catch (const granflow::parallel::SilentError& e) {
+        return e.code; // rank 0 says why
     } catch (const granflow::InputError& e) {
-        std::fprintf(stderr, "granflow: error: %s\n", e.what());
+        if (granflow::parallel::Communicator::world().root())
+            std::fprintf(stderr, "granflow: error: %s\n", e.what());
         return 2;
     } catch (const std::exception& e) {
-        std::fprintf(stderr, "granflow: error: %s\n", e.what());
+        if (granflow::parallel::Communicator::world().root())
+            std::fprintf(stderr, "granflow: error: %s\n", e.what());
         return 1;
     }
     return 0;

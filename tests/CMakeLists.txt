@@ -99,3 +99,21 @@ set_tests_properties(wall_profiles PROPERTIES LABELS validation TIMEOUT 600)
 # InputError fails.
 add_test(NAME fuzz_parsers COMMAND ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh --runs 40000)
 set_tests_properties(fuzz_parsers PROPERTIES LABELS validation TIMEOUT 900)
+
+# The distributed continuum against the one-rank one, on 2 ranks (run as root here and in CI,
+# hence --allow-run-as-root; --oversubscribe where the machine has fewer cores).
+if(GRANFLOW_HAVE_MPI)
+  add_executable(granflow_mpi_tests mpi/test_distributed.cpp)
+  target_link_libraries(granflow_mpi_tests PRIVATE granflow_continuum GTest::gtest)
+  add_test(NAME mpi_distributed_rhs
+    COMMAND ${MPIEXEC_EXECUTABLE} --allow-run-as-root --oversubscribe -np 2
+            $<TARGET_FILE:granflow_mpi_tests>)
+  set_tests_properties(mpi_distributed_rhs PROPERTIES LABELS unit TIMEOUT 300)
+endif()
+if(GRANFLOW_HAVE_MPI)
+  # The program on 1 and 2 ranks: fields, restarts across rank counts, refusals.
+  add_test(NAME mpi_run_one_vs_two_ranks
+    COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/check_mpi_run.py
+            $<TARGET_FILE:granflow> ${MPIEXEC_EXECUTABLE} ${CMAKE_CURRENT_BINARY_DIR}/mpi_run_out)
+  set_tests_properties(mpi_run_one_vs_two_ranks PROPERTIES LABELS unit TIMEOUT 600)
+endif()

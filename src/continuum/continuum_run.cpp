@@ -4,6 +4,7 @@
 #include "run_loop.hpp"
 
 #include "granflow/analysis/structure_factors.hpp"
+#include "granflow/input_error.hpp"
 #include "granflow/io/hdf5.hpp"
 #include "granflow/io/xdmf.hpp"
 #include "granflow/output.hpp"
@@ -353,10 +354,135 @@ std::string PeriodicDriver::finish(const LoopResult& r, const Stepper& stepper) 
     return output_.finish(summary, describe_frames());
 }
 
+// The run loop's driver on several ranks. The stepper advances each rank's share of the state
+// with the distributed solver; at every output point the shares are gathered into rank 0's
+// one-rank driver (PeriodicDriver, with a one-rank solver for the outputs), which writes
+// continuum.h5 exactly as a one-rank run does. What the loop decides on (the clock, the
+// energy residual) is rank 0's, broadcast.
+class DistributedDriver final : public RunDriver {
+  public:
+    DistributedDriver(const Hydrodynamics& dist, std::vector<double>& local, PeriodicDriver* root)
+        : dist_(dist), local_(local), root_(root) {}
+    double collision_clock() const override {
+        const auto& comm = dist_.communicator();
+        return comm.broadcast(comm.root() ? local_[dist_.clock_index()] : 0.0);
+    }
+    std::optional<double> record_series(double tau_h) override {
+        sync();
+        double r = std::nan("");
+        if (root_) {
+            const auto v = root_->record_series(tau_h);
+            r = v ? *v : std::nan("");
+        }
+        r = dist_.communicator().broadcast(r);
+        if (std::isnan(r)) return std::nullopt;
+        return r;
+    }
+    void write_frame(double tau_h, double h_next, long steps, long rhs) override {
+        sync();
+        if (root_) root_->write_frame(tau_h, h_next, steps, rhs);
+    }
+    bool restarts_at_frames() const override { return true; }
+    std::string last_good_state() const override {
+        sync();
+        return root_ ? root_->last_good_state() : std::string();
+    }
+
+  private:
+    // Rank 0's one-rank state from every rank's share.
+    void sync() const {
+        auto global = dist_.gather_state(local_.data());
+        if (root_) std::copy(global.begin(), global.end(), root_->state());
+    }
+    const Hydrodynamics& dist_;
+    std::vector<double>& local_;
+    PeriodicDriver* root_;
+};
+
+// A periodic run on several ranks (parallel/communicator.hpp). Rank 0 builds the start with a
+// one-rank solver (the same start as a one-rank run) and shares it out; every rank integrates
+// its slab; rank 0 writes the outputs. Returns the summary on rank 0, "" elsewhere.
+std::string run_distributed(const ContinuumConfig& c, const std::filesystem::path& out_dir,
+                            bool progress, const parallel::Communicator& comm) {
+    if (c.hydro.fluctuating)
+        throw InputError("continuum.fluctuating = true runs on one rank only (its random "
+                         "numbers are drawn per grid point of the whole box)");
+    const Hydrodynamics dist(c.hydro, comm);
+    std::unique_ptr<Hydrodynamics> serial;
+    std::unique_ptr<ContinuumOutput> output;
+    std::unique_ptr<PeriodicDriver> root;
+    // An input error seen on rank 0 alone (the start's files) stops every rank.
+    std::string error;
+    if (comm.root()) {
+        try {
+            serial = std::make_unique<Hydrodynamics>(c.hydro);
+            output = std::make_unique<ContinuumOutput>(out_dir, c.scene, serial->length_unit());
+            root =
+                std::make_unique<PeriodicDriver>(c, *serial, periodic_start(*serial, c), *output);
+        } catch (const InputError& e) {
+            error = e.what();
+        }
+    }
+    if (comm.max(error.empty() ? 0 : 1)) {
+        if (comm.root()) throw InputError(error);
+        throw parallel::SilentError{2};
+    }
+    // What every rank needs of the start: clocks, counts and the invariants' targets.
+    const int d = c.system.dimension;
+    std::vector<double> head(6 + static_cast<std::size_t>(d), 0.0);
+    if (root) {
+        const auto& st = root->start();
+        head = {st.tau_h,
+                st.first_step,
+                static_cast<double>(st.steps),
+                static_cast<double>(st.rhs_evaluations),
+                st.mass_target,
+                0.0};
+        head.resize(6);
+        for (double p : st.momentum_target) head.push_back(p);
+    }
+    comm.broadcast(head.data(), head.size());
+    const double tau_h0 = head[0], first_step = head[1], mass_target = head[4];
+    const std::vector<double> momentum_target(head.begin() + 6, head.end());
+    std::vector<double> local(dist.size());
+    dist.scatter_state(root ? root->state() : nullptr, local.data());
+    auto project = [&](double t, double* y) {
+        if (c.hydro.linearised) return;
+        std::vector<double> momentum = momentum_target;
+        for (double& p : momentum) p *= std::exp(0.5 * dist.zeta_star() * t);
+        dist.project(y, mass_target, momentum);
+    };
+    SplitRhs rhs;
+    if (is_imex(c.integrator.method)) {
+        rhs.explicit_part = [&](double, const double* y, double* f) { dist.explicit_rhs(y, f); };
+        rhs.implicit_part = [&](double, const double* y, double* f) { dist.implicit_rhs(y, f); };
+        rhs.solve = [&](double g, const double* b, double* x) { dist.solve_implicit(g, b, x); };
+    } else {
+        rhs.explicit_part = [&](double, const double* y, double* f) { dist.rhs(y, f); };
+    }
+    ArkodeStepper stepper(dist.size(), c.integrator, std::move(rhs), local.data(),
+                          dist.clock_index(), project, comm);
+    stepper.restart(tau_h0, first_step);
+    stepper.add_counts(static_cast<long>(head[2]), static_cast<long>(head[3]));
+    DistributedDriver driver(dist, local, root.get());
+    LoopSettings settings{&c, true, "continuum", progress};
+    settings.comm = &comm;
+    const auto result = run_loop(driver, stepper, tau_h0, settings);
+    std::string text;
+    if (root) text = root->finish(result, stepper);
+    if (!result.failure.empty()) {
+        if (comm.root()) throw std::runtime_error(result.failure);
+        throw parallel::SilentError{1};
+    }
+    return text;
+}
+
 } // namespace
 
 std::string run_continuum(const ContinuumConfig& c, const std::filesystem::path& out_dir,
                           bool progress) {
+    const auto& world = parallel::Communicator::world();
+    if (world.distributed()) return run_distributed(c, out_dir, progress, world);
     const Hydrodynamics hydro(c.hydro);
     ContinuumOutput output(out_dir, c.scene, hydro.length_unit());
     PeriodicDriver driver(c, hydro, periodic_start(hydro, c), output);

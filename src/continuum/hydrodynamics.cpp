@@ -17,17 +17,35 @@ namespace granflow::continuum {
 
 using Complex = std::complex<double>;
 
-Hydrodynamics::Hydrodynamics(const HydroOptions& options) : o_(options), d_(options.model.d) {
+Hydrodynamics::Hydrodynamics(const HydroOptions& options, const parallel::Communicator& comm)
+    : o_(options), d_(options.model.d) {
+    if (comm.distributed() && o_.fluctuating)
+        throw std::invalid_argument("fluctuating hydrodynamics runs on one rank only");
     if (d_ != 2 && d_ != 3) throw std::invalid_argument("dimension must be 2 or 3");
     const auto& m = o_.model;
     units_ = reduced_units(m, o_.phi0, o_.cooling);
     const auto tc = m.transport(units_.n0, 1.0);
     eta0_tilde_ = tc.eta * units_.eta_scale;
     kappa0_tilde_ = tc.kappa * units_.kappa_scale;
-    grid_ = std::make_unique<spectral::PeriodicGrid>(d_, o_.grid, o_.L / units_.l0, o_.threads);
+    grid_ = std::make_unique<spectral::PeriodicGrid>(d_, o_.grid, o_.L / units_.l0, o_.threads,
+                                                     false, comm);
     spec_ = grid_->spectral_size();
     base_ = field_count() * spec_ * 2;
-    n_unknowns_ = base_ + (o_.packing_pressure > 0 ? 3 : 2);
+    n_unknowns_ = base_ + (comm.root() ? scalar_count() : 0);
+    {
+        const auto P = static_cast<std::size_t>(comm.size()),
+                   r = static_cast<std::size_t>(comm.rank());
+        std::vector<double> modes(P, 0.0);
+        modes[r] = static_cast<double>(spec_);
+        comm.sum(modes.data(), P);
+        std::size_t first = 0;
+        for (std::size_t q = 0; q < P; ++q) {
+            rank_first_.push_back(first);
+            rank_modes_.push_back(static_cast<std::size_t>(modes[q]));
+            first += rank_modes_.back();
+        }
+        global_modes_ = first;
+    }
     filter_.assign(spec_, 1.0);
     if (o_.filter_order > 0) {
         const double kmax = grid_->k_max();
@@ -50,7 +68,7 @@ Hydrodynamics::Hydrodynamics(const HydroOptions& options) : o_(options), d_(opti
             const double w = (ix == 0) ? 1.0 : 2.0;
             sum += w * grid_->k_squared(s2) * filter_[s2] * filter_[s2];
         }
-        divergence_variance_ = sum / V;
+        divergence_variance_ = comm.sum(sum) / V;
     }
     local_ = local_constants(o_, units_, 1.0);
     if (o_.packing_pressure > 0) {
@@ -124,7 +142,7 @@ double Hydrodynamics::mass(const double* state) const {
     const auto rho = density(state);
     double m = 0.0;
     for (double x : rho) m += x;
-    return m / static_cast<double>(rho.size());
+    return communicator().sum(m) / static_cast<double>(grid_->global_real_size());
 }
 
 std::vector<double> Hydrodynamics::scaled_momentum(const double* state) const {
@@ -139,28 +157,87 @@ std::vector<double> Hydrodynamics::scaled_momentum(const double* state,
         to_real(state, static_cast<std::size_t>(1 + i), u);
         double s = 0.0;
         for (std::size_t k = 0; k < rho.size(); ++k) s += rho[k] * u[k];
-        p[static_cast<std::size_t>(i)] = s / static_cast<double>(rho.size());
+        p[static_cast<std::size_t>(i)] = s;
     }
+    communicator().sum(p.data(), p.size());
+    for (double& x : p) x /= static_cast<double>(grid_->global_real_size());
     return p;
 }
 
 void Hydrodynamics::project(double* state, double mass_target,
                             const std::vector<double>& momentum_target) const {
     // The k = 0 coefficient is the sum over the n^d points (FFTW's convention).
-    const double points = static_cast<double>(grid_->real_size());
+    const double points = static_cast<double>(grid_->global_real_size());
     const auto rho = density(state);
     double m = 0.0;
     for (double x : rho) m += x;
-    m /= static_cast<double>(rho.size());
+    m = communicator().sum(m) / points;
     // Shifting a by ln(s) multiplies the density, hence the momentum, by s.
     const double s = mass_target / m;
-    field(state, 0)[0] += points * std::log(s);
+    const bool mean = grid_->holds_mean_mode();
+    if (mean) field(state, 0)[0] += points * std::log(s);
     const auto p = scaled_momentum(state, rho);
-    for (int i = 0; i < d_; ++i)
+    for (int i = 0; i < d_ && mean; ++i)
         field(state, static_cast<std::size_t>(1 + i))[0] +=
             points *
             (momentum_target[static_cast<std::size_t>(i)] - s * p[static_cast<std::size_t>(i)]) /
             mass_target;
+}
+
+std::vector<double> Hydrodynamics::gather_state(const double* local) const {
+    const auto& comm = communicator();
+    const std::size_t nf = field_count(), P = rank_modes_.size();
+    if (!comm.distributed()) return {local, local + n_unknowns_};
+    std::vector<int> counts(P);
+    std::size_t total = 0;
+    for (std::size_t q = 0; q < P; ++q) {
+        counts[q] = static_cast<int>(2 * nf * rank_modes_[q] + (q == 0 ? scalar_count() : 0));
+        total += static_cast<std::size_t>(counts[q]);
+    }
+    std::vector<double> all(comm.root() ? total : 0);
+    comm.gather(local, counts, all.data());
+    if (!comm.root()) return {};
+    // Rank by rank [field 0's slab, field 1's slab, ...(, scalars)] -> field by field.
+    std::vector<double> global(global_size());
+    const double* src = all.data();
+    for (std::size_t q = 0; q < P; ++q) {
+        for (std::size_t f = 0; f < nf; ++f) {
+            std::copy_n(src, 2 * rank_modes_[q],
+                        global.data() + 2 * (f * global_modes_ + rank_first_[q]));
+            src += 2 * rank_modes_[q];
+        }
+        if (q == 0) {
+            std::copy_n(src, scalar_count(), global.data() + 2 * nf * global_modes_);
+            src += scalar_count();
+        }
+    }
+    return global;
+}
+
+void Hydrodynamics::scatter_state(const double* global, double* local) const {
+    const auto& comm = communicator();
+    const std::size_t nf = field_count(), P = rank_modes_.size();
+    if (!comm.distributed()) {
+        std::copy_n(global, n_unknowns_, local);
+        return;
+    }
+    std::vector<int> counts(P);
+    std::vector<double> all;
+    for (std::size_t q = 0; q < P; ++q)
+        counts[q] = static_cast<int>(2 * nf * rank_modes_[q] + (q == 0 ? scalar_count() : 0));
+    if (comm.root()) {
+        for (std::size_t q = 0; q < P; ++q) {
+            for (std::size_t f = 0; f < nf; ++f) {
+                const double* src = global + 2 * (f * global_modes_ + rank_first_[q]);
+                all.insert(all.end(), src, src + 2 * rank_modes_[q]);
+            }
+            if (q == 0) {
+                const double* src = global + 2 * nf * global_modes_;
+                all.insert(all.end(), src, src + scalar_count());
+            }
+        }
+    }
+    comm.scatter(all.data(), counts, local);
 }
 
 void Hydrodynamics::rhs(const double* y, double* ydot) const {
@@ -241,6 +318,7 @@ void Hydrodynamics::linear_rhs(const double* y, double* ydot) const {
             if (grid_->nyquist(s)) field(ydot, f)[s] = 0.0;
         }
     }
+    if (!holds_scalars()) return;
     ydot[base_] = 1.0;     // tau = tau_H at linear order
     ydot[base_ + 1] = 0.0; // no energy bookkeeping for the linearised equations
 }
@@ -258,7 +336,7 @@ double Hydrodynamics::packing_potential(const double* y) const {
         const double rho = std::exp(ap);
         if (rho > rs) sum += A * (rho * rho - 2.0 * rs * rho * std::log(rho / rs) - rs * rs);
     }
-    return sum / static_cast<double>(a.size());
+    return communicator().sum(sum) / static_cast<double>(grid_->global_real_size());
 }
 
 StepLimits Hydrodynamics::step_limits(const double* y, bool implicit_diffusion) const {
@@ -302,7 +380,8 @@ StepLimits Hydrodynamics::step_limits(const double* y, bool implicit_diffusion) 
         shock = std::max(shock, k2 * 0.5 * local_.shock_q * std::max(0.0, -div[p]));
     }
     auto inv = [](double r) { return r > 0 ? 1.0 / r : std::numeric_limits<double>::infinity(); };
-    return {inv(adv), inv(dif), inv(cool), inv(shock)};
+    const auto& comm = communicator();
+    return {inv(comm.max(adv)), inv(comm.max(dif)), inv(comm.max(cool)), inv(comm.max(shock))};
 }
 
 // The pointwise terms for padded points [p0, p0 + nb): the results overwrite the padded
@@ -365,7 +444,9 @@ double Hydrodynamics::mean_temperature_ratio() const {
         mass += rho;
         energy += rho * (std::exp(b[p]) + (2.0 / d_) * u2);
     }
-    return energy / mass;
+    double sums[2] = {mass, energy};
+    communicator().sum(sums, 2);
+    return sums[1] / sums[0];
 }
 
 void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
@@ -419,13 +500,15 @@ void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
                                              : pointwise<3, false>(p0, nb, worker, c0, l0, w0));
         bad |= finite ? 0 : 1;
     }
-    if (bad) throw std::runtime_error("non-finite density or temperature in the right-hand side");
-    double clock = 0.0, loss = 0.0, packing = 0.0;
-    for (long b = 0; b < blocks; ++b) {
-        clock += partial_[3 * static_cast<std::size_t>(b)];
-        loss += partial_[3 * static_cast<std::size_t>(b) + 1];
-        packing += partial_[3 * static_cast<std::size_t>(b) + 2];
-    }
+    // Every rank throws or none does (a collective call must not wait for a rank that left).
+    if (communicator().max(bad))
+        throw std::runtime_error("non-finite density or temperature in the right-hand side");
+    double sums[3] = {0.0, 0.0, 0.0}; // clock, loss, packing
+    for (long b = 0; b < blocks; ++b)
+        for (std::size_t q = 0; q < 3; ++q)
+            sums[q] += partial_[3 * static_cast<std::size_t>(b) + q];
+    communicator().sum(sums, 3);
+    const double clock = sums[0], loss = sums[1], packing = sums[2];
 
     const std::size_t F0 = nf, G0 = nf + d * (d + 1) / 2;
     // 3. Back to the n-grid (truncation), then the flux divergences in spectral space.
@@ -457,13 +540,14 @@ void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
         Complex* dst = field(ydot, f);
         for (std::size_t s = 0; s < spec_; ++s) dst[s] *= filter_[s];
     }
-    ydot[base_] = clock / static_cast<double>(np);
-    ydot[base_ + 1] = o_.cooling && o_.energy_equation
-                          ? 0.5 * d_ * units_.zeta_star * loss / static_cast<double>(np) +
-                                units_.zeta_star * y[base_ + 1]
-                          : 0.0;
-    if (packing_on())
-        ydot[base_ + 2] = -packing / static_cast<double>(np) + units_.zeta_star * y[base_ + 2];
+    if (!holds_scalars()) return;
+    const auto points = static_cast<double>(grid_->global_padded_size());
+    ydot[base_] = clock / points;
+    ydot[base_ + 1] =
+        o_.cooling && o_.energy_equation
+            ? 0.5 * d_ * units_.zeta_star * loss / points + units_.zeta_star * y[base_ + 1]
+            : 0.0;
+    if (packing_on()) ydot[base_ + 2] = -packing / points + units_.zeta_star * y[base_ + 2];
 }
 
 } // namespace granflow::continuum

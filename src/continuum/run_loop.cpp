@@ -11,16 +11,21 @@
 
 namespace granflow::continuum {
 
+bool interrupted_on_any(const parallel::Communicator& comm) {
+    return comm.max(interrupted() ? 1 : 0) != 0;
+}
+
 ArkodeStepper::ArkodeStepper(std::size_t n, const IntegratorConfig& config, SplitRhs rhs,
-                             double* state, std::size_t clock_index, Projection project)
+                             double* state, std::size_t clock_index, Projection project,
+                             const parallel::Communicator& comm)
     : integ_(n, config, std::move(rhs.explicit_part), std::move(rhs.implicit_part),
-             std::move(rhs.solve)),
-      y_(state), clock_(clock_index), project_(std::move(project)) {
+             std::move(rhs.solve), comm),
+      comm_(comm), y_(state), clock_(clock_index), project_(std::move(project)) {
     // Exact invariants after every step; a signal ends the integration after the step it
-    // arrives in, however far the next output.
+    // arrives in, however far the next output (on every rank after the same step).
     integ_.set_post_step([this](double t, double* y) {
         project_(t, y);
-        if (interrupted()) throw Interruption{};
+        if (interrupted_on_any(comm_)) throw Interruption{};
     });
 }
 
@@ -77,7 +82,7 @@ LoopResult run_loop(RunDriver& driver, Stepper& stepper, double tau_h, const Loo
         ++next_field;
     while (series_index * c.series_dtau < tau_start - 1e-9) ++series_index;
     const long steps_at_start = stepper.steps();
-    Progress bar(s.label, "tau", 0.0, c.tau_end, s.progress);
+    Progress bar(s.label, "tau", 0.0, c.tau_end, s.progress && s.comm->root());
     const auto run_begin = std::chrono::steady_clock::now();
     while (true) {
         const double tau = driver.collision_clock();
@@ -115,7 +120,7 @@ LoopResult run_loop(RunDriver& driver, Stepper& stepper, double tau_h, const Loo
         }
         driver.at_output_point(stepper, tau_h);
         if (tau >= c.tau_end - 1e-9) break;
-        if (interrupted()) {
+        if (interrupted_on_any(*s.comm)) {
             r.status = "interrupted by a signal";
             break;
         }

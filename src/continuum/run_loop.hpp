@@ -63,8 +63,10 @@ struct SplitRhs {
 class ArkodeStepper final : public Stepper {
   public:
     using Projection = std::function<void(double tau_h, double* y)>;
+    // On several ranks (comm) state is this rank's share and clock_index rank 0's.
     ArkodeStepper(std::size_t n, const IntegratorConfig& config, SplitRhs rhs, double* state,
-                  std::size_t clock_index, Projection project);
+                  std::size_t clock_index, Projection project,
+                  const parallel::Communicator& comm = parallel::Communicator::single());
     double advance(double target, double tau_h, double t_max) override;
     void restart(double tau_h, double h) override;
     double restart_step() const override;
@@ -81,6 +83,7 @@ class ArkodeStepper final : public Stepper {
 
   private:
     TimeIntegrator integ_;
+    const parallel::Communicator& comm_;
     double* y_;
     std::size_t clock_;
     Projection project_;
@@ -148,7 +151,13 @@ struct LoopSettings {
     bool check_energy = true; // stop when the balance is broken by more than allowed
     std::string label = "continuum";
     bool progress = true;
+    // The ranks that run the loop together: a signal on any of them stops all after the same
+    // step; only rank 0 shows progress.
+    const parallel::Communicator* comm = &parallel::Communicator::single();
 };
+
+// Whether a signal arrived on any rank (collective).
+bool interrupted_on_any(const parallel::Communicator& comm);
 
 // Runs from tau_h to run.tau_end (collision clock).
 LoopResult run_loop(RunDriver& driver, Stepper& stepper, double tau_h, const LoopSettings& s);

@@ -2,6 +2,10 @@
 
 #include <arkode/arkode_arkstep.h>
 #include <nvector/nvector_serial.h>
+#ifdef GRANFLOW_HAVE_MPI
+#include <mpi.h>
+#include <nvector/nvector_parallel.h>
+#endif
 #include <sundials/sundials_context.h>
 #include <sundials/sundials_linearsolver.h>
 
@@ -80,6 +84,7 @@ bool is_imex(Method method) {
 
 struct TimeIntegrator::Impl {
     std::size_t n;
+    const parallel::Communicator* comm = nullptr;
     IntegratorConfig config;
     Rhs fe, fi;
     LinearSolve solve;
@@ -98,9 +103,12 @@ struct TimeIntegrator::Impl {
         return guarded(self, [&] { self->project(t, N_VGetArrayPointer(y)); });
     }
 
+    // On several ranks the watched unknown is rank 0's: every rank gets its value, so that
+    // all locate the same root.
     static int root(realtype, N_Vector y, realtype* g, void* data) {
         auto* self = static_cast<Impl*>(data);
-        g[0] = N_VGetArrayPointer(y)[self->root_index] - self->root_value;
+        const double v = self->comm->root() ? N_VGetArrayPointer(y)[self->root_index] : 0.0;
+        g[0] = self->comm->broadcast(v) - self->root_value;
         return 0;
     }
 
@@ -144,7 +152,8 @@ struct TimeIntegrator::Impl {
 };
 
 TimeIntegrator::TimeIntegrator(std::size_t n, const IntegratorConfig& config, Rhs explicit_part,
-                               Rhs implicit_part, LinearSolve solve)
+                               Rhs implicit_part, LinearSolve solve,
+                               const parallel::Communicator& comm)
     : impl_(std::make_unique<Impl>()) {
     auto& s = *impl_;
     const Tableau& m = tableau(config.method);
@@ -154,13 +163,24 @@ TimeIntegrator::TimeIntegrator(std::size_t n, const IntegratorConfig& config, Rh
     if (!(config.rtol > 0 && config.atol > 0) && config.fixed_step <= 0)
         throw std::invalid_argument("tolerances must be positive");
     s.n = n;
+    s.comm = &comm;
     s.config = config;
     s.fe = std::move(explicit_part);
     s.fi = std::move(implicit_part);
     s.solve = std::move(solve);
     if (SUNContext_Create(nullptr, &s.ctx) != 0)
         throw std::runtime_error("SUNContext_Create failed");
-    s.y = N_VNew_Serial(static_cast<sunindextype>(n), s.ctx);
+    if (comm.distributed()) {
+#ifdef GRANFLOW_HAVE_MPI
+        // The unknowns of all ranks are one vector: norms and error tests are global.
+        const auto global = static_cast<sunindextype>(comm.sum(static_cast<double>(n)));
+        s.y = N_VNew_Parallel(*static_cast<const MPI_Comm*>(comm.native_handle()),
+                              static_cast<sunindextype>(n), global, s.ctx);
+#endif
+    } else {
+        s.y = N_VNew_Serial(static_cast<sunindextype>(n), s.ctx);
+    }
+    if (!s.y) throw std::runtime_error("N_Vector could not be made");
     N_VConst(0.0, s.y);
     s.ark =
         ARKStepCreate(Impl::explicit_rhs, m.imex ? Impl::implicit_rhs : nullptr, 0.0, s.y, s.ctx);

@@ -17,25 +17,30 @@ int signed_index(int j, int n) {
 }
 } // namespace
 
-PeriodicGrid::PeriodicGrid(int dimension, int n, double L, int threads, bool measure)
-    : d_(dimension), n_(n), L_(L), fft_(cube(dimension, n), threads, measure), m_(3 * n / 2) {
+PeriodicGrid::PeriodicGrid(int dimension, int n, double L, int threads, bool measure,
+                           const parallel::Communicator& comm)
+    : d_(dimension), n_(n), L_(L), fft_(cube(dimension, n), threads, measure, comm), m_(3 * n / 2) {
     if (n % 4)
         throw std::invalid_argument("grid points per side must be divisible by 4, got " +
                                     std::to_string(n));
     if (!(L > 0)) throw std::invalid_argument("box side must be positive");
-    padded_ = std::make_unique<RealFft>(cube(dimension, m_), threads, measure);
+    padded_ = std::make_unique<RealFft>(cube(dimension, m_), threads, measure, comm);
     const std::size_t ns = fft_.spectral_size();
     k_.assign(static_cast<std::size_t>(d_), std::vector<double>(ns));
     k2_.assign(ns, 0.0);
     nyquist_.assign(ns, 0);
-    padded_index_.assign(ns, 0);
+    const bool distributed = comm.distributed();
+    if (!distributed) padded_index_.assign(ns, 0);
     const int hx = n_ / 2 + 1, hm = m_ / 2 + 1;
     const double dk = 2.0 * std::numbers::pi / L_;
-    const int ny = d_ >= 2 ? n_ : 1, nz = d_ == 3 ? n_ : 1;
-    for (int z = 0; z < nz; ++z)
-        for (int y = 0; y < ny; ++y)
+    // This rank's slab of the slowest index (y in 2D, z in 3D): all of it on one rank.
+    const int z0 = d_ == 3 ? fft_.first_row() : 0, nzl = d_ == 3 ? fft_.local_rows() : 1;
+    const int y0 = d_ == 2 ? fft_.first_row() : 0, nyl = d_ == 2 ? fft_.local_rows() : n_;
+    for (int zl = 0; zl < nzl; ++zl)
+        for (int yl = 0; yl < nyl; ++yl)
             for (int x = 0; x < hx; ++x) {
-                const std::size_t s = (static_cast<std::size_t>(z) * ny + y) * hx + x;
+                const int y = y0 + yl, z = z0 + zl;
+                const std::size_t s = (static_cast<std::size_t>(zl) * nyl + yl) * hx + x;
                 const int iy = signed_index(y, n_), iz = d_ == 3 ? signed_index(z, n_) : 0;
                 const int idx[3] = {x, iy, iz};
                 double k2 = 0.0;
@@ -49,13 +54,35 @@ PeriodicGrid::PeriodicGrid(int dimension, int n, double L, int threads, bool mea
                 }
                 k2_[s] = k2;
                 nyquist_[s] = nyq;
+                if (distributed) continue;
                 // Position of the same mode on the padded grid.
                 const int py = iy < 0 ? iy + m_ : iy, pz = iz < 0 ? iz + m_ : iz;
                 padded_index_[s] =
                     (static_cast<std::size_t>(pz) * (d_ >= 2 ? m_ : 1) + py) * hm + x;
             }
+    pad_a_.resize(padded_->spectral_size());
+    pad_b_.resize(padded_->spectral_size());
+    if (distributed) {
+        // Every rank's slabs of both grids (each rank fills its own entries, the sum fills all).
+        const auto P = static_cast<std::size_t>(comm.size()),
+                   r = static_cast<std::size_t>(comm.rank());
+        std::vector<double> t(4 * P, 0.0);
+        t[r] = fft_.first_row();
+        t[P + r] = fft_.local_rows();
+        t[2 * P + r] = padded_->first_row();
+        t[3 * P + r] = padded_->local_rows();
+        comm.sum(t.data(), t.size());
+        for (std::size_t q = 0; q < P; ++q) {
+            slabs_.first.push_back(static_cast<int>(t[q]));
+            slabs_.rows.push_back(static_cast<int>(t[P + q]));
+            slabs_.pfirst.push_back(static_cast<int>(t[2 * P + q]));
+            slabs_.prows.push_back(static_cast<int>(t[3 * P + q]));
+        }
+        return;
+    }
     // Padded rows (fixed y, z) that carry n-grid modes, and which n-grid row; Nyquist rows
     // (y or z index n/2) and the padding rows stay zero.
+    const int ny = d_ >= 2 ? n_ : 1;
     const int pm_y = d_ >= 2 ? m_ : 1, pm_z = d_ == 3 ? m_ : 1;
     row_source_.assign(static_cast<std::size_t>(pm_y) * static_cast<std::size_t>(pm_z), -1);
     auto source = [&](int p) { // padded index -> n-grid index, or -1
@@ -69,8 +96,13 @@ PeriodicGrid::PeriodicGrid(int dimension, int n, double L, int threads, bool mea
             if (sy < 0 || sz < 0) continue;
             row_source_[static_cast<std::size_t>(pz) * pm_y + py] = static_cast<long>(sz) * ny + sy;
         }
-    pad_a_.resize(padded_->spectral_size());
-    pad_b_.resize(padded_->spectral_size());
+}
+
+int PeriodicGrid::owner(const std::vector<int>& first, const std::vector<int>& rows,
+                        int row) const {
+    for (std::size_t q = 0; q < first.size(); ++q)
+        if (row >= first[q] && row < first[q] + rows[q]) return static_cast<int>(q);
+    return -1;
 }
 
 double PeriodicGrid::k_max() const {
@@ -89,6 +121,10 @@ void PeriodicGrid::to_padded(const SpectralField& f, RealField& out) const {
 }
 
 void PeriodicGrid::to_padded(const std::complex<double>* f, RealField& out, int axis) const {
+    if (communicator().distributed()) {
+        to_padded_distributed(f, out, axis);
+        return;
+    }
     // Same function on the finer grid: coefficients scale with the number of points, (m/n)^d,
     // and the inverse transform's 1/m^d is folded in here, so the factor is 1/n^d. Row by row
     // (rows are contiguous x runs): each padded coefficient is written once, data or zero.
@@ -120,6 +156,10 @@ void PeriodicGrid::from_padded(const RealField& f, SpectralField& out) const {
 }
 
 void PeriodicGrid::from_padded(const RealField& f, std::complex<double>* out) const {
+    if (communicator().distributed()) {
+        from_padded_distributed(f, out);
+        return;
+    }
     padded_->forward(f, pad_b_);
     const double scale = std::pow(static_cast<double>(n_) / m_, d_);
     const std::size_t ns = fft_.spectral_size();
@@ -133,6 +173,162 @@ void PeriodicGrid::dealiased_product(const SpectralField& a, const SpectralField
     to_padded(b, real_b_);
     for (std::size_t i = 0; i < real_a_.size(); ++i) real_a_[i] *= real_b_[i];
     from_padded(real_a_, out);
+}
+
+// The distributed padded products. A plane is one value of the slowest index (y in 2D, z in
+// 3D); the modes both grids resolve (every signed index below n/2 in magnitude, x < n/2) go
+// from the n-grid plane's owner to the padded plane's owner and back, each plane's values in
+// the same order on both sides (rows by increasing index, x fastest), planes by increasing
+// index within each sending rank.
+namespace {
+int padded_of(int j, int n, int m) { // n-grid index -> padded index, or -1 (Nyquist)
+    const int sgn = signed_index(j, n);
+    if (std::abs(sgn) >= n / 2) return -1;
+    return sgn < 0 ? sgn + m : sgn;
+}
+int source_of(int p, int n, int m) { // padded index -> n-grid index, or -1
+    const int sgn = signed_index(p, m);
+    if (std::abs(sgn) >= n / 2) return -1;
+    return sgn < 0 ? sgn + n : sgn;
+}
+} // namespace
+
+void PeriodicGrid::to_padded_distributed(const std::complex<double>* f, RealField& out,
+                                         int axis) const {
+    const auto& comm = communicator();
+    const auto P = static_cast<std::size_t>(comm.size());
+    const int me = comm.rank();
+    const double scale = 1.0 / std::pow(static_cast<double>(n_), d_);
+    const std::size_t hx = static_cast<std::size_t>(n_ / 2 + 1),
+                      hm = static_cast<std::size_t>(m_ / 2 + 1);
+    const std::size_t half = static_cast<std::size_t>(n_ / 2);
+    const int inner = d_ == 3 ? n_ : 1, pinner = d_ == 3 ? m_ : 1; // rows per plane
+    const std::size_t per_plane = 2 * half * static_cast<std::size_t>(d_ == 3 ? n_ - 1 : 1);
+    const std::vector<double>* ka = axis < 0 ? nullptr : &k_[static_cast<std::size_t>(axis)];
+    // Pack: my n-grid planes, each to the padded owner of its plane.
+    std::vector<int> send_counts(P, 0), recv_counts(P, 0);
+    const int z0 = slabs_.first[static_cast<std::size_t>(me)];
+    for (int zl = 0; zl < slabs_.rows[static_cast<std::size_t>(me)]; ++zl) {
+        const int pz = padded_of(z0 + zl, n_, m_);
+        if (pz >= 0)
+            send_counts[static_cast<std::size_t>(owner(slabs_.pfirst, slabs_.prows, pz))] +=
+                static_cast<int>(per_plane);
+    }
+    for (std::size_t q = 0; q < P; ++q)
+        for (int zl = 0; zl < slabs_.rows[q]; ++zl) {
+            const int pz = padded_of(slabs_.first[q] + zl, n_, m_);
+            if (pz >= 0 && owner(slabs_.pfirst, slabs_.prows, pz) == me)
+                recv_counts[q] += static_cast<int>(per_plane);
+        }
+    std::vector<std::size_t> offset(P, 0);
+    for (std::size_t q = 1; q < P; ++q)
+        offset[q] = offset[q - 1] + static_cast<std::size_t>(send_counts[q - 1]);
+    send_.resize(offset[P - 1] + static_cast<std::size_t>(send_counts[P - 1]));
+    for (int zl = 0; zl < slabs_.rows[static_cast<std::size_t>(me)]; ++zl) {
+        const int pz = padded_of(z0 + zl, n_, m_);
+        if (pz < 0) continue;
+        double* dst =
+            send_.data() + offset[static_cast<std::size_t>(owner(slabs_.pfirst, slabs_.prows, pz))];
+        for (int y = 0; y < inner; ++y) {
+            if (d_ == 3 && padded_of(y, n_, m_) < 0) continue;
+            const std::size_t s0 = (static_cast<std::size_t>(zl) * inner + y) * hx;
+            for (std::size_t x = 0; x < half; ++x) {
+                std::complex<double> v = scale * f[s0 + x];
+                if (ka) v = std::complex<double>(0.0, (*ka)[s0 + x]) * v;
+                *dst++ = v.real();
+                *dst++ = v.imag();
+            }
+        }
+        offset[static_cast<std::size_t>(owner(slabs_.pfirst, slabs_.prows, pz))] += per_plane;
+    }
+    std::size_t total = 0;
+    for (int c : recv_counts) total += static_cast<std::size_t>(c);
+    recv_.resize(total);
+    comm.exchange(send_.data(), send_counts, recv_.data(), recv_counts);
+    // Unpack into the zeroed padded slab, senders in rank order.
+    std::fill(pad_a_.begin(), pad_a_.end(), std::complex<double>(0.0));
+    const int pz0 = slabs_.pfirst[static_cast<std::size_t>(me)];
+    const double* src = recv_.data();
+    for (std::size_t q = 0; q < P; ++q)
+        for (int zl = 0; zl < slabs_.rows[q]; ++zl) {
+            const int pz = padded_of(slabs_.first[q] + zl, n_, m_);
+            if (pz < 0 || owner(slabs_.pfirst, slabs_.prows, pz) != me) continue;
+            for (int y = 0; y < inner; ++y) {
+                const int py = d_ == 3 ? padded_of(y, n_, m_) : 0;
+                if (py < 0) continue;
+                std::complex<double>* row =
+                    pad_a_.data() + (static_cast<std::size_t>(pz - pz0) * pinner + py) * hm;
+                for (std::size_t x = 0; x < half; ++x, src += 2) row[x] = {src[0], src[1]};
+            }
+        }
+    padded_->backward_unnormalised_destroying(pad_a_, out);
+}
+
+void PeriodicGrid::from_padded_distributed(const RealField& f, std::complex<double>* out) const {
+    padded_->forward(f, pad_b_);
+    const auto& comm = communicator();
+    const auto P = static_cast<std::size_t>(comm.size());
+    const int me = comm.rank();
+    const double scale = std::pow(static_cast<double>(n_) / m_, d_);
+    const std::size_t hx = static_cast<std::size_t>(n_ / 2 + 1),
+                      hm = static_cast<std::size_t>(m_ / 2 + 1);
+    const std::size_t half = static_cast<std::size_t>(n_ / 2);
+    const int inner = d_ == 3 ? n_ : 1, pinner = d_ == 3 ? m_ : 1;
+    const std::size_t per_plane = 2 * half * static_cast<std::size_t>(d_ == 3 ? n_ - 1 : 1);
+    std::vector<int> send_counts(P, 0), recv_counts(P, 0);
+    const int pz0 = slabs_.pfirst[static_cast<std::size_t>(me)];
+    for (int pl = 0; pl < slabs_.prows[static_cast<std::size_t>(me)]; ++pl) {
+        const int z = source_of(pz0 + pl, n_, m_);
+        if (z >= 0)
+            send_counts[static_cast<std::size_t>(owner(slabs_.first, slabs_.rows, z))] +=
+                static_cast<int>(per_plane);
+    }
+    for (std::size_t q = 0; q < P; ++q)
+        for (int pl = 0; pl < slabs_.prows[q]; ++pl) {
+            const int z = source_of(slabs_.pfirst[q] + pl, n_, m_);
+            if (z >= 0 && owner(slabs_.first, slabs_.rows, z) == me)
+                recv_counts[q] += static_cast<int>(per_plane);
+        }
+    std::vector<std::size_t> offset(P, 0);
+    for (std::size_t q = 1; q < P; ++q)
+        offset[q] = offset[q - 1] + static_cast<std::size_t>(send_counts[q - 1]);
+    send_.resize(offset[P - 1] + static_cast<std::size_t>(send_counts[P - 1]));
+    for (int pl = 0; pl < slabs_.prows[static_cast<std::size_t>(me)]; ++pl) {
+        const int z = source_of(pz0 + pl, n_, m_);
+        if (z < 0) continue;
+        const auto dest = static_cast<std::size_t>(owner(slabs_.first, slabs_.rows, z));
+        double* dst = send_.data() + offset[dest];
+        for (int y = 0; y < inner; ++y) {
+            const int py = d_ == 3 ? padded_of(y, n_, m_) : 0;
+            if (py < 0) continue;
+            const std::complex<double>* row =
+                pad_b_.data() + (static_cast<std::size_t>(pl) * pinner + py) * hm;
+            for (std::size_t x = 0; x < half; ++x) {
+                const std::complex<double> v = scale * row[x];
+                *dst++ = v.real();
+                *dst++ = v.imag();
+            }
+        }
+        offset[dest] += per_plane;
+    }
+    std::size_t total = 0;
+    for (int c : recv_counts) total += static_cast<std::size_t>(c);
+    recv_.resize(total);
+    comm.exchange(send_.data(), send_counts, recv_.data(), recv_counts);
+    std::fill(out, out + fft_.spectral_size(), std::complex<double>(0.0));
+    const int z0 = slabs_.first[static_cast<std::size_t>(me)];
+    const double* src = recv_.data();
+    for (std::size_t q = 0; q < P; ++q)
+        for (int pl = 0; pl < slabs_.prows[q]; ++pl) {
+            const int z = source_of(slabs_.pfirst[q] + pl, n_, m_);
+            if (z < 0 || owner(slabs_.first, slabs_.rows, z) != me) continue;
+            for (int y = 0; y < inner; ++y) {
+                if (d_ == 3 && padded_of(y, n_, m_) < 0) continue;
+                std::complex<double>* row =
+                    out + (static_cast<std::size_t>(z - z0) * inner + y) * hx;
+                for (std::size_t x = 0; x < half; ++x, src += 2) row[x] = {src[0], src[1]};
+            }
+        }
 }
 
 } // namespace granflow::spectral

@@ -75,13 +75,29 @@ struct StepLimits {
 
 class Hydrodynamics {
   public:
-    explicit Hydrodynamics(const HydroOptions& options);
+    // On several ranks (comm) every field is this rank's slab (spectral/grid.hpp) and every
+    // call is collective; the clock and the booked energies (the unknowns after the fields)
+    // are rank 0's alone, so that the integrator's norms count them once.
+    explicit Hydrodynamics(const HydroOptions& options,
+                           const parallel::Communicator& comm = parallel::Communicator::single());
 
     int dimension() const { return d_; }
     const spectral::PeriodicGrid& grid() const { return *grid_; }
     double length_unit() const { return units_.l0; } // l0 in sigma
     double zeta_star() const { return units_.zeta_star; }
     std::size_t size() const { return n_unknowns_; } // real unknowns (for the integrator)
+    const parallel::Communicator& communicator() const { return grid_->communicator(); }
+    // Whether this rank holds the unknowns after the fields (rank 0), and their number.
+    bool holds_scalars() const { return communicator().root(); }
+    std::size_t scalar_count() const { return o_.packing_pressure > 0 ? 3 : 2; }
+    // This rank's share of the field unknowns (the state before the scalars).
+    std::size_t field_unknowns() const { return base_; }
+    // The whole state in the one-rank layout (every field's modes of all ranks, then the
+    // scalars) on rank 0 from the ranks' shares, and back (global read on rank 0 only). The
+    // one-rank layout is that of restart frames, so a frame written on P ranks restarts on Q.
+    std::vector<double> gather_state(const double* local) const;
+    void scatter_state(const double* global, double* local) const;
+    std::size_t global_size() const { return global_modes_ * field_count() * 2 + scalar_count(); }
     std::size_t field_count() const { return static_cast<std::size_t>(d_ + 2); }
 
     // Views of the state: field f (0 = a, 1..d = u, d+1 = b) as complex coefficients.
@@ -170,6 +186,9 @@ class Hydrodynamics {
 
     HydroOptions o_;
     int d_;
+    // Every rank's first spectral mode and number of modes (of one field), and their total.
+    std::vector<std::size_t> rank_first_, rank_modes_;
+    std::size_t global_modes_ = 0;
     std::unique_ptr<spectral::PeriodicGrid> grid_;
     std::size_t spec_, n_unknowns_;
     std::size_t base_;   // the first unknown after the fields: clock, dissipated (, stored)

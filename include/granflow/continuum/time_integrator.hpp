@@ -5,6 +5,8 @@
 // callback (a matrix-embedded linear solver: no Krylov iterations, no Jacobian).
 // src/continuum/time_integrator.cpp is the only file that includes SUNDIALS headers.
 
+#include "granflow/parallel/communicator.hpp"
+
 #include <cstddef>
 #include <functional>
 #include <memory>
@@ -49,8 +51,11 @@ class TimeIntegrator {
 
     // n unknowns. For ImEx methods `implicit_part` computes L y and `solve` (I - gamma L) x = b.
     // A right-hand side may throw; the integrator then stops with that error.
+    // On several ranks (comm), n is this rank's share of the unknowns and every call is
+    // collective; advance_until's unknown is rank 0's.
     TimeIntegrator(std::size_t n, const IntegratorConfig& config, Rhs explicit_part,
-                   Rhs implicit_part = {}, LinearSolve solve = {});
+                   Rhs implicit_part = {}, LinearSolve solve = {},
+                   const parallel::Communicator& comm = parallel::Communicator::single());
     ~TimeIntegrator();
     TimeIntegrator(const TimeIntegrator&) = delete;
     TimeIntegrator& operator=(const TimeIntegrator&) = delete;

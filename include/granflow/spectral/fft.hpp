@@ -3,9 +3,13 @@
 // implementation (src/spectral/fft.cpp). Plans are made once per shape and reused; fields live
 // in FFTW-aligned storage so the new-array execute interface applies.
 //
-// Layout, chosen so that FFTW's MPI slab decomposition (over the slowest index) can follow
-// without a rewrite: real fields are [ny][nx] (2D) or [nz][ny][nx] (3D), x fastest; spectral
-// fields are the same with the fastest index halved, nx/2 + 1 complex values.
+// Layout: real fields are [ny][nx] (2D) or [nz][ny][nx] (3D), x fastest; spectral fields are
+// the same with the fastest index halved, nx/2 + 1 complex values. On several ranks
+// (parallel/communicator.hpp) each holds a slab of the slowest index, rows [first_row,
+// first_row + local_rows), in both spaces (FFTW's MPI transforms, output not transposed); the
+// sizes below are then the rank's own, and the transforms are collective.
+
+#include "granflow/parallel/communicator.hpp"
 
 #include <array>
 #include <complex>
@@ -37,7 +41,8 @@ class RealFft {
   public:
     // shape = {nx, ny} or {nx, ny, nz} (x fastest); all even. threads > 1 uses FFTW's threads.
     // measure = true asks FFTW to time candidate algorithms (slower planning, faster runs).
-    RealFft(std::vector<int> shape, int threads = 1, bool measure = false);
+    RealFft(std::vector<int> shape, int threads = 1, bool measure = false,
+            const parallel::Communicator& comm = parallel::Communicator::single());
     ~RealFft();
     RealFft(const RealFft&) = delete;
     RealFft& operator=(const RealFft&) = delete;
@@ -45,6 +50,11 @@ class RealFft {
     std::size_t real_size() const { return real_size_; }
     std::size_t spectral_size() const { return spectral_size_; }
     const std::vector<int>& shape() const { return shape_; }
+    // The whole grid's point count, and this rank's slab of the slowest index.
+    std::size_t global_real_size() const { return global_real_size_; }
+    int first_row() const { return first_row_; }
+    int local_rows() const { return local_rows_; }
+    const parallel::Communicator& communicator() const { return *comm_; }
 
     // Unnormalised forward transform; `in` is left unchanged.
     void forward(const RealField& in, SpectralField& out) const;
@@ -55,8 +65,11 @@ class RealFft {
     void backward_unnormalised_destroying(SpectralField& in, RealField& out) const;
 
   private:
+    void make_distributed(const std::vector<int>& dims, unsigned flags);
     std::vector<int> shape_;
-    std::size_t real_size_, spectral_size_;
+    std::size_t real_size_, spectral_size_, global_real_size_;
+    int first_row_ = 0, local_rows_ = 0;
+    const parallel::Communicator* comm_;
     struct Plans;
     std::unique_ptr<Plans> plans_;
     mutable SpectralField scratch_; // c2r destroys its input

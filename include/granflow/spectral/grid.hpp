@@ -3,6 +3,9 @@
 // products free of quadratic aliasing (3/2 padding, docs/physics.md section 8).
 //
 // Spectral coefficients follow FFTW's unnormalised convention: f_hat = sum_x f(x) e^{-ikx}.
+// On several ranks every field is a slab of the slowest index (fft.hpp) and every per-point
+// or per-mode array here is the rank's own; the padded products exchange the modes between
+// the two grids' slabs (collective calls).
 
 #include "granflow/spectral/fft.hpp"
 
@@ -14,14 +17,21 @@ namespace granflow::spectral {
 class PeriodicGrid {
   public:
     // n divisible by 4 (so that the 3/2-padded grid is even).
-    PeriodicGrid(int dimension, int n, double L, int threads = 1, bool measure = false);
+    PeriodicGrid(int dimension, int n, double L, int threads = 1, bool measure = false,
+                 const parallel::Communicator& comm = parallel::Communicator::single());
 
     int dimension() const { return d_; }
     int points_per_side() const { return n_; }
     double side() const { return L_; }
     double spacing() const { return L_ / n_; }
-    std::size_t real_size() const { return fft_.real_size(); }
+    std::size_t real_size() const { return fft_.real_size(); } // this rank's
     std::size_t spectral_size() const { return fft_.spectral_size(); }
+    std::size_t global_real_size() const { return fft_.global_real_size(); }
+    const parallel::Communicator& communicator() const { return fft_.communicator(); }
+    // Whether this rank holds the k = 0 mode (spectral index 0), and the points of all ranks
+    // on the padded grid.
+    bool holds_mean_mode() const { return fft_.first_row() == 0 && fft_.local_rows() > 0; }
+    std::size_t global_padded_size() const { return padded_->global_real_size(); }
     const RealFft& fft() const { return fft_; }
 
     // Wavenumber component along axis (0 = x) of spectral index s, and |k|^2.
@@ -50,6 +60,16 @@ class PeriodicGrid {
     const RealFft& padded_fft() const { return *padded_; }
 
   private:
+    // The slabs of both grids on every rank, and the exchange of the resolved modes between
+    // them (distributed runs only).
+    struct Slabs {
+        std::vector<int> first, rows, pfirst, prows;
+    };
+    Slabs slabs_;
+    int owner(const std::vector<int>& first, const std::vector<int>& rows, int row) const;
+    void to_padded_distributed(const std::complex<double>* f, RealField& out, int axis) const;
+    void from_padded_distributed(const RealField& f, std::complex<double>* out) const;
+    mutable std::vector<double> send_, recv_;
     int d_, n_;
     double L_;
     RealFft fft_;
