@@ -415,7 +415,9 @@ std::string run_distributed(const ContinuumConfig& c, const std::filesystem::pat
     std::string error;
     if (comm.root()) {
         try {
-            serial = std::make_unique<Hydrodynamics>(c.hydro);
+            // The one-rank solver of the outputs: its fields and means, no right-hand sides.
+            serial =
+                std::make_unique<Hydrodynamics>(c.hydro, parallel::Communicator::single(), false);
             output = std::make_unique<ContinuumOutput>(out_dir, c.scene, serial->length_unit());
             root =
                 std::make_unique<PeriodicDriver>(c, *serial, periodic_start(*serial, c), *output);

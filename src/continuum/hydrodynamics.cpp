@@ -17,7 +17,8 @@ namespace granflow::continuum {
 
 using Complex = std::complex<double>;
 
-Hydrodynamics::Hydrodynamics(const HydroOptions& options, const parallel::Communicator& comm)
+Hydrodynamics::Hydrodynamics(const HydroOptions& options, const parallel::Communicator& comm,
+                             bool right_hand_sides)
     : o_(options), d_(options.model.d) {
     if (comm.distributed() && o_.fluctuating)
         throw std::invalid_argument("fluctuating hydrodynamics runs on one rank only");
@@ -28,7 +29,7 @@ Hydrodynamics::Hydrodynamics(const HydroOptions& options, const parallel::Commun
     eta0_tilde_ = tc.eta * units_.eta_scale;
     kappa0_tilde_ = tc.kappa * units_.kappa_scale;
     grid_ = std::make_unique<spectral::PeriodicGrid>(d_, o_.grid, o_.L / units_.l0, o_.threads,
-                                                     false, comm);
+                                                     false, comm, right_hand_sides);
     spec_ = grid_->spectral_size();
     base_ = field_count() * spec_ * 2;
     n_unknowns_ = base_ + (comm.root() ? scalar_count() : 0);
@@ -93,6 +94,7 @@ Hydrodynamics::Hydrodynamics(const HydroOptions& options, const parallel::Commun
     local_.a_eta = a_eta_;
     local_.a_kappa = a_kappa_;
     local_.divergence_variance = divergence_variance_;
+    if (!right_hand_sides) return; // outputs only: no padded scratch
     block_.assign(kScratch * static_cast<std::size_t>(std::max(1, o_.threads)),
                   std::vector<double>(kBlock));
     const std::size_t nfields = field_count();
@@ -241,6 +243,7 @@ void Hydrodynamics::scatter_state(const double* global, double* local) const {
 }
 
 void Hydrodynamics::rhs(const double* y, double* ydot) const {
+    if (pad_.empty()) throw std::logic_error("Hydrodynamics made for outputs only");
     ++evaluations_;
     if (o_.linearised)
         linear_rhs(y, ydot);

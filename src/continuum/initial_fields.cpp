@@ -169,7 +169,7 @@ std::vector<double> regridded(const Hydrodynamics& hydro, const ContinuumConfig&
                               PeriodicStart& s) {
     HydroOptions o = c.hydro;
     o.grid = c.initial.restart_grid;
-    const Hydrodynamics from(o);
+    const Hydrodynamics from(o, parallel::Communicator::single(), false); // its means only
     if (src.size() != from.size())
         bad_file(path, "restart state of " + std::to_string(src.size()) + " values, expected " +
                            std::to_string(from.size()) + " for its grid " + std::to_string(o.grid));

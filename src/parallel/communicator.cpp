@@ -25,14 +25,14 @@ std::vector<int> displacements(const std::vector<int>& counts) {
     std::partial_sum(counts.begin(), counts.end() - 1, d.begin() + 1);
     return d;
 }
-#endif
-
 // An MPI launcher's environment (Open MPI, MPICH and Slurm's PMI).
 bool started_by_launcher() {
     for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK", "MPI_LOCALNRANKS"})
         if (std::getenv(v)) return true;
     return false;
 }
+#endif
+
 } // namespace
 
 bool built_with_mpi() {
@@ -126,7 +126,7 @@ double Communicator::broadcast(double value) const {
 }
 
 void Communicator::exchange(const double* send, const std::vector<int>& send_counts, double* recv,
-                            const std::vector<int>& recv_counts) const {
+                            [[maybe_unused]] const std::vector<int>& recv_counts) const {
     if (!distributed()) {
         std::copy(send, send + send_counts.at(0), recv);
         return;

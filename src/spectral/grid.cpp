@@ -18,13 +18,13 @@ int signed_index(int j, int n) {
 } // namespace
 
 PeriodicGrid::PeriodicGrid(int dimension, int n, double L, int threads, bool measure,
-                           const parallel::Communicator& comm)
+                           const parallel::Communicator& comm, bool padded)
     : d_(dimension), n_(n), L_(L), fft_(cube(dimension, n), threads, measure, comm), m_(3 * n / 2) {
     if (n % 4)
         throw std::invalid_argument("grid points per side must be divisible by 4, got " +
                                     std::to_string(n));
     if (!(L > 0)) throw std::invalid_argument("box side must be positive");
-    padded_ = std::make_unique<RealFft>(cube(dimension, m_), threads, measure, comm);
+    if (padded) padded_ = std::make_unique<RealFft>(cube(dimension, m_), threads, measure, comm);
     const std::size_t ns = fft_.spectral_size();
     k_.assign(static_cast<std::size_t>(d_), std::vector<double>(ns));
     k2_.assign(ns, 0.0);
@@ -60,6 +60,7 @@ PeriodicGrid::PeriodicGrid(int dimension, int n, double L, int threads, bool mea
                 padded_index_[s] =
                     (static_cast<std::size_t>(pz) * (d_ >= 2 ? m_ : 1) + py) * hm + x;
             }
+    if (!padded_) return;
     pad_a_.resize(padded_->spectral_size());
     pad_b_.resize(padded_->spectral_size());
     if (distributed) {

@@ -78,8 +78,11 @@ class Hydrodynamics {
     // On several ranks (comm) every field is this rank's slab (spectral/grid.hpp) and every
     // call is collective; the clock and the booked energies (the unknowns after the fields)
     // are rank 0's alone, so that the integrator's norms count them once.
+    // right_hand_sides = false: a solver for the outputs of a distributed run's rank 0
+    // (fields, means, step limits, restart states), without the padded grid and its scratch.
     explicit Hydrodynamics(const HydroOptions& options,
-                           const parallel::Communicator& comm = parallel::Communicator::single());
+                           const parallel::Communicator& comm = parallel::Communicator::single(),
+                           bool right_hand_sides = true);
 
     int dimension() const { return d_; }
     const spectral::PeriodicGrid& grid() const { return *grid_; }

@@ -17,8 +17,10 @@ namespace granflow::spectral {
 class PeriodicGrid {
   public:
     // n divisible by 4 (so that the 3/2-padded grid is even).
+    // padded = false: derivatives and transforms only, no padded products.
     PeriodicGrid(int dimension, int n, double L, int threads = 1, bool measure = false,
-                 const parallel::Communicator& comm = parallel::Communicator::single());
+                 const parallel::Communicator& comm = parallel::Communicator::single(),
+                 bool padded = true);
 
     int dimension() const { return d_; }
     int points_per_side() const { return n_; }
@@ -31,7 +33,7 @@ class PeriodicGrid {
     // Whether this rank holds the k = 0 mode (spectral index 0), and the points of all ranks
     // on the padded grid.
     bool holds_mean_mode() const { return fft_.first_row() == 0 && fft_.local_rows() > 0; }
-    std::size_t global_padded_size() const { return padded_->global_real_size(); }
+    std::size_t global_padded_size() const { return padded_ ? padded_->global_real_size() : 0; }
     const RealFft& fft() const { return fft_; }
 
     // Wavenumber component along axis (0 = x) of spectral index s, and |k|^2.
