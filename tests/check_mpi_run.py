@@ -166,6 +166,36 @@ def main():
     if ra.returncode == 0 and rb.returncode == 0:
         compare(d("adaptive_one"), d("adaptive_two"), 1e-8, "2D adaptive, 1 vs 2 ranks")
 
+    # The 3D linear theory through the program on 2 ranks: a small shear mode u_z(x) of the
+    # box's longest wavelength grows at z_perp(k) of `granflow dispersion` (independent code:
+    # the linear theory's M(k)), within 1 %.
+    r = run(2, s3, d("shear3d"), "continuum.fixed_step=0", "continuum.rtol=1e-9",
+            "continuum.atol=1e-15", 'continuum.initial.kind="mode"', 'continuum.initial.field="uz"',
+            "continuum.initial.amplitude=1e-6", "continuum.initial.wavevector=[1, 0, 0]",
+            "run.tau_end=6.0", "observables.fields_tau=[0.0, 6.0]")
+    check(r.returncode == 0, "3D shear mode on 2 ranks runs (%s)" % r.stderr.strip())
+    disp = subprocess.run([GRANFLOW, "dispersion", "--dim", "3", "--phi", "0.2", "--alpha",
+                           "0.8",  # epsilon = 1 - alpha = 0.2 in SCENE_3D
+                           "--L", "60", "--json", "--no-plot", "--out", d("disp")],
+                          capture_output=True, text=True)
+    if r.returncode == 0 and disp.returncode == 0:
+        j = json.loads(disp.stdout)
+        rows = [x.split(",") for x in open(j["csv"]) if x[0].isdigit()]
+        q = np.array([float(x[0]) for x in rows])
+        z = np.array([float(x[1]) for x in rows])
+        theory = np.interp(j["q_m"], q, z) * j["gamma0"]
+        f = h5py.File(os.path.join(d("shear3d"), "continuum.h5"), "r")
+        spec = 9 * 16 * 16  # complex modes per field on 16^3
+        c = [f["restart/frame_%d/state" % k][:] for k in (0, 1)]
+        mode = [complex(v[2 * (3 * spec + 1)], v[2 * (3 * spec + 1) + 1]) for v in c]
+        th = f["fields/tau_H"][:]
+        measured = np.log(abs(mode[1] / mode[0])) / (th[1] - th[0])
+        check(abs(measured / theory - 1) < 0.01,
+              "3D shear mode on 2 ranks grows at %.6f per tau_H, linear theory %.6f"
+              % (measured, theory))
+    else:
+        check(False, "dispersion ran (%s)" % disp.stderr.strip())
+
     # What the ranks cannot share is refused on one line, naming the key.
     bad = subprocess.run(MPI + ["2", GRANFLOW, "run", s2, "--out", d("bad"), "--set",
                                 'run.kind="particles"', "--set", "system.N=100"],
