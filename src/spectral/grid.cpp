@@ -1,6 +1,7 @@
 #include "granflow/spectral/grid.hpp"
 
 #include <cmath>
+#include <functional>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -194,6 +195,29 @@ int source_of(int p, int n, int m) { // padded index -> n-grid index, or -1
 }
 } // namespace
 
+void PeriodicGrid::plan_exchange(const std::vector<int>& first, const std::vector<int>& rows,
+                                 const std::function<int(int)>& destination, std::size_t per_plane,
+                                 std::vector<int>& send_counts, std::vector<int>& recv_counts,
+                                 std::vector<std::size_t>& offset) const {
+    const auto& comm = communicator();
+    const auto P = static_cast<std::size_t>(comm.size());
+    const int me = comm.rank();
+    send_counts.assign(P, 0);
+    recv_counts.assign(P, 0);
+    for (std::size_t q = 0; q < P; ++q)
+        for (int r = first[q]; r < first[q] + rows[q]; ++r) {
+            const int to = destination(r);
+            if (to < 0) continue;
+            if (static_cast<int>(q) == me)
+                send_counts[static_cast<std::size_t>(to)] += static_cast<int>(per_plane);
+            if (to == me) recv_counts[q] += static_cast<int>(per_plane);
+        }
+    offset.assign(P, 0);
+    for (std::size_t q = 1; q < P; ++q)
+        offset[q] = offset[q - 1] + static_cast<std::size_t>(send_counts[q - 1]);
+    send_.resize(offset[P - 1] + static_cast<std::size_t>(send_counts[P - 1]));
+}
+
 void PeriodicGrid::to_padded_distributed(const std::complex<double>* f, RealField& out,
                                          int axis) const {
     const auto& comm = communicator();
@@ -207,24 +231,14 @@ void PeriodicGrid::to_padded_distributed(const std::complex<double>* f, RealFiel
     const std::size_t per_plane = 2 * half * static_cast<std::size_t>(d_ == 3 ? n_ - 1 : 1);
     const std::vector<double>* ka = axis < 0 ? nullptr : &k_[static_cast<std::size_t>(axis)];
     // Pack: my n-grid planes, each to the padded owner of its plane.
-    std::vector<int> send_counts(P, 0), recv_counts(P, 0);
+    const auto to = [&](int z) {
+        const int pz = padded_of(z, n_, m_);
+        return pz < 0 ? -1 : owner(slabs_.pfirst, slabs_.prows, pz);
+    };
+    std::vector<int> send_counts, recv_counts;
+    std::vector<std::size_t> offset;
+    plan_exchange(slabs_.first, slabs_.rows, to, per_plane, send_counts, recv_counts, offset);
     const int z0 = slabs_.first[static_cast<std::size_t>(me)];
-    for (int zl = 0; zl < slabs_.rows[static_cast<std::size_t>(me)]; ++zl) {
-        const int pz = padded_of(z0 + zl, n_, m_);
-        if (pz >= 0)
-            send_counts[static_cast<std::size_t>(owner(slabs_.pfirst, slabs_.prows, pz))] +=
-                static_cast<int>(per_plane);
-    }
-    for (std::size_t q = 0; q < P; ++q)
-        for (int zl = 0; zl < slabs_.rows[q]; ++zl) {
-            const int pz = padded_of(slabs_.first[q] + zl, n_, m_);
-            if (pz >= 0 && owner(slabs_.pfirst, slabs_.prows, pz) == me)
-                recv_counts[q] += static_cast<int>(per_plane);
-        }
-    std::vector<std::size_t> offset(P, 0);
-    for (std::size_t q = 1; q < P; ++q)
-        offset[q] = offset[q - 1] + static_cast<std::size_t>(send_counts[q - 1]);
-    send_.resize(offset[P - 1] + static_cast<std::size_t>(send_counts[P - 1]));
     for (int zl = 0; zl < slabs_.rows[static_cast<std::size_t>(me)]; ++zl) {
         const int pz = padded_of(z0 + zl, n_, m_);
         if (pz < 0) continue;
@@ -276,24 +290,15 @@ void PeriodicGrid::from_padded_distributed(const RealField& f, std::complex<doub
     const std::size_t half = static_cast<std::size_t>(n_ / 2);
     const int inner = d_ == 3 ? n_ : 1, pinner = d_ == 3 ? m_ : 1;
     const std::size_t per_plane = 2 * half * static_cast<std::size_t>(d_ == 3 ? n_ - 1 : 1);
-    std::vector<int> send_counts(P, 0), recv_counts(P, 0);
+    // Pack: my padded planes that hold resolved modes, each to the n-grid owner of its plane.
+    const auto to = [&](int pz) {
+        const int z = source_of(pz, n_, m_);
+        return z < 0 ? -1 : owner(slabs_.first, slabs_.rows, z);
+    };
+    std::vector<int> send_counts, recv_counts;
+    std::vector<std::size_t> offset;
+    plan_exchange(slabs_.pfirst, slabs_.prows, to, per_plane, send_counts, recv_counts, offset);
     const int pz0 = slabs_.pfirst[static_cast<std::size_t>(me)];
-    for (int pl = 0; pl < slabs_.prows[static_cast<std::size_t>(me)]; ++pl) {
-        const int z = source_of(pz0 + pl, n_, m_);
-        if (z >= 0)
-            send_counts[static_cast<std::size_t>(owner(slabs_.first, slabs_.rows, z))] +=
-                static_cast<int>(per_plane);
-    }
-    for (std::size_t q = 0; q < P; ++q)
-        for (int pl = 0; pl < slabs_.prows[q]; ++pl) {
-            const int z = source_of(slabs_.pfirst[q] + pl, n_, m_);
-            if (z >= 0 && owner(slabs_.first, slabs_.rows, z) == me)
-                recv_counts[q] += static_cast<int>(per_plane);
-        }
-    std::vector<std::size_t> offset(P, 0);
-    for (std::size_t q = 1; q < P; ++q)
-        offset[q] = offset[q - 1] + static_cast<std::size_t>(send_counts[q - 1]);
-    send_.resize(offset[P - 1] + static_cast<std::size_t>(send_counts[P - 1]));
     for (int pl = 0; pl < slabs_.prows[static_cast<std::size_t>(me)]; ++pl) {
         const int z = source_of(pz0 + pl, n_, m_);
         if (z < 0) continue;

@@ -3,6 +3,8 @@
 //
 //   continuum_bench [--sizes 128,256,512,1024,2048] [--repeat R] [--threads T]
 
+#include "bench_common.hpp"
+
 #include "granflow/continuum/config.hpp"
 #include "granflow/continuum/hydrodynamics.hpp"
 #include "granflow/continuum/time_integrator.hpp"
@@ -21,10 +23,8 @@
 using namespace granflow;
 
 namespace {
-double median(std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    return v[v.size() / 2];
-}
+using bench::median;
+using bench::rss_kb;
 template <class F>
 double time_it(F f, int repeat) {
     std::vector<double> t;
@@ -34,13 +34,6 @@ double time_it(F f, int repeat) {
         t.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     }
     return median(t);
-}
-long rss_kb() {
-    std::ifstream in("/proc/self/status");
-    std::string line;
-    while (std::getline(in, line))
-        if (line.rfind("VmRSS:", 0) == 0) return std::stol(line.substr(6));
-    return 0;
 }
 } // namespace
 

@@ -5,6 +5,8 @@
 //
 //   mpirun -np P mpi_bench [--cases 2:1024,3:128] [--repeat R]
 
+#include "bench_common.hpp"
+
 #include "granflow/continuum/config.hpp"
 #include "granflow/continuum/hydrodynamics.hpp"
 #include "granflow/parallel/communicator.hpp"
@@ -22,15 +24,8 @@
 
 using namespace granflow;
 
-namespace {
-long rss_kb() {
-    std::ifstream in("/proc/self/status");
-    std::string line;
-    while (std::getline(in, line))
-        if (line.rfind("VmRSS:", 0) == 0) return std::stol(line.substr(6));
-    return 0;
-}
-} // namespace
+using granflow::bench::median;
+using granflow::bench::rss_kb;
 
 int main(int argc, char** argv) {
     parallel::Session session(argc, argv);
@@ -89,8 +84,7 @@ int main(int argc, char** argv) {
             t.push_back(comm.max(
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()));
         }
-        std::sort(t.begin(), t.end());
-        const double rhs = t[t.size() / 2];
+        const double rhs = median(t);
         // What one RHS sends per rank: each distributed r2c/c2r of a padded field transposes
         // its complex slab twice, (P-1)/P of it leaving the rank; the padding exchanges send
         // the resolved modes of each field once each way. Transforms per RHS: (d+2)(d+1)
