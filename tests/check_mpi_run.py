@@ -143,6 +143,13 @@ def main():
         check(sa["steps"] == sb["steps"], "%s: the same steps (%d, %d)"
               % (tag, sa["steps"], sb["steps"]))
 
+    # Measured FFT plans (continuum.fft_measure): other algorithms, the same results to
+    # round-off.
+    r = run(2, s2, d("2D_measure"), "continuum.fft_measure=true")
+    check(r.returncode == 0, "2D with measured plans on 2 ranks runs (%s)" % r.stderr.strip())
+    if r.returncode == 0:
+        compare(d("2D_one"), d("2D_measure"), 1e-12, "2D erk5, measured plans on 2 ranks")
+
     # Restart frames across rank counts: frame 1 of the 2-rank run continued on 1 rank, and of
     # the 1-rank run on 2 ranks, against the uninterrupted run's last frame.
     for ranks, src in ((1, "2D_two"), (2, "2D_one")):

@@ -216,6 +216,7 @@ ContinuumConfig read_continuum_config(const Scene& scene) {
         scene.fail("continuum.tc", "the TC model is for the nonlinear equations");
     h.threads = static_cast<int>(scene.get_int("continuum.threads", 1));
     if (h.threads < 1 || h.threads > 256) scene.fail("continuum.threads", "must lie in [1, 256]");
+    h.fft_measure = scene.get_bool("continuum.fft_measure", false);
     auto& in = c.integrator;
     in.method = read_method(scene, h.fluctuating ? "srk3" : "imex4");
     if (h.fluctuating) {

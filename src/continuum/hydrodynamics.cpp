@@ -29,7 +29,8 @@ Hydrodynamics::Hydrodynamics(const HydroOptions& options, const parallel::Commun
     eta0_tilde_ = tc.eta * units_.eta_scale;
     kappa0_tilde_ = tc.kappa * units_.kappa_scale;
     grid_ = std::make_unique<spectral::PeriodicGrid>(d_, o_.grid, o_.L / units_.l0, o_.threads,
-                                                     false, comm, right_hand_sides);
+                                                     o_.fft_measure && right_hand_sides, comm,
+                                                     right_hand_sides);
     spec_ = grid_->spectral_size();
     base_ = field_count() * spec_ * 2;
     n_unknowns_ = base_ + (comm.root() ? scalar_count() : 0);

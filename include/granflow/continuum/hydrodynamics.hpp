@@ -59,6 +59,10 @@ struct HydroOptions {
     // amplitudes of the local eta, eta_b, kappa and T (set_noise supplies the random numbers).
     bool fluctuating = false;
     int threads = 1;
+    // FFTW times candidate algorithms when planning (FFTW_MEASURE): faster transforms, most of
+    // all the MPI transposes (docs/parallel.md), but the plan, hence the round-off, may differ
+    // from run to run, so restarts are no longer bitwise.
+    bool fft_measure = false;
 };
 
 // What bounds an explicit step in a state (docs/tradeoff.md, step diagnosis): for each kind of
