@@ -166,6 +166,10 @@ int run_scene(const std::string& scene_path, const std::string& out_dir,
 
 int main(int argc, char** argv) {
     granflow::parallel::Session mpi(argc, argv); // MPI when started by mpirun
+    if (std::string why; granflow::parallel::Session::launched_without_mpi(why)) {
+        if (!why.empty()) std::fprintf(stderr, "granflow: error: %s\n", why.c_str());
+        return 2;
+    }
     CLI::App app{"granflow: freely cooling granular gases, particles and continuum"};
     app.set_version_flag("--version", granflow::kVersion);
     app.require_subcommand(1);

@@ -35,14 +35,6 @@ bool started_by_launcher() {
 
 } // namespace
 
-bool built_with_mpi() {
-#ifdef GRANFLOW_HAVE_MPI
-    return true;
-#else
-    return false;
-#endif
-}
-
 const Communicator& Communicator::single() {
     static const Communicator one;
     return one;
@@ -74,11 +66,24 @@ Session::~Session() {
 #endif
 }
 
-void Session::abort(int code) {
+bool Session::launched_without_mpi(std::string& message) {
 #ifdef GRANFLOW_HAVE_MPI
-    if (world_instance && world_instance->distributed()) MPI_Abort(MPI_COMM_WORLD, code);
+    (void)message;
+    return false;
+#else
+    const char* size = std::getenv("OMPI_COMM_WORLD_SIZE");
+    if (!size) size = std::getenv("PMI_SIZE");
+    if (!size || std::atoi(size) <= 1) return false;
+    const char* rank = std::getenv("OMPI_COMM_WORLD_RANK");
+    if (!rank) rank = std::getenv("PMI_RANK");
+    message = rank && std::atoi(rank) != 0
+                  ? std::string()
+                  : std::string("started by mpirun on ") + size +
+                        " processes, but this granflow was built without MPI (install Open MPI "
+                        "and libfftw3-mpi, scripts/install-deps.sh, and rebuild): run it without "
+                        "mpirun";
+    return true;
 #endif
-    std::exit(code);
 }
 
 void Communicator::sum(double* values, std::size_t n) const {

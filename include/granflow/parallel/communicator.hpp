@@ -9,6 +9,7 @@
 
 #include <cstddef>
 #include <exception>
+#include <string>
 #include <vector>
 
 namespace granflow::parallel {
@@ -60,9 +61,10 @@ class Session {
     ~Session();
     Session(const Session&) = delete;
     Session& operator=(const Session&) = delete;
-    // Stops every rank (after a one-line error on this one): an error seen on one rank only
-    // must not leave the others waiting in a collective call.
-    [[noreturn]] static void abort(int code);
+    // Started by an MPI launcher as one of several processes, but built without MPI: every
+    // process would run the whole scene into the same output. The message to print (on the
+    // launcher's rank 0 only, empty elsewhere) when so, nothing otherwise.
+    static bool launched_without_mpi(std::string& message);
 
   private:
     bool initialised_ = false;
@@ -74,8 +76,5 @@ struct SilentError : std::exception {
     const char* what() const noexcept override { return "stopped with rank 0"; }
     int code;
 };
-
-// Whether this build can run on several ranks.
-bool built_with_mpi();
 
 } // namespace granflow::parallel
