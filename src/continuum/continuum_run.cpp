@@ -21,6 +21,33 @@ namespace granflow::continuum {
 
 namespace {
 
+// y onto the initial mass and scaled momentum at tau_H (the scaled momentum grows as
+// exp(zeta*/2 tau_H): v_H decays while the physical momentum is constant).
+void project_invariants(const Hydrodynamics& hydro, double mass_target,
+                        std::vector<double> momentum_target, double tau_h, double* y) {
+    for (double& p : momentum_target) p *= std::exp(0.5 * hydro.zeta_star() * tau_h);
+    hydro.project(y, mass_target, momentum_target);
+}
+
+// The right-hand sides ARKODE integrates: the whole tendency (ERK) or its ImEx split.
+SplitRhs split_rhs(const Hydrodynamics& hydro, Method method) {
+    SplitRhs rhs;
+    if (is_imex(method)) {
+        rhs.explicit_part = [&hydro](double, const double* y, double* f) {
+            hydro.explicit_rhs(y, f);
+        };
+        rhs.implicit_part = [&hydro](double, const double* y, double* f) {
+            hydro.implicit_rhs(y, f);
+        };
+        rhs.solve = [&hydro](double g, const double* b, double* x) {
+            hydro.solve_implicit(g, b, x);
+        };
+    } else {
+        rhs.explicit_part = [&hydro](double, const double* y, double* f) { hydro.rhs(y, f); };
+    }
+    return rhs;
+}
+
 // The periodic solver's side of the run loop: its state, series, frames and file.
 class PeriodicDriver final : public RunDriver {
   public:
@@ -40,9 +67,7 @@ class PeriodicDriver final : public RunDriver {
     // exp(zeta*/2 tau_H) because v_H decays while the physical momentum is constant.
     void conserve(double* y, double tau_h) const {
         if (c_.hydro.linearised) return;
-        std::vector<double> momentum = start_.momentum_target;
-        for (double& p : momentum) p *= std::exp(0.5 * hydro_.zeta_star() * tau_h);
-        hydro_.project(y, start_.mass_target, momentum);
+        project_invariants(hydro_, start_.mass_target, start_.momentum_target, tau_h, y);
     }
     // The series into the file and the summary.
     std::string finish(const LoopResult& r, const Stepper& stepper);
@@ -430,40 +455,23 @@ std::string run_distributed(const ContinuumConfig& c, const std::filesystem::pat
         throw parallel::SilentError{2};
     }
     // What every rank needs of the start: clocks, counts and the invariants' targets.
-    const int d = c.system.dimension;
-    std::vector<double> head(6 + static_cast<std::size_t>(d), 0.0);
+    std::vector<double> head(5 + static_cast<std::size_t>(c.system.dimension), 0.0);
     if (root) {
         const auto& st = root->start();
-        head = {st.tau_h,
-                st.first_step,
-                static_cast<double>(st.steps),
-                static_cast<double>(st.rhs_evaluations),
-                st.mass_target,
-                0.0};
-        head.resize(6);
-        for (double p : st.momentum_target) head.push_back(p);
+        head = {st.tau_h, st.first_step, static_cast<double>(st.steps),
+                static_cast<double>(st.rhs_evaluations), st.mass_target};
+        head.insert(head.end(), st.momentum_target.begin(), st.momentum_target.end());
     }
     comm.broadcast(head.data(), head.size());
     const double tau_h0 = head[0], first_step = head[1], mass_target = head[4];
-    const std::vector<double> momentum_target(head.begin() + 6, head.end());
+    const std::vector<double> momentum_target(head.begin() + 5, head.end());
     std::vector<double> local(dist.size());
     dist.scatter_state(root ? root->state() : nullptr, local.data());
     auto project = [&](double t, double* y) {
-        if (c.hydro.linearised) return;
-        std::vector<double> momentum = momentum_target;
-        for (double& p : momentum) p *= std::exp(0.5 * dist.zeta_star() * t);
-        dist.project(y, mass_target, momentum);
+        if (!c.hydro.linearised) project_invariants(dist, mass_target, momentum_target, t, y);
     };
-    SplitRhs rhs;
-    if (is_imex(c.integrator.method)) {
-        rhs.explicit_part = [&](double, const double* y, double* f) { dist.explicit_rhs(y, f); };
-        rhs.implicit_part = [&](double, const double* y, double* f) { dist.implicit_rhs(y, f); };
-        rhs.solve = [&](double g, const double* b, double* x) { dist.solve_implicit(g, b, x); };
-    } else {
-        rhs.explicit_part = [&](double, const double* y, double* f) { dist.rhs(y, f); };
-    }
-    ArkodeStepper stepper(dist.size(), c.integrator, std::move(rhs), local.data(),
-                          dist.clock_index(), project, comm);
+    ArkodeStepper stepper(dist.size(), c.integrator, split_rhs(dist, c.integrator.method),
+                          local.data(), dist.clock_index(), project, comm);
     stepper.restart(tau_h0, first_step);
     stepper.add_counts(static_cast<long>(head[2]), static_cast<long>(head[3]));
     DistributedDriver driver(dist, local, root.get());
@@ -498,21 +506,8 @@ std::string run_continuum(const ContinuumConfig& c, const std::filesystem::path&
                                                       c.system.seed * 0x9E3779B97F4A7C15ull + 17,
                                                       driver.state(), project);
     } else {
-        SplitRhs rhs;
-        if (is_imex(c.integrator.method)) {
-            rhs.explicit_part = [&](double, const double* y, double* f) {
-                hydro.explicit_rhs(y, f);
-            };
-            rhs.implicit_part = [&](double, const double* y, double* f) {
-                hydro.implicit_rhs(y, f);
-            };
-            rhs.solve = [&](double g, const double* b, double* x) {
-                hydro.solve_implicit(g, b, x);
-            };
-        } else {
-            rhs.explicit_part = [&](double, const double* y, double* f) { hydro.rhs(y, f); };
-        }
-        auto ark = std::make_unique<ArkodeStepper>(hydro.size(), c.integrator, std::move(rhs),
+        auto ark = std::make_unique<ArkodeStepper>(hydro.size(), c.integrator,
+                                                   split_rhs(hydro, c.integrator.method),
                                                    driver.state(), hydro.clock_index(), project);
         ark->restart(start.tau_h, start.first_step);
         ark->add_counts(start.steps, start.rhs_evaluations);

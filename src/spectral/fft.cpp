@@ -149,8 +149,8 @@ void RealFft::forward(const RealField& in, SpectralField& out) const {
 
 void RealFft::backward(const SpectralField& in, RealField& out) const {
     if (plans_->distributed) {
-        scratch_ = in;
-        backward_unnormalised_destroying(scratch_, out);
+        // FFTW's own buffer takes the input: no scratch copy.
+        backward_distributed(in.data(), out);
     } else {
         out.resize(real_size_);
         scratch_ = in;
@@ -161,17 +161,22 @@ void RealFft::backward(const SpectralField& in, RealField& out) const {
     for (double& x : out) x *= norm;
 }
 
-void RealFft::backward_unnormalised_destroying(SpectralField& in, RealField& out) const {
+void RealFft::backward_distributed(const std::complex<double>* in, RealField& out) const {
     out.resize(real_size_);
     const auto& p = *plans_;
-    if (p.distributed) {
-        std::copy_n(in.data(), spectral_size_, reinterpret_cast<std::complex<double>*>(p.complex));
-        fftw_execute(p.backward);
-        for (std::size_t r = 0; r < p.rows; ++r)
-            std::copy_n(p.real + r * p.padded_nx, p.nx, out.data() + r * p.nx);
+    std::copy_n(in, spectral_size_, reinterpret_cast<std::complex<double>*>(p.complex));
+    fftw_execute(p.backward);
+    for (std::size_t r = 0; r < p.rows; ++r)
+        std::copy_n(p.real + r * p.padded_nx, p.nx, out.data() + r * p.nx);
+}
+
+void RealFft::backward_unnormalised_destroying(SpectralField& in, RealField& out) const {
+    if (plans_->distributed) {
+        backward_distributed(in.data(), out);
         return;
     }
-    fftw_execute_dft_c2r(p.backward, reinterpret_cast<fftw_complex*>(in.data()), out.data());
+    out.resize(real_size_);
+    fftw_execute_dft_c2r(plans_->backward, reinterpret_cast<fftw_complex*>(in.data()), out.data());
 }
 
 } // namespace granflow::spectral

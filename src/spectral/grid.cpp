@@ -1,7 +1,6 @@
 #include "granflow/spectral/grid.hpp"
 
 #include <cmath>
-#include <functional>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -15,6 +14,16 @@ std::vector<int> cube(int d, int n) {
 // Signed wavenumber index of position j along a full (not halved) axis of length n.
 int signed_index(int j, int n) {
     return j <= n / 2 ? j : j - n;
+}
+int padded_of(int j, int n, int m) { // n-grid index -> padded index, or -1 (Nyquist)
+    const int sgn = signed_index(j, n);
+    if (std::abs(sgn) >= n / 2) return -1;
+    return sgn < 0 ? sgn + m : sgn;
+}
+int source_of(int p, int n, int m) { // padded index -> n-grid index, or -1
+    const int sgn = signed_index(p, m);
+    if (std::abs(sgn) >= n / 2) return -1;
+    return sgn < 0 ? sgn + n : sgn;
 }
 } // namespace
 
@@ -80,6 +89,7 @@ PeriodicGrid::PeriodicGrid(int dimension, int n, double L, int threads, bool mea
             slabs_.pfirst.push_back(static_cast<int>(t[2 * P + q]));
             slabs_.prows.push_back(static_cast<int>(t[3 * P + q]));
         }
+        plan_exchanges();
         return;
     }
     // Padded rows (fixed y, z) that carry n-grid modes, and which n-grid row; Nyquist rows
@@ -87,14 +97,9 @@ PeriodicGrid::PeriodicGrid(int dimension, int n, double L, int threads, bool mea
     const int ny = d_ >= 2 ? n_ : 1;
     const int pm_y = d_ >= 2 ? m_ : 1, pm_z = d_ == 3 ? m_ : 1;
     row_source_.assign(static_cast<std::size_t>(pm_y) * static_cast<std::size_t>(pm_z), -1);
-    auto source = [&](int p) { // padded index -> n-grid index, or -1
-        const int sgn = p <= m_ / 2 ? p : p - m_;
-        if (std::abs(sgn) >= n_ / 2) return -1;
-        return sgn < 0 ? sgn + n_ : sgn;
-    };
     for (int pz = 0; pz < pm_z; ++pz)
         for (int py = 0; py < pm_y; ++py) {
-            const int sy = source(py), sz = d_ == 3 ? source(pz) : 0;
+            const int sy = source_of(py, n_, m_), sz = d_ == 3 ? source_of(pz, n_, m_) : 0;
             if (sy < 0 || sz < 0) continue;
             row_source_[static_cast<std::size_t>(pz) * pm_y + py] = static_cast<long>(sz) * ny + sy;
         }
@@ -182,68 +187,67 @@ void PeriodicGrid::dealiased_product(const SpectralField& a, const SpectralField
 // from the n-grid plane's owner to the padded plane's owner and back, each plane's values in
 // the same order on both sides (rows by increasing index, x fastest), planes by increasing
 // index within each sending rank.
-namespace {
-int padded_of(int j, int n, int m) { // n-grid index -> padded index, or -1 (Nyquist)
-    const int sgn = signed_index(j, n);
-    if (std::abs(sgn) >= n / 2) return -1;
-    return sgn < 0 ? sgn + m : sgn;
-}
-int source_of(int p, int n, int m) { // padded index -> n-grid index, or -1
-    const int sgn = signed_index(p, m);
-    if (std::abs(sgn) >= n / 2) return -1;
-    return sgn < 0 ? sgn + n : sgn;
-}
-} // namespace
 
-void PeriodicGrid::plan_exchange(const std::vector<int>& first, const std::vector<int>& rows,
-                                 const std::function<int(int)>& destination, std::size_t per_plane,
-                                 std::vector<int>& send_counts, std::vector<int>& recv_counts,
-                                 std::vector<std::size_t>& offset) const {
+PeriodicGrid::Exchange PeriodicGrid::plan_exchange(const std::vector<int>& first,
+                                                   const std::vector<int>& rows,
+                                                   std::vector<int> destination) const {
     const auto& comm = communicator();
     const auto P = static_cast<std::size_t>(comm.size());
     const int me = comm.rank();
-    send_counts.assign(P, 0);
-    recv_counts.assign(P, 0);
+    const auto per_plane =
+        static_cast<int>(2 * static_cast<std::size_t>(n_ / 2) * (d_ == 3 ? n_ - 1 : 1));
+    Exchange e;
+    e.destination = std::move(destination);
+    e.send.assign(P, 0);
+    e.recv.assign(P, 0);
     for (std::size_t q = 0; q < P; ++q)
         for (int r = first[q]; r < first[q] + rows[q]; ++r) {
-            const int to = destination(r);
+            const int to = e.destination[static_cast<std::size_t>(r)];
             if (to < 0) continue;
-            if (static_cast<int>(q) == me)
-                send_counts[static_cast<std::size_t>(to)] += static_cast<int>(per_plane);
-            if (to == me) recv_counts[q] += static_cast<int>(per_plane);
+            if (static_cast<int>(q) == me) e.send[static_cast<std::size_t>(to)] += per_plane;
+            if (to == me) e.recv[q] += per_plane;
         }
-    offset.assign(P, 0);
+    e.offset.assign(P, 0);
     for (std::size_t q = 1; q < P; ++q)
-        offset[q] = offset[q - 1] + static_cast<std::size_t>(send_counts[q - 1]);
-    send_.resize(offset[P - 1] + static_cast<std::size_t>(send_counts[P - 1]));
+        e.offset[q] = e.offset[q - 1] + static_cast<std::size_t>(e.send[q - 1]);
+    e.sent = e.offset[P - 1] + static_cast<std::size_t>(e.send[P - 1]);
+    for (int c : e.recv) e.received += static_cast<std::size_t>(c);
+    return e;
+}
+
+void PeriodicGrid::plan_exchanges() {
+    // Every n-grid plane with resolved modes goes to the owner of its padded plane (up), and
+    // every padded plane that holds them back to the owner of its n-grid plane (down).
+    std::vector<int> up(static_cast<std::size_t>(n_), -1), down(static_cast<std::size_t>(m_), -1);
+    for (int z = 0; z < n_; ++z) {
+        const int pz = padded_of(z, n_, m_);
+        if (pz < 0) continue;
+        up[static_cast<std::size_t>(z)] = owner(slabs_.pfirst, slabs_.prows, pz);
+        down[static_cast<std::size_t>(pz)] = owner(slabs_.first, slabs_.rows, z);
+    }
+    up_ = plan_exchange(slabs_.first, slabs_.rows, std::move(up));
+    down_ = plan_exchange(slabs_.pfirst, slabs_.prows, std::move(down));
 }
 
 void PeriodicGrid::to_padded_distributed(const std::complex<double>* f, RealField& out,
                                          int axis) const {
     const auto& comm = communicator();
     const auto P = static_cast<std::size_t>(comm.size());
-    const int me = comm.rank();
+    const auto me = static_cast<std::size_t>(comm.rank());
     const double scale = 1.0 / std::pow(static_cast<double>(n_), d_);
     const std::size_t hx = static_cast<std::size_t>(n_ / 2 + 1),
                       hm = static_cast<std::size_t>(m_ / 2 + 1);
     const std::size_t half = static_cast<std::size_t>(n_ / 2);
     const int inner = d_ == 3 ? n_ : 1, pinner = d_ == 3 ? m_ : 1; // rows per plane
-    const std::size_t per_plane = 2 * half * static_cast<std::size_t>(d_ == 3 ? n_ - 1 : 1);
     const std::vector<double>* ka = axis < 0 ? nullptr : &k_[static_cast<std::size_t>(axis)];
     // Pack: my n-grid planes, each to the padded owner of its plane.
-    const auto to = [&](int z) {
-        const int pz = padded_of(z, n_, m_);
-        return pz < 0 ? -1 : owner(slabs_.pfirst, slabs_.prows, pz);
-    };
-    std::vector<int> send_counts, recv_counts;
-    std::vector<std::size_t> offset;
-    plan_exchange(slabs_.first, slabs_.rows, to, per_plane, send_counts, recv_counts, offset);
-    const int z0 = slabs_.first[static_cast<std::size_t>(me)];
-    for (int zl = 0; zl < slabs_.rows[static_cast<std::size_t>(me)]; ++zl) {
-        const int pz = padded_of(z0 + zl, n_, m_);
-        if (pz < 0) continue;
-        double* dst =
-            send_.data() + offset[static_cast<std::size_t>(owner(slabs_.pfirst, slabs_.prows, pz))];
+    send_.resize(up_.sent);
+    auto offset = up_.offset;
+    const int z0 = slabs_.first[me];
+    for (int zl = 0; zl < slabs_.rows[me]; ++zl) {
+        const int to = up_.destination[static_cast<std::size_t>(z0 + zl)];
+        if (to < 0) continue;
+        double* dst = send_.data() + offset[static_cast<std::size_t>(to)];
         for (int y = 0; y < inner; ++y) {
             if (d_ == 3 && padded_of(y, n_, m_) < 0) continue;
             const std::size_t s0 = (static_cast<std::size_t>(zl) * inner + y) * hx;
@@ -254,20 +258,18 @@ void PeriodicGrid::to_padded_distributed(const std::complex<double>* f, RealFiel
                 *dst++ = v.imag();
             }
         }
-        offset[static_cast<std::size_t>(owner(slabs_.pfirst, slabs_.prows, pz))] += per_plane;
+        offset[static_cast<std::size_t>(to)] = static_cast<std::size_t>(dst - send_.data());
     }
-    std::size_t total = 0;
-    for (int c : recv_counts) total += static_cast<std::size_t>(c);
-    recv_.resize(total);
-    comm.exchange(send_.data(), send_counts, recv_.data(), recv_counts);
+    recv_.resize(up_.received);
+    comm.exchange(send_.data(), up_.send, recv_.data(), up_.recv);
     // Unpack into the zeroed padded slab, senders in rank order.
     std::fill(pad_a_.begin(), pad_a_.end(), std::complex<double>(0.0));
-    const int pz0 = slabs_.pfirst[static_cast<std::size_t>(me)];
+    const int pz0 = slabs_.pfirst[me];
     const double* src = recv_.data();
     for (std::size_t q = 0; q < P; ++q)
-        for (int zl = 0; zl < slabs_.rows[q]; ++zl) {
-            const int pz = padded_of(slabs_.first[q] + zl, n_, m_);
-            if (pz < 0 || owner(slabs_.pfirst, slabs_.prows, pz) != me) continue;
+        for (int z = slabs_.first[q]; z < slabs_.first[q] + slabs_.rows[q]; ++z) {
+            if (up_.destination[static_cast<std::size_t>(z)] != static_cast<int>(me)) continue;
+            const int pz = padded_of(z, n_, m_);
             for (int y = 0; y < inner; ++y) {
                 const int py = d_ == 3 ? padded_of(y, n_, m_) : 0;
                 if (py < 0) continue;
@@ -283,27 +285,20 @@ void PeriodicGrid::from_padded_distributed(const RealField& f, std::complex<doub
     padded_->forward(f, pad_b_);
     const auto& comm = communicator();
     const auto P = static_cast<std::size_t>(comm.size());
-    const int me = comm.rank();
+    const auto me = static_cast<std::size_t>(comm.rank());
     const double scale = std::pow(static_cast<double>(n_) / m_, d_);
     const std::size_t hx = static_cast<std::size_t>(n_ / 2 + 1),
                       hm = static_cast<std::size_t>(m_ / 2 + 1);
     const std::size_t half = static_cast<std::size_t>(n_ / 2);
     const int inner = d_ == 3 ? n_ : 1, pinner = d_ == 3 ? m_ : 1;
-    const std::size_t per_plane = 2 * half * static_cast<std::size_t>(d_ == 3 ? n_ - 1 : 1);
     // Pack: my padded planes that hold resolved modes, each to the n-grid owner of its plane.
-    const auto to = [&](int pz) {
-        const int z = source_of(pz, n_, m_);
-        return z < 0 ? -1 : owner(slabs_.first, slabs_.rows, z);
-    };
-    std::vector<int> send_counts, recv_counts;
-    std::vector<std::size_t> offset;
-    plan_exchange(slabs_.pfirst, slabs_.prows, to, per_plane, send_counts, recv_counts, offset);
-    const int pz0 = slabs_.pfirst[static_cast<std::size_t>(me)];
-    for (int pl = 0; pl < slabs_.prows[static_cast<std::size_t>(me)]; ++pl) {
-        const int z = source_of(pz0 + pl, n_, m_);
-        if (z < 0) continue;
-        const auto dest = static_cast<std::size_t>(owner(slabs_.first, slabs_.rows, z));
-        double* dst = send_.data() + offset[dest];
+    send_.resize(down_.sent);
+    auto offset = down_.offset;
+    const int pz0 = slabs_.pfirst[me];
+    for (int pl = 0; pl < slabs_.prows[me]; ++pl) {
+        const int to = down_.destination[static_cast<std::size_t>(pz0 + pl)];
+        if (to < 0) continue;
+        double* dst = send_.data() + offset[static_cast<std::size_t>(to)];
         for (int y = 0; y < inner; ++y) {
             const int py = d_ == 3 ? padded_of(y, n_, m_) : 0;
             if (py < 0) continue;
@@ -315,19 +310,17 @@ void PeriodicGrid::from_padded_distributed(const RealField& f, std::complex<doub
                 *dst++ = v.imag();
             }
         }
-        offset[dest] += per_plane;
+        offset[static_cast<std::size_t>(to)] = static_cast<std::size_t>(dst - send_.data());
     }
-    std::size_t total = 0;
-    for (int c : recv_counts) total += static_cast<std::size_t>(c);
-    recv_.resize(total);
-    comm.exchange(send_.data(), send_counts, recv_.data(), recv_counts);
+    recv_.resize(down_.received);
+    comm.exchange(send_.data(), down_.send, recv_.data(), down_.recv);
     std::fill(out, out + fft_.spectral_size(), std::complex<double>(0.0));
-    const int z0 = slabs_.first[static_cast<std::size_t>(me)];
+    const int z0 = slabs_.first[me];
     const double* src = recv_.data();
     for (std::size_t q = 0; q < P; ++q)
-        for (int pl = 0; pl < slabs_.prows[q]; ++pl) {
-            const int z = source_of(slabs_.pfirst[q] + pl, n_, m_);
-            if (z < 0 || owner(slabs_.first, slabs_.rows, z) != me) continue;
+        for (int pz = slabs_.pfirst[q]; pz < slabs_.pfirst[q] + slabs_.prows[q]; ++pz) {
+            if (down_.destination[static_cast<std::size_t>(pz)] != static_cast<int>(me)) continue;
+            const int z = source_of(pz, n_, m_);
             for (int y = 0; y < inner; ++y) {
                 if (d_ == 3 && padded_of(y, n_, m_) < 0) continue;
                 std::complex<double>* row =

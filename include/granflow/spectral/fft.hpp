@@ -66,6 +66,8 @@ class RealFft {
 
   private:
     void make_distributed(const std::vector<int>& dims, unsigned flags);
+    // c2r of a distributed slab through FFTW's buffers (in is left unchanged).
+    void backward_distributed(const std::complex<double>* in, RealField& out) const;
     std::vector<int> shape_;
     std::size_t real_size_, spectral_size_, global_real_size_;
     int first_row_ = 0, local_rows_ = 0;

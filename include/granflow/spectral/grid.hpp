@@ -9,7 +9,6 @@
 
 #include "granflow/spectral/fft.hpp"
 
-#include <functional>
 #include <memory>
 #include <vector>
 
@@ -70,13 +69,18 @@ class PeriodicGrid {
     };
     Slabs slabs_;
     int owner(const std::vector<int>& first, const std::vector<int>& rows, int row) const;
-    // Values each rank sends to and receives from every rank when the planes of the slabs
-    // (first, rows) go to destination(plane) (-1: not sent), per_plane values each; offset:
-    // where each destination's values start in send_ (sized here).
-    void plan_exchange(const std::vector<int>& first, const std::vector<int>& rows,
-                       const std::function<int(int)>& destination, std::size_t per_plane,
-                       std::vector<int>& send_counts, std::vector<int>& recv_counts,
-                       std::vector<std::size_t>& offset) const;
+    // One direction of the padded products' exchange, fixed by the slabs: each plane's
+    // destination rank (-1: no resolved modes), the values sent to and received from every
+    // rank, where each destination's values start in send_, and the totals.
+    struct Exchange {
+        std::vector<int> destination, send, recv;
+        std::vector<std::size_t> offset;
+        std::size_t sent = 0, received = 0;
+    };
+    Exchange up_, down_; // n-grid -> padded, padded -> n-grid
+    Exchange plan_exchange(const std::vector<int>& first, const std::vector<int>& rows,
+                           std::vector<int> destination) const;
+    void plan_exchanges();
     void to_padded_distributed(const std::complex<double>* f, RealField& out, int axis) const;
     void from_padded_distributed(const RealField& f, std::complex<double>* out) const;
     mutable std::vector<double> send_, recv_;
