@@ -159,6 +159,18 @@ ParticleFrame particle_fields(const Hydrodynamics& hydro, const ContinuumConfig&
     return pf;
 }
 
+// Gives the state the energy `target` (per particle, units of T_H) by a uniform factor on theta
+// (the k = 0 mode of b): what a start took from the flow or the log fields goes back as heat.
+// Returns the means before.
+FieldMeans restore_energy(const Hydrodynamics& hydro, double* state, double target,
+                          const std::string& path, const std::string& too_low) {
+    const auto m = field_means(hydro, state);
+    if (!(target > m.flow && m.thermal > 0)) bad_file(path, too_low);
+    hydro.field(state, static_cast<std::size_t>(hydro.dimension() + 1))[0] +=
+        static_cast<double>(hydro.grid().real_size()) * std::log((target - m.flow) / m.thermal);
+    return m;
+}
+
 // A restart state of another grid carried onto this one: each field's Fourier coefficients
 // where both grids resolve the mode (below the smaller grid's Nyquist index on every axis),
 // scaled by (n/n_src)^d for FFTW's unnormalised convention; zero elsewhere. The clocks and the
@@ -243,14 +255,11 @@ PeriodicStart restart_state(const Hydrodynamics& hydro, const ContinuumConfig& c
         // Mass and momentum as the run had them, and its energy: what the truncation took from
         // the flow and the log fields goes to the heat, a uniform factor on theta.
         hydro.project(s.state.data(), s.mass_target, s.momentum_target);
-        const auto m = field_means(hydro, s.state.data());
         const double target = s.regrid_energy;
-        if (!(target > m.flow && m.thermal > 0))
-            bad_file(ic.path, "regridded frame's energy below its flow energy");
+        const auto m = restore_energy(hydro, s.state.data(), target, ic.path,
+                                      "regridded frame's energy below its flow energy");
         s.regrid_flow_kept = s.regrid_flow > 0 ? m.flow / s.regrid_flow : 1.0;
         s.regrid_heat = (target - m.flow - m.thermal) / target;
-        hydro.field(s.state.data(), static_cast<std::size_t>(hydro.dimension() + 1))[0] +=
-            static_cast<double>(hydro.grid().real_size()) * std::log((target - m.flow) / m.thermal);
     }
     return s;
 }
@@ -283,7 +292,6 @@ PeriodicStart periodic_start(const Hydrodynamics& hydro, const ContinuumConfig& 
     if (ic.kind == InitialKind::restart) return restart_state(hydro, c);
     const auto& g = hydro.grid();
     const int d = hydro.dimension();
-    const std::size_t np = g.real_size();
     PeriodicStart start;
     start.state.assign(hydro.size(), 0.0);
     double* state = start.state.data();
@@ -352,12 +360,9 @@ PeriodicStart periodic_start(const Hydrodynamics& hydro, const ContinuumConfig& 
         // And the particles' energy: the smoothing removes the kinetic energy of grid-scale
         // velocity noise (about 1/(n V_c) of the thermal energy) and lowers the mean of
         // exp(b); both go back as heat, a uniform factor on theta (the k = 0 mode of b).
-        const auto m = field_means(hydro, state);
-        const double target = m.mass * particles.e / particles.Tp;
-        if (!(target > m.flow && m.thermal > 0))
-            bad_file(ic.path, "frame energy below its flow energy");
-        hydro.field(state, static_cast<std::size_t>(d + 1))[0] +=
-            static_cast<double>(np) * std::log((target - m.flow) / m.thermal);
+        const double mass = field_means(hydro, state).mass;
+        (void)restore_energy(hydro, state, mass * particles.e / particles.Tp, ic.path,
+                             "frame energy below its flow energy");
     }
     const auto m = field_means(hydro, state);
     start.energy0 = m.thermal + m.flow;
