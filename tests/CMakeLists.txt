@@ -14,6 +14,7 @@ add_executable(granflow_unit_tests
   continuum/test_walls.cpp
   continuum/test_tc_model.cpp
   continuum/test_cluster_closure.cpp
+  continuum/test_random_fluxes.cpp
   particle/test_event_calendar.cpp
   particle/test_collision_rule.cpp
   particle/test_initial_state.cpp

@@ -83,7 +83,12 @@ physics::GasModel read_gas_model(const Scene& scene, const SystemConfig& system)
 // The switches of the equations, into HydroOptions or WallHydroOptions (the same members).
 template <class Options>
 void read_switches(const Scene& scene, Options& h) {
-    h.filter_order = scene.get_double("continuum.filter_order", 36.0);
+    // Fluctuating runs have no filter by default: filtering the tendencies takes the flow
+    // energy of the top modes out of the viscous damping but not out of the viscous heating,
+    // which at the grid-scale roughness of noise heats the gas (docs/physics.md section 4).
+    bool fluctuating = false;
+    if constexpr (requires { h.fluctuating; }) fluctuating = h.fluctuating;
+    h.filter_order = scene.get_double("continuum.filter_order", fluctuating ? 0.0 : 36.0);
     if (!(h.filter_order >= 0 && h.filter_order <= 100))
         scene.fail("continuum.filter_order", "must lie in [0, 100] (0: no filter)");
     h.tc = scene.get_double("continuum.tc", 0.0);

@@ -123,8 +123,9 @@ std::optional<double> PeriodicDriver::record_series(double tau_h) {
     s_mass_.push_back(mass);
     // Physical momentum per particle: rho u~ v_H, v_H = sqrt(2 T_H).
     for (double p : m.momentum) s_momentum_.push_back(p * std::sqrt(2.0) * std::exp(0.5 * lnTH));
-    // Fluctuating runs exchange energy with their noise, linearised ones have no balance.
-    if (c_.hydro.fluctuating || c_.hydro.linearised) return std::nullopt;
+    // Linearised runs have no energy balance. Fluctuating ones keep it: their random fluxes
+    // move energy between flow and heat and create none.
+    if (c_.hydro.linearised) return std::nullopt;
     return s_balance_.back();
 }
 
@@ -374,6 +375,12 @@ std::string PeriodicDriver::finish(const LoopResult& r, const Stepper& stepper) 
     summary["mass_drift"] = mass_drift;
     summary["momentum_drift"] = momentum_drift;
     summary["energy_balance_residual"] = energy_residual;
+    // Fluctuating runs: the uniform temperature factors c that kept the total energy through
+    // the random fluxes (the second-order rest of their local exchange), sum ln c, sum |ln c|.
+    if (c_.hydro.fluctuating) {
+        summary["noise_energy_correction"] = hydro_.noise_energy_correction();
+        summary["noise_energy_correction_abs"] = hydro_.noise_energy_correction_abs();
+    }
     summary["frames"] = frames_;
     summary["grid"] = c_.hydro.grid;
     return output_.finish(summary, describe_frames());

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -58,20 +59,6 @@ Hydrodynamics::Hydrodynamics(const HydroOptions& options, const parallel::Commun
     constants_ = m.transport_constants();
     a_eta_ = 2.0 * units_.omega0 / (units_.n0 * units_.n0 * std::pow(units_.l0, d_));
     a_kappa_ = 2.0 / (units_.n0 * units_.n0 * units_.omega0 * std::pow(units_.l0, d_ + 2));
-    // (1/V) sum over the resolved modes of k^2 f(k)^2: the point variance rate of the
-    // divergence of unit white noise after truncation and filtering (the Ito terms below).
-    {
-        const double V = std::pow(grid_->side(), d_);
-        const int hx = o_.grid / 2 + 1;
-        double sum = 0.0;
-        for (std::size_t s2 = 0; s2 < spec_; ++s2) {
-            if (grid_->nyquist(s2)) continue;
-            const int ix = static_cast<int>(s2 % static_cast<std::size_t>(hx));
-            const double w = (ix == 0) ? 1.0 : 2.0;
-            sum += w * grid_->k_squared(s2) * filter_[s2] * filter_[s2];
-        }
-        divergence_variance_ = comm.sum(sum) / V;
-    }
     local_ = local_constants(o_, units_, 1.0);
     if (o_.packing_pressure > 0) {
         const double onset =
@@ -92,9 +79,6 @@ Hydrodynamics::Hydrodynamics(const HydroOptions& options, const parallel::Commun
         linear_.zeta_star = units_.zeta_star; // the cooling switch
         if (!o_.mu_term) linear_.mu_term = 0.0;
     }
-    local_.a_eta = a_eta_;
-    local_.a_kappa = a_kappa_;
-    local_.divergence_variance = divergence_variance_;
     if (!right_hand_sides) return; // outputs only: no padded scratch
     block_.assign(kScratch * static_cast<std::size_t>(std::max(1, o_.threads)),
                   std::vector<double>(kBlock));
@@ -108,11 +92,6 @@ Hydrodynamics::Hydrodynamics(const HydroOptions& options, const parallel::Commun
         for (std::size_t s = 0; s < spec_; ++s)
             cell_smoothing_[s] = std::exp(-0.5 * grid_->k_squared(s) * h * h) * filter_[s];
     }
-}
-
-double Hydrodynamics::padded_cell_volume() const {
-    const auto m = static_cast<double>(grid_->points_per_side()) * 1.5;
-    return std::pow(grid_->side() / m, d_);
 }
 
 Complex* Hydrodynamics::field(double* state, std::size_t f) const {
@@ -390,7 +369,7 @@ StepLimits Hydrodynamics::step_limits(const double* y, bool implicit_diffusion) 
 
 // The pointwise terms for padded points [p0, p0 + nb): the results overwrite the padded
 // inputs (points do not interact).
-template <int D, bool Noisy>
+template <int D>
 bool Hydrodynamics::pointwise(std::size_t p0, std::size_t nb, std::size_t worker, double& clock,
                               double& loss, double& packing) const {
     constexpr std::size_t NF = D + 2, NFlux = D * (D + 1) / 2;
@@ -402,14 +381,12 @@ bool Hydrodynamics::pointwise(std::size_t p0, std::size_t nb, std::size_t worker
     }
     for (std::size_t c = 0; c < NFlux; ++c) blk.F[c] = pad_[NF + c].data() + p0;
     for (std::size_t j = 0; j < D; ++j) blk.G[j] = pad_[NF + NFlux + j].data() + p0;
-    if constexpr (Noisy)
-        for (std::size_t q = 0; q < noise_count(); ++q) blk.noise[q] = (*noise_)[q].data() + p0;
     for (std::size_t s = 0; s < kLocalScratch; ++s)
         blk.scratch[s] = block_[worker * kScratch + s].data();
     double* work = block_[worker * kScratch + kLocalScratch].data();
     if (local_.packing_k > 0) blk.packing_work = work;
     if (local_.shock_q > 0) blk.compression = compression_.data() + p0;
-    if (!local_terms<D, Noisy>(local_, blk, nb, clock, loss)) return false;
+    if (!local_terms<D>(local_, blk, nb, clock, loss)) return false;
     if (blk.packing_work) {
         for (std::size_t i = 0; i < nb; ++i) packing += work[i];
     }
@@ -480,7 +457,6 @@ void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
     // the clock and loss are summed afterwards in block order, so the result is the same
     // bit for bit for any number of threads.
     const auto blocks = static_cast<long>((np + kBlock - 1) / kBlock);
-    const bool noisy = o_.fluctuating && noise_ != nullptr;
     partial_.assign(3 * static_cast<std::size_t>(blocks), 0.0);
     int bad = 0;
 #pragma omp parallel for num_threads(o_.threads) schedule(static) reduction(| : bad)
@@ -493,15 +469,11 @@ void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
         const std::size_t p0 = static_cast<std::size_t>(b) * kBlock;
         const std::size_t nb = std::min(kBlock, np - p0);
         double* sums = partial_.data() + 3 * static_cast<std::size_t>(b);
-        // Noise-free runs get a kernel without the noise terms (it vectorises; the noisy one
-        // need not).
         double& c0 = sums[0];
         double& l0 = sums[1];
         double& w0 = sums[2];
-        const bool finite = noisy ? (d_ == 2 ? pointwise<2, true>(p0, nb, worker, c0, l0, w0)
-                                             : pointwise<3, true>(p0, nb, worker, c0, l0, w0))
-                                  : (d_ == 2 ? pointwise<2, false>(p0, nb, worker, c0, l0, w0)
-                                             : pointwise<3, false>(p0, nb, worker, c0, l0, w0));
+        const bool finite = d_ == 2 ? pointwise<2>(p0, nb, worker, c0, l0, w0)
+                                    : pointwise<3>(p0, nb, worker, c0, l0, w0);
         bad |= finite ? 0 : 1;
     }
     // Every rank throws or none does (a collective call must not wait for a rank that left).
@@ -552,6 +524,178 @@ void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
             ? 0.5 * d_ * units_.zeta_star * loss / points + units_.zeta_star * y[base_ + 1]
             : 0.0;
     if (packing_on()) ydot[base_ + 2] = -packing / points + units_.zeta_star * y[base_ + 2];
+}
+
+} // namespace granflow::continuum
+
+namespace granflow::continuum {
+
+// The variance kernel of the filtered spectral divergence: (D_j g)(x) = sum_y w_j(x - y) g(y)
+// with w_j the inverse transform of i k_j f(k), so that for independent white g_j of local
+// variance v(y), var(sum_j D_j g_j)(x) = sum_y K(x - y) v(y), K = sum_j w_j^2; stored as the
+// transform of K (a convolution per use).
+void Hydrodynamics::divergence_kernel() const {
+    const std::size_t np = grid_->real_size();
+    const Complex I(0.0, 1.0);
+    spectral::SpectralField hat(spec_);
+    spectral::RealField w(np), K(np, 0.0);
+    for (int j = 0; j < d_; ++j) {
+        for (std::size_t s = 0; s < spec_; ++s)
+            hat[s] = grid_->nyquist(s) ? Complex(0.0) : I * grid_->k(j, s) * filter_[s];
+        grid_->fft().backward(hat, w);
+        for (std::size_t p = 0; p < np; ++p) K[p] += w[p] * w[p];
+    }
+    grid_->fft().forward(K, kernel_hat_);
+}
+
+// The random stress and heat flux over dt as a substep of their own, on the n-grid
+// (docs/physics.md section 4, "Fluctuating hydrodynamics"). D_j is the filtered spectral
+// derivative i k_j f(k); it is odd (sum_x v D_j w = -sum_x w D_j v), so the momentum kick
+// dm_a = rho du~_a = -(1/2) dt D_j S~_aj raises the flow energy sum rho u~^2 by
+// sum [dt S~ : D u~ + dm^2/rho] and leaves the momentum alone (sum dm = 0). Each point's heat
+// e = (d/2) rho theta gives up its share of that and takes the random heat flux, -dt D.X~
+// (which sums to zero), in the form
+//   b' = b + db - var(db)/2 - dm^2/(rho e),   db = -dt (S~ : D u~ + D.X~)/e,
+// with var(db) the exact variance of db given the state (db is Gaussian: linear in the
+// normals), so that e' > 0 always and E[e'] = e - dm^2/rho + O((dm^2/(rho e))^2) at every
+// point: the Ito term of the log variable is the discrete one, computed from the grid's own
+// derivative, not a continuum estimate. What is left of the pathwise change of the total
+// energy is of second order and zero in the mean; a uniform factor on theta removes it, so
+// that the total energy is kept to round-off (its size is booked: noise_energy_correction).
+void Hydrodynamics::random_fluxes(double* y, double dt, Random& rng) const {
+    const std::size_t d = static_cast<std::size_t>(d_), B = d + 1, np = grid_->real_size();
+    const std::size_t nf = field_count(), ns = d * (d + 1) / 2;
+    if (kernel_hat_.empty()) divergence_kernel();
+    std::vector<spectral::RealField> f(nf);
+    for (std::size_t k = 0; k < nf; ++k) to_real(y, k, f[k]);
+    // Coefficients at T = 1 of the local density (the kernel's, local_terms.hpp).
+    std::vector<double> rho(np), phi(np), chi(np), p_star(np), eta(np), eta_b(np), kappa(np),
+        mu(np);
+    for (std::size_t p = 0; p < np; ++p) {
+        rho[p] = std::exp(f[0][p]);
+        phi[p] = o_.phi0 * rho[p];
+    }
+    local_.model.local_block(
+        local_.transport, phi.data(), np,
+        {chi.data(), p_star.data(), eta.data(), eta_b.data(), kappa.data(), mu.data()});
+    auto energy = [&](const std::vector<spectral::RealField>& g) {
+        double sum = 0.0;
+        for (std::size_t p = 0; p < np; ++p) {
+            double e = 0.5 * d_ * std::exp(g[B][p]);
+            for (std::size_t a = 0; a < d; ++a) e += g[1 + a][p] * g[1 + a][p];
+            sum += rho[p] * e;
+        }
+        return sum;
+    };
+    const double energy_before = energy(f);
+    // White noise in space and time: each node's normal over sqrt(cell volume x dt).
+    const double white2 = 1.0 / (std::pow(grid_->spacing(), d_) * dt);
+    const double white = std::sqrt(white2);
+    std::vector<spectral::RealField> S(ns, spectral::RealField(np)), X(d, spectral::RealField(np));
+    spectral::RealField var_x(np), var_eta(np), var_b(np);
+    for (std::size_t p = 0; p < np; ++p) {
+        const double theta = std::exp(f[B][p]), t32 = theta * std::sqrt(theta);
+        var_eta[p] = a_eta_ * t32 * eta[p];
+        var_b[p] = a_eta_ * t32 * eta_b[p];
+        var_x[p] = a_kappa_ * theta * t32 * kappa[p];
+        const double s_eta = white * std::sqrt(var_eta[p]), s_b = white * std::sqrt(var_b[p]);
+        const double s_q = white * std::sqrt(var_x[p]);
+        // S~ = s_eta (N - tr N/d) + s_b w with N symmetric, N_aa = sqrt(2) w_aa, N_aj = w_aj
+        // (a < j): <N_ij N_kl> = d_ik d_jl + d_il d_jk.
+        double diag[3], trace = 0.0;
+        for (std::size_t a = 0; a < d; ++a) trace += diag[a] = std::sqrt(2.0) * rng.normal();
+        const double bulk = s_b * rng.normal();
+        std::size_t c = 0;
+        for (std::size_t a = 0; a < d; ++a)
+            for (std::size_t j = a; j < d; ++j, ++c)
+                S[c][p] = a == j ? s_eta * (diag[a] - trace / d_) + bulk : s_eta * rng.normal();
+        for (std::size_t j = 0; j < d; ++j) X[j][p] = s_q * rng.normal();
+    }
+    const Complex I(0.0, 1.0);
+    const auto& fft = grid_->fft();
+    spectral::SpectralField hat, acc(spec_);
+    // sum_j D_j of the given components.
+    auto divergence = [&](const std::vector<const spectral::RealField*>& comps,
+                          spectral::RealField& out) {
+        std::fill(acc.begin(), acc.end(), Complex(0.0));
+        for (std::size_t j = 0; j < d; ++j) {
+            fft.forward(*comps[j], hat);
+            for (std::size_t s = 0; s < spec_; ++s)
+                if (!grid_->nyquist(s))
+                    acc[s] += I * grid_->k(static_cast<int>(j), s) * filter_[s] * hat[s];
+        }
+        fft.backward(acc, out);
+    };
+    auto stress = [&](std::size_t a, std::size_t j) -> const spectral::RealField& {
+        const std::size_t lo = std::min(a, j), hi = std::max(a, j);
+        return S[lo * d - lo * (lo - 1) / 2 + (hi - lo)]; // upper triangle, row by row
+    };
+    std::vector<spectral::RealField> div_s(d, spectral::RealField(np));
+    for (std::size_t a = 0; a < d; ++a) {
+        std::vector<const spectral::RealField*> row;
+        for (std::size_t j = 0; j < d; ++j) row.push_back(&stress(a, j));
+        divergence(row, div_s[a]);
+    }
+    spectral::RealField div_x(np);
+    {
+        std::vector<const spectral::RealField*> q;
+        for (std::size_t j = 0; j < d; ++j) q.push_back(&X[j]);
+        divergence(q, div_x);
+    }
+    // var(D.X~)(x) = white^2 sum_y K(x - y) var_x(y).
+    fft.forward(var_x, hat);
+    for (std::size_t s = 0; s < spec_; ++s) hat[s] *= kernel_hat_[s];
+    fft.backward(hat, var_x);
+    // A_aj = D_j u~_a (the velocity gradient with the noise's derivative).
+    std::vector<spectral::RealField> A(d * d, spectral::RealField(np));
+    for (std::size_t a = 0; a < d; ++a) {
+        const Complex* ua = field(y, 1 + a);
+        for (std::size_t j = 0; j < d; ++j) {
+            for (std::size_t s = 0; s < spec_; ++s)
+                acc[s] = grid_->nyquist(s)
+                             ? Complex(0.0)
+                             : I * grid_->k(static_cast<int>(j), s) * filter_[s] * ua[s];
+            fft.backward(acc, A[a * d + j]);
+        }
+    }
+    const double half_d = 0.5 * d_;
+    for (std::size_t p = 0; p < np; ++p) {
+        const double r = rho[p], e = half_d * r * std::exp(f[B][p]);
+        double kick2 = 0.0;
+        for (std::size_t a = 0; a < d; ++a) {
+            const double dm = -0.5 * dt * div_s[a][p];
+            kick2 += dm * dm;
+            f[1 + a][p] += dm / r;
+        }
+        // S~ : A and its variance white^2 [var_eta 2 A_dev : A_dev + var_b (tr A)^2].
+        double work = 0.0, trace = 0.0, dev2 = 0.0;
+        for (std::size_t a = 0; a < d; ++a) {
+            trace += A[a * d + a][p];
+            for (std::size_t j = 0; j < d; ++j) work += stress(a, j)[p] * A[a * d + j][p];
+        }
+        for (std::size_t a = 0; a < d; ++a)
+            for (std::size_t j = 0; j < d; ++j) {
+                const double sym =
+                    0.5 * (A[a * d + j][p] + A[j * d + a][p]) - (a == j ? trace / d_ : 0.0);
+                dev2 += sym * sym;
+            }
+        const double var_work = white2 * (2.0 * var_eta[p] * dev2 + var_b[p] * trace * trace);
+        const double db = -dt * (work + div_x[p]) / e;
+        const double var_db = dt * dt * (var_work + white2 * var_x[p]) / (e * e);
+        f[B][p] += db - 0.5 * var_db - kick2 / (r * e);
+    }
+    for (std::size_t k = 1; k < nf; ++k) from_real(f[k], k, y);
+    // The second-order rest: theta times one factor so that the total energy is as before.
+    for (std::size_t k = 1; k < nf; ++k) to_real(y, k, f[k]);
+    double flow = 0.0, heat = 0.0;
+    for (std::size_t p = 0; p < np; ++p) {
+        for (std::size_t a = 0; a < d; ++a) flow += rho[p] * f[1 + a][p] * f[1 + a][p];
+        heat += half_d * rho[p] * std::exp(f[B][p]);
+    }
+    const double shift = std::log((energy_before - flow) / heat);
+    field(y, B)[0] += static_cast<double>(np) * shift;
+    noise_correction_ += shift;
+    noise_correction_abs_ += std::abs(shift);
 }
 
 } // namespace granflow::continuum

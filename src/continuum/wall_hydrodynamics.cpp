@@ -193,7 +193,7 @@ void WallHydrodynamics::rhs(const double* y, double* ydot) const {
         local_.tc_rate = tc_rate_for(o_.tc, energy / mass);
     }
     double clock_sum = 0.0, loss_sum = 0.0;
-    if (!local_terms<2, false>(local_, blk, np_, clock_sum, loss_sum))
+    if (!local_terms<2>(local_, blk, np_, clock_sum, loss_sum))
         throw std::runtime_error("non-finite density or temperature in the right-hand side");
     // 4. Flux divergences: -1/2 d_j F_ij into u_i, (2/d) d_j G_j into b.
     double* t0 = W(kTmp);

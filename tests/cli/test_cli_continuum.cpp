@@ -329,6 +329,18 @@ TEST(CliContinuum, FluctuatingHydrodynamicsKeepsEquilibriumStatistics) {
         }
     EXPECT_NEAR(perp / count, 1.0, 4 * std::sqrt(var_perp) / count);
     EXPECT_NEAR(nn / count, s0, 4 * std::sqrt(var_nn) / count) << "1/C_n = " << s0;
+    // Energy. The random fluxes create none: the uniform temperature factors that remove the
+    // second-order rest of their local exchange sum to |ln c| < 1e-3 over the run (measured
+    // 0.4-1.4e-4; without the discrete Ito term of ln theta they sum to 0.055). What is left of
+    // the balance is the deterministic solver's on grid-scale-rough fields: 3.0-3.5e-3 by
+    // tau = 20 here (0.02-0.03 with the filter on and the noise inside the right-hand side).
+    for (int m = 0; m < 8; ++m) {
+        char member[8];
+        std::snprintf(member, sizeof member, "r%03d", m);
+        const auto s = summary(dir / "out" / member);
+        EXPECT_LT(std::abs(s["noise_energy_correction"].get<double>()), 1e-3) << member;
+        EXPECT_LT(s["energy_balance_residual"].get<double>(), 1e-2) << member;
+    }
 }
 
 // In the cooling gas (alpha = 0.975, where the shear threshold k_perp = 0.130 lies at shell

@@ -74,7 +74,7 @@ TEST(ClusterClosure, PackedPressureFollowsItsFormulaAboveTheOnsetOnly) {
     const double div = -0.3;
     Block b(phi, o.phi0, div);
     double clock = 0, loss = 0;
-    ASSERT_TRUE((local_terms<2, false>(k, b.blk, Block::n, clock, loss)));
+    ASSERT_TRUE((local_terms<2>(k, b.blk, Block::n, clock, loss)));
     for (std::size_t i = 0; i < Block::n; ++i) {
         const double rho = phi[i] / o.phi0;
         const double x = std::max(0.0, phi[i] - onset) / (limit - onset);

@@ -27,6 +27,7 @@
 #include "granflow/continuum/local_terms.hpp"
 #include "granflow/linear_theory.hpp"
 #include "granflow/physics/gas_model.hpp"
+#include "granflow/random.hpp"
 #include "granflow/spectral/grid.hpp"
 
 #include <complex>
@@ -56,7 +57,7 @@ struct HydroOptions {
     bool energy_equation = true;
     bool linearised = false; // integrate M(k) of the linear theory instead
     // Landau-Lifshitz fluctuating hydrodynamics: a random stress and heat flux with the
-    // amplitudes of the local eta, eta_b, kappa and T (set_noise supplies the random numbers).
+    // amplitudes of the local eta, eta_b, kappa and T (random_fluxes, a substep of its own).
     bool fluctuating = false;
     int threads = 1;
     // FFTW times candidate algorithms when planning (FFTW_MEASURE): faster transforms, most of
@@ -152,18 +153,14 @@ class Hydrodynamics {
     //   <X~_i X~_j> = A_kappa theta^{5/2} kappa d_ij delta delta,   A_kappa = 2/(n0^2 omega0
     //   l0^(d+2))
     // with eta, eta_b, kappa at (n, T = 1); S~ is added to the stress Pi/(n0 T_H), X~ to the heat
-    // flux q/(n0 T_H omega_H l0); the heat gives up the mean rate at which S~ feeds the flow
-    // energy, and ln theta loses its Ito drift (see the kernel). noise_count() standard normal
-    // fields on the padded grid, already divided by sqrt(cell volume x time step), per RHS:
-    // d diagonal and d(d-1)/2 off-diagonal stress components, one bulk, d heat-flux ones.
-    std::size_t noise_count() const {
-        return static_cast<std::size_t>(d_ + d_ * (d_ - 1) / 2 + 1 + d_);
-    }
-    std::size_t padded_size() const { return grid_->padded_fft().real_size(); }
-    double padded_cell_volume() const; // in l0^d
-    // Noise for the following right-hand sides (nullptr: none); must hold noise_count()
-    // fields of padded_size() values.
-    void set_noise(const std::vector<spectral::RealField>* w) const { noise_ = w; }
+    // flux q/(n0 T_H omega_H l0).
+    // The random stress and heat flux over dt (a substep of its own, hydrodynamics.cpp), with
+    // the energy they move between flow and heat booked exactly on every path.
+    void random_fluxes(double* y, double dt, Random& rng) const;
+    // The uniform temperature factors c that random_fluxes applied to keep the total energy
+    // (the second-order rest of its local exchange): sum of ln c and of |ln c|.
+    double noise_energy_correction() const { return noise_correction_; }
+    double noise_energy_correction_abs() const { return noise_correction_abs_; }
 
     // Invariants on the n-grid: mass <e^a> and scaled momentum <e^a u~> (which grows as
     // exp(zeta*/2 tau_H) because v_H decays while the physical momentum is constant).
@@ -180,7 +177,7 @@ class Hydrodynamics {
     void nonlinear_rhs(const double* y, double* ydot) const;
     double mean_temperature_ratio() const; // T_g/T_H from the padded fields
     // False when a density or temperature is not finite.
-    template <int D, bool Noisy>
+    template <int D>
     bool pointwise(std::size_t p0, std::size_t nb, std::size_t worker, double& clock, double& loss,
                    double& packing) const;
     static constexpr std::size_t kBlock = 512; // padded points per pass of the pointwise terms
@@ -212,11 +209,13 @@ class Hydrodynamics {
     std::vector<double> cell_smoothing_;           // exp(-(k h)^2/2) times the filter
     void smoothed_compression() const;             // compression_ from the padded gradients
     physics::GasModel::TransportConstants constants_;
-    mutable LocalConstants local_; // tc_rate follows the state (the TC model)
-    mutable const std::vector<spectral::RealField>* noise_ = nullptr;
-    double a_eta_ = 0.0, a_kappa_ = 0.0, divergence_variance_ = 0.0;
+    mutable LocalConstants local_;                   // tc_rate follows the state (the TC model)
+    double a_eta_ = 0.0, a_kappa_ = 0.0;             // the noise amplitudes A_eta, A_kappa
     mutable std::vector<std::vector<double>> block_; // per-worker block scratch
     mutable std::vector<double> partial_;            // clock and loss per block
+    void divergence_kernel() const;                  // kernel_hat_ (random_fluxes)
+    mutable spectral::SpectralField kernel_hat_;     // transform of sum_j w_j^2
+    mutable double noise_correction_ = 0.0, noise_correction_abs_ = 0.0;
 };
 
 } // namespace granflow::continuum

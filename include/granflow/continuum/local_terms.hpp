@@ -50,8 +50,6 @@ struct LocalConstants {
     // p_s div u, is stored (the solver books it beside the dissipation) and given back when a
     // cluster expands. packing_k = K (n_max/n0) T_g/T_H, set per right-hand side; 0: off.
     double packing_k = 0.0, packing_onset = 1.0, packing_span = 1.0;
-    // Fluctuating hydrodynamics: noise amplitudes and the Ito correction's variance rate.
-    double a_eta = 0.0, a_kappa = 0.0, divergence_variance = 0.0;
 };
 
 // The units of the nondimensional variables (hydrodynamics.hpp): n0 at phi0, omega0 =
@@ -101,10 +99,9 @@ inline double tc_rate_for(double tc, double mean_ratio) {
 }
 
 // Pointers into one block of nb points. in[f] / grad[f][j]: field f and d_j of it; out[f] the
-// tendencies, F[c] the upper triangle of F_ij (row by row), G[j]; noise[q] the random fields
-// (fluctuating runs). The outputs may alias the inputs: every input of point i is read before
-// any output of point i is written. scratch: 11 arrays of nb doubles.
-// Block arrays the pointwise kernel works in (LocalBlock::scratch).
+// tendencies, F[c] the upper triangle of F_ij (row by row), G[j]. The outputs may alias the inputs:
+// every input of point i is read before any output of point i is written. scratch: 11 arrays of nb
+// doubles. Block arrays the pointwise kernel works in (LocalBlock::scratch).
 inline constexpr std::size_t kLocalScratch = 11;
 
 template <int D>
@@ -114,7 +111,6 @@ struct LocalBlock {
     double* out[D + 2];
     double* F[D * (D + 1) / 2];
     double* G[D];
-    const double* noise[D + D * (D - 1) / 2 + 1 + D] = {};
     double* scratch[kLocalScratch];
     // With the packed-phase pressure: p_s div u~ per point (nullptr: not wanted).
     double* packing_work = nullptr;
@@ -137,7 +133,7 @@ inline double packed_pressure_slope(const LocalConstants& k, double phi) {
 // model's coefficients (GasModel::local_block), then the arithmetic, which with D fixed and
 // the clock and loss written per point instead of summed is a loop the compiler vectorises.
 // False when a density or temperature is not finite (clock and loss then undefined).
-template <int D, bool Noisy>
+template <int D>
 bool local_terms(const LocalConstants& k, const LocalBlock<D>& blk, std::size_t nb, double& clock,
                  double& loss) {
     constexpr std::size_t B = D + 1, NFlux = D * (D + 1) / 2;
@@ -180,10 +176,6 @@ bool local_terms(const LocalConstants& k, const LocalBlock<D>& blk, std::size_t 
         std::fill(clock_p, clock_p + nb, 1.0);
     }
 
-    // Noise fields (fluctuating hydrodynamics): diagonal, off-diagonal, bulk, heat flux.
-    constexpr bool noisy = Noisy;
-    const double* const* wn = blk.noise;
-    const double a_eta = k.a_eta, a_kappa = k.a_kappa;
     const double zeta = k.zeta_star, inv_chi0 = 1.0 / k.chi0, two_over_d = 2.0 / D;
     const double es = k.eta_scale, ks = k.kappa_scale, ms = k.mu_scale, hcs = k.hcs;
     // Switches as factors (zeta* is already 0 without cooling): branch-free, so vectorisable.
@@ -220,35 +212,6 @@ bool local_terms(const LocalConstants& k, const LocalBlock<D>& blk, std::size_t 
         const double eta_b =
             eta_b_c[i] * s * es + (blk.compression ? k.shock_q * r * blk.compression[i] : 0.0);
         // Traceless strain S, stress over density F = Pi/rho (docs/physics.md section 4).
-        // The random stress (zero without noise): S~ = s_eta (N - tr N/d) + s_b w, with N
-        // symmetric, N_aa = sqrt(2) w_aa and N_aj = w_aj, so that <N N> = d d + d d.
-        double noise_stress[D][D] = {}, noise_work = 0.0, ito_b = 0.0;
-        if constexpr (noisy) {
-            const double s_eta = std::sqrt(a_eta * theta * s * eta_c[i]);
-            const double s_b = std::sqrt(a_eta * theta * s * eta_b_c[i]);
-            double N[D][D], trace = 0.0;
-            std::size_t q = D;
-            for (std::size_t a = 0; a < D; ++a) {
-                N[a][a] = std::sqrt(2.0) * wn[a][i];
-                trace += N[a][a];
-                for (std::size_t j = a + 1; j < D; ++j, ++q) N[a][j] = N[j][a] = wn[q][i];
-            }
-            const double bulk = s_b * wn[D + D * (D - 1) / 2][i];
-            for (std::size_t a = 0; a < D; ++a)
-                for (std::size_t j = 0; j < D; ++j)
-                    noise_stress[a][j] =
-                        s_eta * (N[a][j] - (a == j ? trace / D : 0.0)) + (a == j ? bulk : 0.0);
-            // Ito terms (energy kept as the conservative equations keep it): the random stress
-            // feeds the flow energy at the mean rate (1/4 rho) sum_i var(d_j S~_ij) = A_eta
-            // theta^{3/2} [eta (d + 1 - 2/d) + eta_b] c/(4 rho), which the heat gives up (in
-            // place of S~ : grad u, whose mean it is); and b = ln theta driven by the random
-            // heat flux drifts by half its variance rate, (4/d^2) A_kappa sqrt(theta) kappa
-            // c/rho^2, which is taken off so that <rho theta> and not <ln theta> is conserved.
-            const double c = k.divergence_variance;
-            noise_work =
-                a_eta * theta * s * (eta_c[i] * (D + 1.0 - 2.0 / D) + eta_b_c[i]) * c / (4.0 * r);
-            ito_b = 0.5 * (4.0 / (D * D)) * a_kappa * s * kappa_c[i] * c / (r * r);
-        }
         const double ps = packed_pressure(k, phi[i]);
         if (blk.packing_work) blk.packing_work[i] = ps * div;
         double F[D][D], SS = 0.0;
@@ -256,8 +219,8 @@ bool local_terms(const LocalConstants& k, const LocalBlock<D>& blk, std::size_t 
             for (std::size_t j = 0; j < D; ++j) {
                 const double S = G[a][j] + G[j][a] - (a == j ? two_over_d * div : 0.0);
                 SS += S * S;
-                const double Pi = (a == j ? r * theta * p_star[i] + ps - eta_b * div : 0.0) -
-                                  eta * S + noise_stress[a][j];
+                const double Pi =
+                    (a == j ? r * theta * p_star[i] + ps - eta_b * div : 0.0) - eta * S;
                 F[a][j] = Pi * inv_rho;
             }
         for (std::size_t c = 0; c < NFlux; ++c) Fo[c][i] = F[pairs[c][0]][pairs[c][1]];
@@ -275,18 +238,14 @@ bool local_terms(const LocalConstants& k, const LocalBlock<D>& blk, std::size_t 
         const double collide = r * chi[i] * inv_chi0 * s; // local collision rate / omega_H
         const double inelastic = clock_p[i];              // the TC model's fraction (above)
         double rb = -adv_b - two_over_d * p_star[i] * div + zeta * (hcs - inelastic * collide) +
-                    heating * two_over_d * (0.5 * eta * SS + eta_b * div * div - noise_work) *
-                        inv_rho_theta;
-        const double s_q = noisy ? std::sqrt(a_kappa * theta * theta * s * kappa_c[i]) : 0.0;
+                    heating * two_over_d * (0.5 * eta * SS + eta_b * div * div) * inv_rho_theta;
         double gdot = 0.0;
         for (std::size_t j = 0; j < D; ++j) {
-            const double xi = noisy ? s_q * wn[D + D * (D - 1) / 2 + 1 + j][i] : 0.0;
-            const double Gj =
-                energy * (kappa * inv_rho * gb[j] + mu / theta * ga[j] - xi * inv_rho_theta);
+            const double Gj = energy * (kappa * inv_rho * gb[j] + mu / theta * ga[j]);
             Go[j][i] = Gj;
             gdot += Gj * (ga[j] + gb[j]);
         }
-        ten[B][i] = energy * (rb - ito_b) + two_over_d * gdot;
+        ten[B][i] = energy * rb + two_over_d * gdot;
         clock_p[i] = collide;
         loss_p[i] = inelastic * collide * r * theta;
     }

@@ -17,7 +17,7 @@ namespace granflow::continuum {
 
 // erk2 (Heun-Euler), erk3 (Bogacki-Shampine), erk4 (Zonneveld), erk5 (Dormand-Prince);
 // imex3, imex4, imex5 (Kennedy-Carpenter ARK3(2)4L[2]SA, ARK4(3)6L[2]SA, ARK5(4)8L[2]SA);
-// srk3, the fixed-step stochastic RK3 of fluctuating runs (stochastic_integrator.hpp, not
+// srk3, the fixed-step split scheme of fluctuating runs (stochastic_integrator.hpp, not
 // ARKODE).
 enum class Method { erk2, erk3, erk4, erk5, imex3, imex4, imex5, srk3 };
 

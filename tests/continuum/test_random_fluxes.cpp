@@ -1,0 +1,98 @@
+// The random fluxes of fluctuating hydrodynamics (Hydrodynamics::random_fluxes): mass, momentum
+// and total energy kept on every path. (Their discrete Ito term is checked through the size of
+// the energy correction over whole runs: test_cli_continuum.cpp.)
+
+#include "granflow/continuum/hydrodynamics.hpp"
+#include "granflow/random.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+using namespace granflow;
+using namespace granflow::continuum;
+
+namespace {
+
+HydroOptions fluctuating_options() {
+    HydroOptions o;
+    o.model = physics::GasModel{2, 1.0, physics::TransportModel::elastic_enskog};
+    o.phi0 = 0.25;
+    o.L = 60.0; // 16^2 cells of 3.75 sigma: about 4.5 particles per cell, strong noise
+    o.grid = 16;
+    o.filter_order = 0.0;
+    o.fluctuating = true;
+    return o;
+}
+
+struct Nodal {
+    std::vector<double> rho, flow, heat; // per node: rho, rho u~^2, (d/2) rho theta
+    std::vector<double> momentum;        // sum rho u~_i
+};
+
+Nodal nodal(const Hydrodynamics& h, const double* y) {
+    std::vector<spectral::RealField> f(h.field_count());
+    for (std::size_t k = 0; k < f.size(); ++k) h.to_real(y, k, f[k]);
+    Nodal n;
+    const std::size_t np = f[0].size();
+    n.momentum.assign(2, 0.0);
+    for (std::size_t p = 0; p < np; ++p) {
+        const double rho = std::exp(f[0][p]);
+        n.rho.push_back(rho);
+        n.flow.push_back(rho * (f[1][p] * f[1][p] + f[2][p] * f[2][p]));
+        n.heat.push_back(rho * std::exp(f[3][p]));
+        n.momentum[0] += rho * f[1][p];
+        n.momentum[1] += rho * f[2][p];
+    }
+    return n;
+}
+
+// A smooth state with order-0.3 contrasts in density and temperature and a shear flow.
+std::vector<double> smooth_state(const Hydrodynamics& h) {
+    std::vector<double> y(h.size(), 0.0);
+    const int n = 16;
+    std::vector<spectral::RealField> f(4, h.grid().real_field());
+    const double k = 2 * std::numbers::pi / n;
+    for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j) {
+            const auto p = static_cast<std::size_t>(i * n + j);
+            f[0][p] = 0.3 * std::sin(k * i);
+            f[1][p] = 0.4 * std::cos(k * j);
+            f[2][p] = 0.2 * std::sin(k * (i + j));
+            f[3][p] = 0.3 * std::cos(k * (i - j));
+        }
+    for (std::size_t q = 0; q < 4; ++q) h.from_real(f[q], q, y.data());
+    return y;
+}
+
+} // namespace
+
+TEST(RandomFluxes, KeepMassMomentumAndTotalEnergyOnEveryPath) {
+    const Hydrodynamics h(fluctuating_options());
+    const auto y0 = smooth_state(h);
+    const auto before = nodal(h, y0.data());
+    double total0 = 0.0;
+    for (std::size_t p = 0; p < before.rho.size(); ++p) total0 += before.flow[p] + before.heat[p];
+    Random rng(7);
+    for (int draw = 0; draw < 20; ++draw) {
+        auto y = y0;
+        h.random_fluxes(y.data(), 0.02, rng);
+        const auto after = nodal(h, y.data());
+        double total = 0.0, mass = 0.0, mass0 = 0.0, changed = 0.0;
+        for (std::size_t p = 0; p < after.rho.size(); ++p) {
+            total += after.flow[p] + after.heat[p];
+            mass += after.rho[p];
+            mass0 += before.rho[p];
+            changed = std::max(changed, std::abs(after.heat[p] / before.heat[p] - 1));
+        }
+        EXPECT_GT(changed, 1e-3) << "the noise moved no heat";
+        EXPECT_NEAR(total / total0, 1.0, 1e-13);
+        EXPECT_NEAR(mass / mass0, 1.0, 1e-14);
+        // sum rho u~ over the 256 nodes, against a typical rho |u~| of 0.4: round-off and the
+        // Nyquist modes the state does not hold.
+        for (std::size_t i = 0; i < 2; ++i)
+            EXPECT_NEAR(after.momentum[i], before.momentum[i], 1e-10) << "component " << i;
+    }
+}
