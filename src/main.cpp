@@ -243,6 +243,10 @@ int main(int argc, char** argv) {
     tradeoff->add_option("--filters", tr.filters, "continuum.filter_order values")->delimiter(',');
     tradeoff->add_option("--realisations", tr.realisations, "particle ensemble sizes")
         ->delimiter(',');
+    tradeoff
+        ->add_option("--tolerance", tr.tolerance,
+                     "relative error within which a statistic counts as converged (default 0.1)")
+        ->check(CLI::Range(1e-6, 10.0));
     tradeoff->add_flag("--no-plot", tr_no_plot, "skip the PNG");
     tradeoff->add_flag("--quiet", tr.quiet, "no progress lines");
 

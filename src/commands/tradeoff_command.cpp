@@ -259,18 +259,75 @@ std::string run_tradeoff(const TradeoffOptions& o) {
         } catch (const InputError&) {
         }
     }
-    // Pareto front on (wall time, error of E): no other setting both cheaper and closer.
+    // Per statistic: the coarsest cell (in sigma) at which it has converged, i.e. that grid
+    // and every finer one with the same other settings within the tolerance of the reference.
+    // For continuum scenes the reference is the finest grid, whose own error is unknown: a
+    // statistic counts as resolved (usable for the Pareto front) only if the next coarser
+    // grid's run agrees with it within the tolerance. The particles of a coupled run are the
+    // truth: there every statistic is resolved, converged or not.
+    constexpr std::size_t kStats = 4;
+    const char* stat_names[kStats] = {"E", "xi", "contrast", "S_perp"};
+    auto stat = [](const Errors& e, std::size_t s) {
+        return s == 0 ? e.E : s == 1 ? e.xi : s == 2 ? e.contrast : e.s_perp;
+    };
+    double side = NAN; // the box side in sigma, from any output
+    for (std::size_t i = 0; i < settings.size() && !std::isfinite(side); ++i)
+        if (results[i].code == 0 && kind != "particles") try {
+                side = analysis::open_field_file(files_of(i, false)[0]).L;
+            } catch (const InputError&) {
+            }
+    auto same_but_grid = [&](std::size_t i, std::size_t j) {
+        // Labels are "grid=N rest": equal rests, equal settings but the grid.
+        const auto& a = settings[i].label;
+        const auto& b = settings[j].label;
+        return a.substr(a.find(' ')) == b.substr(b.find(' '));
+    };
+    std::vector<double> converged_cell(kStats, NAN);
+    std::vector<bool> resolved(kStats, false);
+    if (kind != "particles")
+        for (std::size_t s = 0; s < kStats; ++s) {
+            // Candidates: the reference's own family of grids (coupled: the first setting's).
+            const std::size_t family = kind == "coupled" ? 0 : ref;
+            std::vector<std::size_t> grids;
+            for (std::size_t i = 0; i < settings.size(); ++i)
+                if (same_but_grid(i, family)) grids.push_back(i);
+            std::sort(grids.begin(), grids.end(), [&](std::size_t a, std::size_t b) {
+                return settings[a].grid > settings[b].grid;
+            });
+            int coarsest = 0;
+            for (std::size_t i : grids) {
+                const double e = stat(errors[i], s);
+                if (kind == "continuum" && i == ref) continue; // zero by construction
+                if (results[i].code != 0 || !(e <= o.tolerance)) break;
+                coarsest = settings[i].grid;
+            }
+            if (coarsest > 0) converged_cell[s] = side / coarsest;
+            resolved[s] = kind == "coupled" || coarsest > 0;
+        }
+    else
+        resolved = {true, true, true, true};
+    // Pareto front on the wall time and the errors of the resolved statistics: no other
+    // setting at most as dear and at most as far off in each of them (errors within 0.1 % of
+    // each other count as equal: the same physics at another cost), and better in one.
     std::vector<bool> pareto(settings.size(), false);
+    auto no_worse = [](double a, double b) { return a <= b * (1 + 1e-3) + 1e-15; };
     for (std::size_t i = 0; i < settings.size(); ++i) {
         if (!std::isfinite(errors[i].E)) continue;
         bool dominated = false;
-        for (std::size_t j = 0; j < settings.size() && !dominated; ++j)
-            // Errors within 0.1% of each other count as equal (the same physics at another
-            // cost): a dearer run is then dominated.
-            if (j != i && std::isfinite(errors[j].E) && results[j].wall <= results[i].wall &&
-                errors[j].E <= errors[i].E * (1 + 1e-3) + 1e-15 &&
-                (results[j].wall < results[i].wall || errors[j].E < errors[i].E))
-                dominated = true;
+        for (std::size_t j = 0; j < settings.size() && !dominated; ++j) {
+            if (j == i || !std::isfinite(errors[j].E) || results[j].wall > results[i].wall)
+                continue;
+            bool all = true, better = results[j].wall < results[i].wall;
+            for (std::size_t s = 0; s < kStats && all; ++s) {
+                const double ei = stat(errors[i], s), ej = stat(errors[j], s);
+                if (!resolved[s] || !std::isfinite(ei)) continue;
+                if (!std::isfinite(ej) || !no_worse(ej, ei))
+                    all = false;
+                else if (ej < ei && !no_worse(ei, ej))
+                    better = true;
+            }
+            dominated = all && better;
+        }
         pareto[i] = !dominated;
     }
     // Steps and right-hand sides per collision time of each continuum run (its integrator
@@ -312,6 +369,15 @@ std::string run_tradeoff(const TradeoffOptions& o) {
               << " | " << num(work[i].steps) << " | " << num(work[i].rhs) << " | " << num(r.peak_mb)
               << " | " << num(e.E) << " | " << num(e.xi) << " | " << num(e.contrast) << " | "
               << num(e.s_perp) << " | " << (pareto[i] ? "yes" : "") << " |\n";
+    }
+    if (kind != "particles") {
+        table << "\nConverged (tolerance " << num(o.tolerance) << "; cell in sigma):";
+        for (std::size_t s = 0; s < kStats; ++s)
+            table << " " << stat_names[s] << " "
+                  << (std::isfinite(converged_cell[s]) ? "at cells up to " + num(converged_cell[s])
+                                                       : std::string("not on these grids"))
+                  << (s + 1 < kStats ? ";" : ".");
+        table << " The Pareto front uses the resolved ones.\n";
     }
     write_text_file(out / "tradeoff.csv", csv.str());
     write_text_file(out / "tradeoff.md", table.str());

@@ -3,8 +3,11 @@
 // separate granflow process, timed, its peak memory from the kernel), analyses every output
 // with the frame analysis and measures its error against a reference: the finest continuum
 // setting for continuum scenes, the largest particle ensemble for particle scenes, the
-// particles of the same run for coupled scenes. Prints a table, writes tradeoff.csv and
-// tradeoff.png (error against cost, Pareto front marked).
+// particles of the same run for coupled scenes. Per statistic (E, xi, density contrast,
+// S_perp) it reports the coarsest cell at which the statistic has converged; the Pareto front
+// is taken over the wall time and the errors of the statistics the reference resolves
+// (converged ones). Prints a table, writes tradeoff.csv and tradeoff.png (error against cost,
+// Pareto front marked).
 
 #include <filesystem>
 #include <string>
@@ -21,6 +24,9 @@ struct TradeoffOptions {
     std::vector<std::string> integrators; // default: the scene's
     std::vector<double> filters;          // continuum.filter_order values (default: the scene's)
     std::vector<int> realisations;        // particle ensembles (default 1, 2, 4)
+    // A statistic has converged at a cell size when that grid and every finer one of the same
+    // settings are within this relative error of the reference (tradeoff_command.cpp).
+    double tolerance = 0.1;
     bool plot = true;
     bool quiet = false;
 };

@@ -17,6 +17,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <numbers>
 #include <sstream>
@@ -350,7 +351,8 @@ fields_tau = [0.0, 20.0]
 }
 
 // granflow tradeoff: one run per setting, cost and error against the finest one, the Pareto
-// front; the reference's own error is zero and a coarser grid's is not.
+// front; the reference's own error is zero and a coarser grid's is not; the cell size at which
+// each statistic has converged.
 TEST(CliCommands, TradeoffMeasuresCostAndErrorPerSetting) {
     const auto dir = scratch("tradeoff");
     const auto scene = write_scene(dir, R"([run]
@@ -395,7 +397,22 @@ fields_tau = [0.0, 10.0, 20.0]
     EXPECT_GT(field(coarse, 8), 0.0);
     EXPECT_GT(field(fine, 8), field(coarse, 8));
     EXPECT_GT(field(coarse, 9), field(coarse, 8)); // several right-hand sides per step
-    EXPECT_TRUE(fs::exists(dir / "out" / "tradeoff.md"));
+    // Convergence per statistic: E of the 16^2 run (7.5 sigma cells) lies within the default
+    // tolerance (0.1) of the 32^2 reference, so E has converged at cells up to 7.5 sigma and
+    // enters the Pareto front; with a tolerance below its error it has not.
+    ASSERT_LT(field(coarse, 3), 0.1);
+    std::ifstream md(dir / "out" / "tradeoff.md");
+    const std::string table((std::istreambuf_iterator<char>(md)), {});
+    EXPECT_NE(table.find("E at cells up to 7.5;"), std::string::npos) << table;
+    const double tight = 0.5 * field(coarse, 3);
+    const auto r2 =
+        run("tradeoff " + scene.string() + " --out " + (dir / "tight").string() +
+                " --grids 16,32 --rtols 1e-5 --no-plot --tolerance " + std::to_string(tight),
+            dir);
+    ASSERT_EQ(r2.code, 0) << r2.err;
+    std::ifstream md2(dir / "tight" / "tradeoff.md");
+    const std::string table2((std::istreambuf_iterator<char>(md2)), {});
+    EXPECT_NE(table2.find("E not on these grids;"), std::string::npos) << table2;
 }
 
 // Command arguments that produced nan or ran on garbage before: exit 2, one line naming the
