@@ -1,6 +1,7 @@
 #include "granflow/continuum/hydrodynamics.hpp"
 
 #include "granflow/continuum/local_terms.hpp"
+#include "granflow/physics/kinetic_theory.hpp"
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -659,6 +660,8 @@ void Hydrodynamics::random_fluxes(double* y, double dt, Random& rng) const {
         }
     }
     const double half_d = 0.5 * d_;
+    double worst = 0.0; // the largest var(db), and where
+    std::size_t worst_at = 0;
     for (std::size_t p = 0; p < np; ++p) {
         const double r = rho[p], e = half_d * r * std::exp(f[B][p]);
         double kick2 = 0.0;
@@ -682,7 +685,26 @@ void Hydrodynamics::random_fluxes(double* y, double dt, Random& rng) const {
         const double var_work = white2 * (2.0 * var_eta[p] * dev2 + var_b[p] * trace * trace);
         const double db = -dt * (work + div_x[p]) / e;
         const double var_db = dt * dt * (var_work + white2 * var_x[p]) / (e * e);
+        if (var_db > worst) {
+            worst = var_db;
+            worst_at = p;
+        }
         f[B][p] += db - 0.5 * var_db - kick2 / (r * e);
+    }
+    // One substep's random fluxes should move a small part of a cell's heat. Once they move
+    // more than all of it (var(ln theta) > 1) the cell's ln theta is a random walk that runs
+    // away to zero (its variance grows as 1/e^2: the spectral D.X~ brings every cell its
+    // neighbours' noise): fluctuating hydrodynamics has left the range where it holds.
+    if (worst > 1.0) {
+        const auto n = static_cast<std::size_t>(o_.grid);
+        const double per_cell = physics::number_density(d_, o_.phi0) * std::pow(o_.L / o_.grid, d_);
+        char msg[400];
+        std::snprintf(msg, sizeof msg,
+                      "the random heat flux of one step moved more than the heat of cell [%zu, "
+                      "%zu] (variance of ln T %.3g, T/T_H = %.3g): %.3g particles per cell are "
+                      "too few for fluctuating hydrodynamics here (use larger cells)",
+                      worst_at % n, (worst_at / n) % n, worst, std::exp(f[B][worst_at]), per_cell);
+        throw std::runtime_error(msg);
     }
     for (std::size_t k = 1; k < nf; ++k) from_real(f[k], k, y);
     // The second-order rest: theta times one factor so that the total energy is as before.

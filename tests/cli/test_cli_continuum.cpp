@@ -343,6 +343,22 @@ TEST(CliContinuum, FluctuatingHydrodynamicsKeepsEquilibriumStatistics) {
     }
 }
 
+// Below the particle numbers per cell that fluctuating hydrodynamics holds at, a run stops with
+// the reason (the random heat flux of a step moving more than a cell's heat), not with a
+// non-finite state: 32^2 cells of 3.75 sigma hold about 4.5 disks each.
+TEST(CliContinuum, FluctuatingRunWithTooFewParticlesPerCellSaysSo) {
+    const auto dir = scratch("fluct_few");
+    auto text = fluctuating_scene(1.0, 20.0, "[0.0]");
+    text.replace(text.find("L = 400.0"), 9, "L = 120.0");
+    text.replace(text.find("realisations = 8"), 16, "realisations = 1");
+    const auto scene = write_scene(dir, text);
+    const auto r = run("run " + scene.string() + " --out " + (dir / "out").string(), dir);
+    EXPECT_NE(r.code, 0);
+    EXPECT_NE(r.err.find("particles per cell are too few for fluctuating hydrodynamics"),
+              std::string::npos)
+        << r.err;
+}
+
 // In the cooling gas (alpha = 0.975, where the shear threshold k_perp = 0.130 lies at shell
 // 8.2 of this box) the noise keeps S_perp above threshold at the noisy linear theory's
 // S_eq [k^2 - k_perp^2 e^{2 z_perp tau}]/(k^2 - k_perp^2) (docs/physics.md section 5), which
