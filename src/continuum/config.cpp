@@ -232,6 +232,18 @@ ContinuumConfig read_continuum_config(const Scene& scene) {
     } else if (in.method == Method::srk3) {
         scene.fail("continuum.integrator", "\"srk3\" is for continuum.fluctuating = true");
     }
+    // The ImEx split: "constant" (the mean state's diffusion implicit, solved directly) or
+    // "variable" (the whole viscous stress and heat flux implicit, Newton-Krylov).
+    const std::string split = scene.get_string("continuum.implicit", "constant");
+    if (split != "constant" && split != "variable")
+        scene.fail("continuum.implicit", "must be \"constant\" or \"variable\"");
+    h.variable_implicit = split == "variable";
+    in.newton_krylov = h.variable_implicit;
+    if (h.variable_implicit && !is_imex(in.method))
+        scene.fail("continuum.implicit", "\"variable\" is for the ImEx integrators (imex3, imex4, "
+                                         "imex5)");
+    if (h.variable_implicit && h.linearised)
+        scene.fail("continuum.implicit", "\"variable\" is for the nonlinear equations");
     read_tolerances(scene, in);
     in.fixed_step = scene.get_double("continuum.fixed_step", 0.0);
     if (!(in.fixed_step >= 0 && in.fixed_step < 1e3))
@@ -374,6 +386,7 @@ std::string restart_dynamics(const ContinuumConfig& c) {
         {"continuum.tc", h.tc},
         {"continuum.shock_viscosity", h.shock_viscosity},
         {"continuum.packing_pressure", h.packing_pressure}};
+    if (h.variable_implicit) j["continuum.implicit"] = "variable"; // older files: "constant"
     // Without the packed-phase pressure its volume fractions do not matter.
     if (h.packing_pressure > 0) {
         j["continuum.packing_onset"] = h.packing_onset;

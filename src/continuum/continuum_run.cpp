@@ -42,6 +42,7 @@ SplitRhs split_rhs(const Hydrodynamics& hydro, Method method) {
         rhs.solve = [&hydro](double g, const double* b, double* x) {
             hydro.solve_implicit(g, b, x);
         };
+        rhs.precondition = [&hydro](const double* y) { hydro.precondition_at(y); };
     } else {
         rhs.explicit_part = [&hydro](double, const double* y, double* f) { hydro.rhs(y, f); };
     }

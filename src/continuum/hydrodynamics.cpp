@@ -233,16 +233,32 @@ void Hydrodynamics::rhs(const double* y, double* ydot) const {
 }
 
 // Rate of the implicit part for field f at mode s: L = -(eta~0/2) k^2 on u, -(2/d) kappa~0 k^2 on
-// b.
+// b; with the variable-coefficient split the preconditioner's -nu k^2 (precondition_at).
 double Hydrodynamics::implicit_rate(std::size_t f, std::size_t s) const {
     const double k2 = grid_->k_squared(s);
-    if (f >= 1 && f <= static_cast<std::size_t>(d_)) return -0.5 * eta0_tilde_ * k2;
+    const bool variable = o_.variable_implicit;
+    if (f >= 1 && f <= static_cast<std::size_t>(d_))
+        return -(variable ? precondition_u_ : 0.5 * eta0_tilde_) * k2;
     if (f == static_cast<std::size_t>(d_ + 1) && o_.energy_equation)
-        return -(2.0 / d_) * kappa0_tilde_ * k2;
+        return -(variable ? precondition_b_ : (2.0 / d_) * kappa0_tilde_) * k2;
     return 0.0;
 }
 
+// One part of the nonlinear tendency (the variable-coefficient ImEx split).
+void Hydrodynamics::rhs_part(const double* y, double* ydot, LocalConstants::Part part) const {
+    local_.part = part;
+    struct Reset {
+        LocalConstants& k;
+        ~Reset() { k.part = LocalConstants::Part::all; }
+    } reset{local_};
+    rhs(y, ydot);
+}
+
 void Hydrodynamics::implicit_rhs(const double* y, double* ydot) const {
+    if (o_.variable_implicit) {
+        rhs_part(y, ydot, LocalConstants::Part::diffusion);
+        return;
+    }
     for (std::size_t f = 0; f < field_count(); ++f) {
         const Complex* in = field(y, f);
         Complex* out = field(ydot, f);
@@ -252,6 +268,10 @@ void Hydrodynamics::implicit_rhs(const double* y, double* ydot) const {
 }
 
 void Hydrodynamics::explicit_rhs(const double* y, double* ydot) const {
+    if (o_.variable_implicit) {
+        rhs_part(y, ydot, LocalConstants::Part::explicit_part);
+        return;
+    }
     rhs(y, ydot);
     for (std::size_t f = 0; f < field_count(); ++f) {
         const Complex* in = field(y, f);
@@ -261,6 +281,27 @@ void Hydrodynamics::explicit_rhs(const double* y, double* ydot) const {
 }
 
 void Hydrodynamics::solve_implicit(double gamma, const double* b, double* x) const {
+    if (o_.variable_implicit) {
+        // The preconditioner: velocity split into its longitudinal part, damped at nu_long k^2,
+        // and its transverse part, at nu_hat k^2 (the viscous operator of a uniform state).
+        const std::size_t d = static_cast<std::size_t>(d_);
+        for (std::size_t s = 0; s < spec_; ++s) {
+            const double k2 = grid_->k_squared(s);
+            Complex kdotu = 0.0;
+            for (std::size_t j = 0; j < d; ++j)
+                kdotu += grid_->k(static_cast<int>(j), s) * field(b, 1 + j)[s];
+            const double t = 1.0 / (1.0 + gamma * precondition_u_ * k2);
+            const double l = 1.0 / (1.0 + gamma * precondition_long_ * k2);
+            for (std::size_t j = 0; j < d; ++j) {
+                const Complex along = k2 > 0 ? grid_->k(static_cast<int>(j), s) * kdotu / k2 : 0.0;
+                field(x, 1 + j)[s] = (field(b, 1 + j)[s] - along) * t + along * l;
+            }
+            field(x, 0)[s] = field(b, 0)[s];
+            field(x, d + 1)[s] = field(b, d + 1)[s] / (1.0 + gamma * precondition_b_ * k2);
+        }
+        for (std::size_t i = base_; i < n_unknowns_; ++i) x[i] = b[i];
+        return;
+    }
     for (std::size_t f = 0; f < field_count(); ++f) {
         const Complex* in = field(b, f);
         Complex* out = field(x, f);
@@ -365,7 +406,32 @@ StepLimits Hydrodynamics::step_limits(const double* y, bool implicit_diffusion) 
     }
     auto inv = [](double r) { return r > 0 ? 1.0 / r : std::numeric_limits<double>::infinity(); };
     const auto& comm = communicator();
+    if (implicit_diffusion && o_.variable_implicit) dif = shock = 0.0; // all of it implicit
     return {inv(comm.max(adv)), inv(comm.max(dif)), inv(comm.max(cool)), inv(comm.max(shock))};
+}
+
+// The preconditioner of the variable-coefficient split, (I - gamma L0)^-1 by FFT, with L0 the
+// constant-coefficient diffusion at the state's largest local diffusivities: eta~/(2 rho) for
+// the transverse velocity, ((2 - 2/d) eta~ + eta~_b)/(2 rho) for the longitudinal one,
+// (2/d) kappa~/rho for ln theta.
+void Hydrodynamics::precondition_at(const double* y) const {
+    const std::size_t d = static_cast<std::size_t>(d_);
+    spectral::RealField a, b;
+    to_real(y, 0, a);
+    to_real(y, d + 1, b);
+    double nu_u = 0.0, nu_long = 0.0, nu_b = 0.0;
+    for (std::size_t p = 0; p < a.size(); ++p) {
+        const double rho = std::exp(a[p]), s = std::exp(0.5 * b[p]);
+        const auto tr = o_.model.transport(units_.n0 * rho, 1.0);
+        const double eta = tr.eta * s * units_.eta_scale,
+                     eta_b = tr.eta_bulk * s * units_.eta_scale;
+        nu_u = std::max(nu_u, eta / (2.0 * rho));
+        nu_long = std::max(nu_long, ((2.0 - 2.0 / d_) * eta + eta_b) / (2.0 * rho));
+        nu_b = std::max(nu_b, (2.0 / d_) * tr.kappa * s * units_.kappa_scale / rho);
+    }
+    precondition_u_ = communicator().max(nu_u);
+    precondition_long_ = communicator().max(nu_long);
+    precondition_b_ = o_.energy_equation ? communicator().max(nu_b) : 0.0;
 }
 
 // The pointwise terms for padded points [p0, p0 + nb): the results overwrite the padded
@@ -446,7 +512,8 @@ void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
     // Results in pad_: [0..nf) tendencies, then F_ij (i <= j), then G_j.
     const std::size_t np = pad_[0].size();
     if (local_.shock_q > 0) smoothed_compression();
-    if (o_.tc > 0 || o_.packing_pressure > 0) {
+    const bool diffusion_only = local_.part == LocalConstants::Part::diffusion;
+    if ((o_.tc > 0 || o_.packing_pressure > 0) && !diffusion_only) {
         const double ratio = mean_temperature_ratio(); // T_g/T_H
         if (o_.tc > 0) local_.tc_rate = tc_rate_for(o_.tc, ratio);
         // K n_max T_g in units of n0 T_H, n_max = n0 phi_max/phi0.
@@ -518,6 +585,10 @@ void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
         for (std::size_t s = 0; s < spec_; ++s) dst[s] *= filter_[s];
     }
     if (!holds_scalars()) return;
+    if (diffusion_only) { // the clock and the booked energies are the explicit part's
+        for (std::size_t i = base_; i < n_unknowns_; ++i) ydot[i] = 0.0;
+        return;
+    }
     const auto points = static_cast<double>(grid_->global_padded_size());
     ydot[base_] = clock / points;
     ydot[base_ + 1] =

@@ -19,7 +19,7 @@ ArkodeStepper::ArkodeStepper(std::size_t n, const IntegratorConfig& config, Spli
                              double* state, std::size_t clock_index, Projection project,
                              const parallel::Communicator& comm)
     : integ_(n, config, std::move(rhs.explicit_part), std::move(rhs.implicit_part),
-             std::move(rhs.solve), comm),
+             std::move(rhs.solve), comm, std::move(rhs.precondition)),
       comm_(comm), y_(state), clock_(clock_index), project_(std::move(project)) {
     // Exact invariants after every step; a signal ends the integration after the step it
     // arrives in, however far the next output (on every rank after the same step).
@@ -211,6 +211,7 @@ nlohmann::json loop_summary(const LoopResult& r, const Stepper& stepper, double 
                         {"steps", stepper.steps()},
                         {"rhs_evaluations", stepper.rhs_evaluations()},
                         {"error_test_failures", stepper.error_test_failures()},
+                        {"krylov_iterations", stepper.krylov_iterations()},
                         {"wall_seconds", seconds},
                         {"integrator", to_string(method)}};
     if (!r.failure.empty()) j["error"] = r.failure;

@@ -46,6 +46,8 @@ class Stepper {
     virtual long rhs_evaluations() const = 0;
     // Steps rejected by the error test in this process (0 for fixed steps).
     virtual long error_test_failures() const { return 0; }
+    // Newton-Krylov (continuum.implicit = "variable"): GMRES iterations in this process.
+    virtual long krylov_iterations() const { return 0; }
 };
 
 // Thrown from a stepper when SIGINT/SIGTERM arrived (after the step it arrived in).
@@ -59,6 +61,7 @@ struct Interruption : std::exception {
 struct SplitRhs {
     TimeIntegrator::Rhs explicit_part, implicit_part;
     TimeIntegrator::LinearSolve solve;
+    std::function<void(const double* y)> precondition; // Newton-Krylov only
 };
 class ArkodeStepper final : public Stepper {
   public:
@@ -74,6 +77,7 @@ class ArkodeStepper final : public Stepper {
     long steps() const override { return integ_.steps(); }
     long rhs_evaluations() const override { return integ_.rhs_evaluations(); }
     long error_test_failures() const override { return integ_.error_test_failures(); }
+    long krylov_iterations() const override { return integ_.krylov_iterations(); }
     // Counts done before (a run continued from a restart frame); they count as taken before
     // the last restart.
     void add_counts(long steps, long rhs) {

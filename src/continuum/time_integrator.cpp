@@ -8,6 +8,7 @@
 #endif
 #include <sundials/sundials_context.h>
 #include <sundials/sundials_linearsolver.h>
+#include <sunlinsol/sunlinsol_spgmr.h>
 
 #include <cmath>
 #include <cstdio>
@@ -88,6 +89,7 @@ struct TimeIntegrator::Impl {
     IntegratorConfig config;
     Rhs fe, fi;
     LinearSolve solve;
+    std::function<void(const double*)> precondition;
     SUNContext ctx = nullptr;
     N_Vector y = nullptr;
     void* ark = nullptr;
@@ -97,6 +99,7 @@ struct TimeIntegrator::Impl {
     std::size_t root_index = 0;
     double root_value = 0.0;
     long steps_before = 0, rhs_before = 0, failures_before = 0; // totals before the last reset
+    long krylov_before = 0;
 
     static int post_step(realtype t, N_Vector y, void* data) {
         auto* self = static_cast<Impl*>(data);
@@ -142,6 +145,20 @@ struct TimeIntegrator::Impl {
         self->solve(gamma, N_VGetArrayPointer(b), N_VGetArrayPointer(x));
         return 0;
     }
+    // Newton-Krylov: the direct solve as left preconditioner, P z = r with P = I - gamma L.
+    static int prec_setup(realtype, N_Vector y, N_Vector, booleantype jok, booleantype* jcur,
+                          realtype, void* data) {
+        auto* self = static_cast<Impl*>(data);
+        *jcur = SUNTRUE;
+        if (jok) return 0;
+        return guarded(self, [&] { self->precondition(N_VGetArrayPointer(y)); });
+    }
+    static int prec_solve(realtype, N_Vector, N_Vector, N_Vector r, N_Vector z, realtype gamma,
+                          realtype, int, void* data) {
+        auto* self = static_cast<Impl*>(data);
+        return guarded(self,
+                       [&] { self->solve(gamma, N_VGetArrayPointer(r), N_VGetArrayPointer(z)); });
+    }
     static int ls_free(SUNLinearSolver S) {
         if (S) {
             S->content = nullptr;
@@ -153,7 +170,8 @@ struct TimeIntegrator::Impl {
 
 TimeIntegrator::TimeIntegrator(std::size_t n, const IntegratorConfig& config, Rhs explicit_part,
                                Rhs implicit_part, LinearSolve solve,
-                               const parallel::Communicator& comm)
+                               const parallel::Communicator& comm,
+                               std::function<void(const double*)> precondition)
     : impl_(std::make_unique<Impl>()) {
     auto& s = *impl_;
     const Tableau& m = tableau(config.method);
@@ -168,6 +186,9 @@ TimeIntegrator::TimeIntegrator(std::size_t n, const IntegratorConfig& config, Rh
     s.fe = std::move(explicit_part);
     s.fi = std::move(implicit_part);
     s.solve = std::move(solve);
+    s.precondition = std::move(precondition);
+    if (config.newton_krylov && (!m.imex || !s.precondition))
+        throw std::invalid_argument("Newton-Krylov needs an ImEx method and a preconditioner");
     if (SUNContext_Create(nullptr, &s.ctx) != 0)
         throw std::runtime_error("SUNContext_Create failed");
     if (comm.distributed()) {
@@ -190,7 +211,19 @@ TimeIntegrator::TimeIntegrator(std::size_t n, const IntegratorConfig& config, Rh
     // integration through the post-step hook): every failure is reported by the caller.
     ARKStepSetErrHandlerFn(
         s.ark, [](int, const char*, const char*, char*, void*) {}, nullptr);
-    if (m.imex) {
+    if (m.imex && config.newton_krylov) {
+        ARKStepSetTableNum(s.ark, m.dirk, m.erk);
+        s.ls = SUNLinSol_SPGMR(s.y, SUN_PREC_LEFT, 20, s.ctx);
+        if (!s.ls) throw std::runtime_error("SUNLinSol_SPGMR failed");
+        if (ARKStepSetLinearSolver(s.ark, s.ls, nullptr) != ARKLS_SUCCESS)
+            throw std::runtime_error("ARKStepSetLinearSolver failed");
+        if (ARKStepSetPreconditioner(s.ark, Impl::prec_setup, Impl::prec_solve) != ARKLS_SUCCESS)
+            throw std::runtime_error("ARKStepSetPreconditioner failed");
+        // Newton's first guess from the last step's interpolant (the maximum-order predictor):
+        // half the Newton and Krylov iterations of the trivial guess (small.toml to tau = 30:
+        // 7828 against 15191 right-hand sides, the same fields).
+        ARKStepSetPredictorMethod(s.ark, 1);
+    } else if (m.imex) {
         ARKStepSetTableNum(s.ark, m.dirk, m.erk);
         s.ls = SUNLinSolNewEmpty(s.ctx);
         s.ls->content = &s;
@@ -223,6 +256,7 @@ void TimeIntegrator::reset(double t0, const double* y0, double h0) {
     // ReInit zeroes ARKODE's counters: keep the totals.
     const long steps_so_far = steps(), rhs_so_far = rhs_evaluations();
     s.failures_before = error_test_failures();
+    s.krylov_before = krylov_iterations();
     s.steps_before = steps_so_far;
     s.rhs_before = rhs_so_far;
     double* y = N_VGetArrayPointer(s.y);
@@ -303,9 +337,16 @@ long TimeIntegrator::steps() const {
 }
 
 long TimeIntegrator::rhs_evaluations() const {
-    long fe = 0, fi = 0;
+    long fe = 0, fi = 0, jv = 0;
     ARKStepGetNumRhsEvals(impl_->ark, &fe, &fi);
-    return impl_->rhs_before + fe + fi;
+    if (impl_->config.newton_krylov) ARKStepGetNumLinRhsEvals(impl_->ark, &jv);
+    return impl_->rhs_before + fe + fi + jv;
+}
+
+long TimeIntegrator::krylov_iterations() const {
+    long n = 0;
+    if (impl_->config.newton_krylov) ARKStepGetNumLinIters(impl_->ark, &n);
+    return impl_->krylov_before + n;
 }
 
 long TimeIntegrator::error_test_failures() const {

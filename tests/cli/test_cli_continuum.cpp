@@ -701,6 +701,10 @@ grid = 16
         {&particles, "system.L=inf", "system.L"},
         {&coupled, "system.L=inf", "system.L"},
         {&continuum, "continuum.threads=100000", "continuum.threads"},
+        // a variable-coefficient implicit split without an implicit part, or an unknown split
+        {&continuum, "continuum.implicit=\"variable\" --set continuum.integrator=\"erk5\"",
+         "continuum.implicit"},
+        {&continuum, "continuum.implicit=\"newton\"", "continuum.implicit"},
         // schedules and steps that cannot finish
         {&particles, "observables.series_dtau=1e-300", "observables.series_dtau"},
         {&continuum, "observables.series_dtau=1e-300", "observables.series_dtau"},

@@ -54,6 +54,7 @@ Evolution evolve(const Hydrodynamics& h, std::vector<double> state, int m, doubl
     c.rtol = 1e-11;
     c.atol = 1e-16;
     const bool imex = is_imex(c.method);
+    c.newton_krylov = h.options().variable_implicit;
     TimeIntegrator integ(
         h.size(), c,
         [&](double, const double* y, double* f) { imex ? h.explicit_rhs(y, f) : h.rhs(y, f); },
@@ -62,7 +63,11 @@ Evolution evolve(const Hydrodynamics& h, std::vector<double> state, int m, doubl
             : TimeIntegrator::Rhs{},
         imex ? TimeIntegrator::LinearSolve(
                    [&](double g, const double* b, double* x) { h.solve_implicit(g, b, x); })
-             : TimeIntegrator::LinearSolve{});
+             : TimeIntegrator::LinearSolve{},
+        parallel::Communicator::single(),
+        c.newton_krylov
+            ? std::function<void(const double*)>([&](const double* y) { h.precondition_at(y); })
+            : std::function<void(const double*)>{});
     Evolution e;
     for (std::size_t f = 0; f < h.field_count(); ++f)
         e.start.push_back(h.field(state.data(), f)[m]);
@@ -75,14 +80,15 @@ Evolution evolve(const Hydrodynamics& h, std::vector<double> state, int m, doubl
 // Starts the longitudinal mode of wavenumber index m at amplitude 1e-6 and measures its
 // complex rate over tau_H = 8 from its largest component (every component evolves as
 // exp(z tau)).
-Complex measured_rate(const Hydrodynamics& h, int m, const LinearTheory::Mode& mode) {
+Complex measured_rate(const Hydrodynamics& h, int m, const LinearTheory::Mode& mode,
+                      const std::string& method = "erk5") {
     std::vector<double> y(h.size(), 0.0);
     const Complex A = 1e-6;
     h.from_real(wave(h, m, A * mode.vector[0]), 0, y.data()); // a ~ delta rho
     h.from_real(wave(h, m, A * mode.vector[1]), 1, y.data()); // u_x = w_par
     h.from_real(wave(h, m, A * mode.vector[2]), 3, y.data()); // b ~ theta
     const double T = 8.0;
-    const auto e = evolve(h, y, m, T);
+    const auto e = evolve(h, y, m, T, method);
     std::size_t f = 0;
     for (std::size_t i : {0u, 1u, 3u})
         if (std::abs(e.start[i]) > std::abs(e.start[f])) f = i;
@@ -175,6 +181,51 @@ TEST(ContinuumValidation, ImexIntegrationAgreesWithExplicit) {
     h.from_real(wave(h, 1, Complex(0, 1e-3)), 0, y.data());
     const auto a = evolve(h, y, 2, 5.0, "erk5"), b = evolve(h, y, 2, 5.0, "imex4");
     EXPECT_LT(std::abs(a.end[2] - b.end[2]), 1e-6 * std::abs(a.end[2]));
+}
+
+// continuum.implicit = "variable": the whole viscous stress and heat flux implicit (Newton-
+// Krylov). The two parts add up to the whole tendency, the implicit one vanishes in the HCS,
+// and the modes grow at the explicit solver's rates.
+TEST(ContinuumValidation, VariableCoefficientImplicitSplitKeepsTheTendencyAndTheModes) {
+    auto o = options();
+    o.shock_viscosity = 10.0;
+    o.packing_pressure = 10.0;
+    o.variable_implicit = true;
+    const Hydrodynamics h(o);
+    // A state with order-one contrasts and flows (a dense spot above the packing onset).
+    std::vector<double> y(h.size(), 0.0), whole(h.size()), ex(h.size()), im(h.size());
+    h.from_real(wave(h, 1, Complex(1.2, 0.3)), 0, y.data());
+    h.from_real(wave(h, 2, Complex(0.0, 0.8)), 1, y.data());
+    h.from_real(wave(h, 1, Complex(0.5, 0.0)), 2, y.data());
+    h.from_real(wave(h, 3, Complex(0.4, -0.2)), 3, y.data());
+    h.rhs(y.data(), whole.data());
+    h.explicit_rhs(y.data(), ex.data());
+    h.implicit_rhs(y.data(), im.data());
+    double scale = 0, worst = 0, diffusive = 0;
+    for (std::size_t i = 0; i < y.size(); ++i) {
+        scale = std::max(scale, std::abs(whole[i]));
+        worst = std::max(worst, std::abs(ex[i] + im[i] - whole[i]));
+        diffusive = std::max(diffusive, std::abs(im[i]));
+    }
+    EXPECT_LT(worst, 1e-12 * scale);
+    EXPECT_GT(diffusive, 1e-3 * scale); // the implicit part is not empty
+    for (std::size_t i = h.clock_index(); i < y.size(); ++i) EXPECT_EQ(im[i], 0.0);
+    std::vector<double> hcs(h.size(), 0.0);
+    h.implicit_rhs(hcs.data(), im.data());
+    for (double v : im) EXPECT_LT(std::abs(v), 1e-14);
+    // Modes: the rates of the explicit solver (erk5) to 1e-6.
+    const Hydrodynamics plain(options());
+    const LinearTheory lt(options().model, 0.25);
+    for (int m : {1, 2}) {
+        const double k = 2 * std::numbers::pi * m / 100.0;
+        for (const auto& mode : lt.longitudinal_modes(k)) {
+            const Complex a = measured_rate(plain, m, mode), b = measured_rate(h, m, mode, "imex4");
+            std::printf("m=%d mode z = %+.8f%+.8fi: erk5 %+.8f%+.8fi, imex4 variable %+.8f%+.8fi\n",
+                        m, mode.rate.real(), mode.rate.imag(), a.real(), a.imag(), b.real(),
+                        b.imag());
+            EXPECT_LT(std::abs(b - a), 1e-6 * std::abs(mode.rate));
+        }
+    }
 }
 
 TEST(ContinuumValidation, ThreeDimensionalShearAndHeatModesFromTheSameCode) {

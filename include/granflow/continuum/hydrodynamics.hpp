@@ -23,6 +23,7 @@
 // alongside (the last two unknowns).
 // The ImEx split puts the constant-coefficient diffusion (eta~0/2) lap u and (2/d) kappa~0 lap b
 // in the implicit part; the rest (including its variable-coefficient remainder) is explicit.
+// With variable_implicit the implicit part is the whole viscous stress and heat flux instead.
 
 #include "granflow/continuum/local_terms.hpp"
 #include "granflow/linear_theory.hpp"
@@ -56,6 +57,11 @@ struct HydroOptions {
     bool cooling = true;
     bool energy_equation = true;
     bool linearised = false; // integrate M(k) of the linear theory instead
+    // The ImEx split (continuum.implicit): false puts the constant-coefficient diffusion of the
+    // mean state in the implicit part (a direct solve by FFT); true the whole
+    // variable-coefficient viscous stress and heat flux (a Newton-Krylov solve, preconditioned
+    // by the constant-coefficient inverse at the state's largest diffusivities).
+    bool variable_implicit = false;
     // Landau-Lifshitz fluctuating hydrodynamics: a random stress and heat flux with the
     // amplitudes of the local eta, eta_b, kappa and T (random_fluxes, a substep of its own).
     bool fluctuating = false;
@@ -90,6 +96,7 @@ class Hydrodynamics {
                            bool right_hand_sides = true);
 
     int dimension() const { return d_; }
+    const HydroOptions& options() const { return o_; }
     const spectral::PeriodicGrid& grid() const { return *grid_; }
     double length_unit() const { return units_.l0; } // l0 in sigma
     double zeta_star() const { return units_.zeta_star; }
@@ -139,6 +146,8 @@ class Hydrodynamics {
     void explicit_rhs(const double* y, double* ydot) const;
     void implicit_rhs(const double* y, double* ydot) const;
     void solve_implicit(double gamma, const double* b, double* x) const;
+    // The variable-coefficient split's preconditioner coefficients from a state.
+    void precondition_at(const double* y) const;
 
     long rhs_evaluations() const { return evaluations_; }
 
@@ -186,6 +195,8 @@ class Hydrodynamics {
     spectral::RealField density(const double* state) const; // e^a on the n-grid
     std::vector<double> scaled_momentum(const double* state, const spectral::RealField& rho) const;
     void linear_rhs(const double* y, double* ydot) const;
+    void rhs_part(const double* y, double* ydot, LocalConstants::Part part) const;
+    mutable double precondition_u_ = 0.0, precondition_long_ = 0.0, precondition_b_ = 0.0;
     double implicit_rate(std::size_t f, std::size_t s) const;
 
     HydroOptions o_;

@@ -50,6 +50,10 @@ struct LocalConstants {
     // p_s div u, is stored (the solver books it beside the dissipation) and given back when a
     // cluster expands. packing_k = K (n_max/n0) T_g/T_H, set per right-hand side; 0: off.
     double packing_k = 0.0, packing_onset = 1.0, packing_span = 1.0;
+    // Which terms (continuum.implicit = "variable", an ImEx split with the variable-coefficient
+    // diffusion implicit): all; all but the diffusive fluxes (viscous stress, heat flux; the
+    // viscous heating stays); the diffusive fluxes alone.
+    enum class Part { all, explicit_part, diffusion } part = Part::all;
 };
 
 // The units of the nondimensional variables (hydrodynamics.hpp): n0 at phi0, omega0 =
@@ -211,28 +215,32 @@ bool local_terms(const LocalConstants& k, const LocalBlock<D>& blk, std::size_t 
         }
         const double eta_b =
             eta_b_c[i] * s * es + (blk.compression ? k.shock_q * r * blk.compression[i] : 0.0);
+        // The ImEx split's parts as factors (branch-free): the diffusive fluxes, the rest.
+        const double visc = k.part == LocalConstants::Part::explicit_part ? 0.0 : 1.0;
+        const double rest = k.part == LocalConstants::Part::diffusion ? 0.0 : 1.0;
         // Traceless strain S, stress over density F = Pi/rho (docs/physics.md section 4).
         const double ps = packed_pressure(k, phi[i]);
-        if (blk.packing_work) blk.packing_work[i] = ps * div;
+        if (blk.packing_work) blk.packing_work[i] = rest * ps * div;
         double F[D][D], SS = 0.0;
         for (std::size_t a = 0; a < D; ++a)
             for (std::size_t j = 0; j < D; ++j) {
                 const double S = G[a][j] + G[j][a] - (a == j ? two_over_d * div : 0.0);
                 SS += S * S;
                 const double Pi =
-                    (a == j ? r * theta * p_star[i] + ps - eta_b * div : 0.0) - eta * S;
+                    (a == j ? rest * (r * theta * p_star[i] + ps) - visc * eta_b * div : 0.0) -
+                    visc * eta * S;
                 F[a][j] = Pi * inv_rho;
             }
         for (std::size_t c = 0; c < NFlux; ++c) Fo[c][i] = F[pairs[c][0]][pairs[c][1]];
         // Continuity and momentum, pointwise parts.
-        ten[0][i] = -adv_a - div;
+        ten[0][i] = rest * (-adv_a - div);
         for (std::size_t a = 0; a < D; ++a) {
             double adv = 0.0, fa = 0.0;
             for (std::size_t j = 0; j < D; ++j) {
                 adv += u[j] * G[j][a];
                 fa += F[a][j] * ga[j];
             }
-            ten[1 + a][i] = -adv + hcs * 0.5 * zeta * u[a] - 0.5 * fa;
+            ten[1 + a][i] = rest * (-adv + hcs * 0.5 * zeta * u[a]) - 0.5 * fa;
         }
         // Energy, pointwise part, and the heat flux over (rho theta).
         const double collide = r * chi[i] * inv_chi0 * s; // local collision rate / omega_H
@@ -241,13 +249,13 @@ bool local_terms(const LocalConstants& k, const LocalBlock<D>& blk, std::size_t 
                     heating * two_over_d * (0.5 * eta * SS + eta_b * div * div) * inv_rho_theta;
         double gdot = 0.0;
         for (std::size_t j = 0; j < D; ++j) {
-            const double Gj = energy * (kappa * inv_rho * gb[j] + mu / theta * ga[j]);
+            const double Gj = visc * energy * (kappa * inv_rho * gb[j] + mu / theta * ga[j]);
             Go[j][i] = Gj;
             gdot += Gj * (ga[j] + gb[j]);
         }
-        ten[B][i] = energy * rb + two_over_d * gdot;
-        clock_p[i] = collide;
-        loss_p[i] = inelastic * collide * r * theta;
+        ten[B][i] = energy * rest * rb + two_over_d * gdot;
+        clock_p[i] = rest * collide;
+        loss_p[i] = rest * inelastic * collide * r * theta;
     }
     for (std::size_t i = 0; i < nb; ++i) {
         clock += clock_p[i];

@@ -33,6 +33,11 @@ struct IntegratorConfig {
     double fixed_step = 0.0;    // > 0: fixed steps of this size (no error control)
     long max_steps = 1'000'000; // per advance_to call
     double min_step = 0.0;      // steps below this are a failure ("collapsing step size")
+    // ImEx with a nonlinear implicit part: Newton iterations with GMRES (SPGMR), the direct
+    // solve of (I - gamma L) x = b as left preconditioner, refreshed at ARKODE's preconditioner
+    // setups through `precondition` (given the state). False: the implicit part is linear and
+    // the direct solve exact (one Newton iteration).
+    bool newton_krylov = false;
 };
 
 // Nominal orders of the methods, and which have an implicit part.
@@ -55,7 +60,8 @@ class TimeIntegrator {
     // collective; advance_until's unknown is rank 0's.
     TimeIntegrator(std::size_t n, const IntegratorConfig& config, Rhs explicit_part,
                    Rhs implicit_part = {}, LinearSolve solve = {},
-                   const parallel::Communicator& comm = parallel::Communicator::single());
+                   const parallel::Communicator& comm = parallel::Communicator::single(),
+                   std::function<void(const double* y)> precondition = {});
     ~TimeIntegrator();
     TimeIntegrator(const TimeIntegrator&) = delete;
     TimeIntegrator& operator=(const TimeIntegrator&) = delete;
@@ -75,7 +81,10 @@ class TimeIntegrator {
     double advance_until(std::size_t index, double value, double t_max, double* y);
 
     long steps() const;
-    long rhs_evaluations() const; // explicit plus implicit evaluations
+    // Explicit plus implicit evaluations, with the implicit ones the Krylov solver's
+    // Jacobian-vector products (difference quotients) take.
+    long rhs_evaluations() const;
+    long krylov_iterations() const; // GMRES iterations (Newton-Krylov only)
     // Steps rejected by the error test (since construction): an adaptive explicit method held
     // at its stability limit rejects many; one limited by accuracy, few.
     long error_test_failures() const;
