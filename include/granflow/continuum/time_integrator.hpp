@@ -2,7 +2,9 @@
 // Time integration of y' = f_E(t, y) + L y through SUNDIALS ARKODE (ARKStep): adaptive explicit
 // Runge-Kutta (L absent) or additive ImEx Runge-Kutta with the linear part L implicit. L is
 // diagonal in Fourier space, so the stage systems (I - gamma L) x = b are solved directly by a
-// callback (a matrix-embedded linear solver: no Krylov iterations, no Jacobian).
+// callback (a matrix-embedded linear solver: no Krylov iterations, no Jacobian). With
+// newton_krylov the implicit part f_I(y) is nonlinear: Newton iterations with GMRES, the
+// direct solve serving as preconditioner and Jacobian-vector products by difference quotients.
 // src/continuum/time_integrator.cpp is the only file that includes SUNDIALS headers.
 
 #include "granflow/parallel/communicator.hpp"
