@@ -394,13 +394,9 @@ StepLimits Hydrodynamics::step_limits(const double* y, bool implicit_diffusion) 
         c2 += 0.5 * packed_pressure_slope(local_, phi) * o_.phi0; // d phi/d rho = phi0
         speed += std::sqrt(d_ * c2);
         adv = std::max(adv, kmax * speed);
-        const auto tr = m.transport(units_.n0 * rho, 1.0);
-        const double eta = tr.eta * s * units_.eta_scale,
-                     eta_b = tr.eta_bulk * s * units_.eta_scale;
-        const double nu_long = ((2.0 - 2.0 / d_) * eta + eta_b) / (2.0 * rho);
-        const double nu_b =
-            o_.energy_equation ? (2.0 / d_) * tr.kappa * s * units_.kappa_scale / rho : 0.0;
-        dif = std::max(dif, k2 * std::max(std::abs(nu_long - nu_u0), std::abs(nu_b - nu_b0)));
+        const auto nu = diffusivities(rho, s);
+        dif = std::max(dif,
+                       k2 * std::max(std::abs(nu.longitudinal - nu_u0), std::abs(nu.heat - nu_b0)));
         cool = std::max(cool, 0.5 * units_.zeta_star * rho * m.chi(phi) / units_.chi0 * s);
         shock = std::max(shock, k2 * 0.5 * local_.shock_q * std::max(0.0, -div[p]));
     }
@@ -411,9 +407,7 @@ StepLimits Hydrodynamics::step_limits(const double* y, bool implicit_diffusion) 
 }
 
 // The preconditioner of the variable-coefficient split, (I - gamma L0)^-1 by FFT, with L0 the
-// constant-coefficient diffusion at the state's largest local diffusivities: eta~/(2 rho) for
-// the transverse velocity, ((2 - 2/d) eta~ + eta~_b)/(2 rho) for the longitudinal one,
-// (2/d) kappa~/rho for ln theta.
+// constant-coefficient diffusion at the state's largest local diffusivities (diffusivities).
 void Hydrodynamics::precondition_at(const double* y) const {
     const std::size_t d = static_cast<std::size_t>(d_);
     spectral::RealField a, b;
@@ -421,17 +415,26 @@ void Hydrodynamics::precondition_at(const double* y) const {
     to_real(y, d + 1, b);
     double nu_u = 0.0, nu_long = 0.0, nu_b = 0.0;
     for (std::size_t p = 0; p < a.size(); ++p) {
-        const double rho = std::exp(a[p]), s = std::exp(0.5 * b[p]);
-        const auto tr = o_.model.transport(units_.n0 * rho, 1.0);
-        const double eta = tr.eta * s * units_.eta_scale,
-                     eta_b = tr.eta_bulk * s * units_.eta_scale;
-        nu_u = std::max(nu_u, eta / (2.0 * rho));
-        nu_long = std::max(nu_long, ((2.0 - 2.0 / d_) * eta + eta_b) / (2.0 * rho));
-        nu_b = std::max(nu_b, (2.0 / d_) * tr.kappa * s * units_.kappa_scale / rho);
+        const auto nu = diffusivities(std::exp(a[p]), std::exp(0.5 * b[p]));
+        nu_u = std::max(nu_u, nu.transverse);
+        nu_long = std::max(nu_long, nu.longitudinal);
+        nu_b = std::max(nu_b, nu.heat);
     }
     precondition_u_ = communicator().max(nu_u);
     precondition_long_ = communicator().max(nu_long);
-    precondition_b_ = o_.energy_equation ? communicator().max(nu_b) : 0.0;
+    precondition_b_ = communicator().max(nu_b);
+}
+
+// The local diffusivities at rho = n/n0 and sqrt(theta): eta~/(2 rho) for the transverse
+// velocity, ((2 - 2/d) eta~ + eta~_b)/(2 rho) for the longitudinal one, (2/d) kappa~/rho for
+// ln theta (0 without the energy equation).
+Hydrodynamics::Diffusivities Hydrodynamics::diffusivities(double rho, double sqrt_theta) const {
+    const auto tr = o_.model.transport(units_.n0 * rho, 1.0);
+    const double eta = tr.eta * sqrt_theta * units_.eta_scale,
+                 eta_b = tr.eta_bulk * sqrt_theta * units_.eta_scale;
+    return {eta / (2.0 * rho), ((2.0 - 2.0 / d_) * eta + eta_b) / (2.0 * rho),
+            o_.energy_equation ? (2.0 / d_) * tr.kappa * sqrt_theta * units_.kappa_scale / rho
+                               : 0.0};
 }
 
 // The pointwise terms for padded points [p0, p0 + nb): the results overwrite the padded

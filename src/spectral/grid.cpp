@@ -229,16 +229,22 @@ void PeriodicGrid::plan_exchanges() {
     down_ = plan_exchange(slabs_.pfirst, slabs_.prows, std::move(down));
 }
 
+PeriodicGrid::SlabLayout PeriodicGrid::slab_layout() const {
+    const auto& comm = communicator();
+    return {static_cast<std::size_t>(comm.size()),
+            static_cast<std::size_t>(comm.rank()),
+            static_cast<std::size_t>(n_ / 2 + 1),
+            static_cast<std::size_t>(m_ / 2 + 1),
+            static_cast<std::size_t>(n_ / 2),
+            d_ == 3 ? n_ : 1,
+            d_ == 3 ? m_ : 1};
+}
+
 void PeriodicGrid::to_padded_distributed(const std::complex<double>* f, RealField& out,
                                          int axis) const {
     const auto& comm = communicator();
-    const auto P = static_cast<std::size_t>(comm.size());
-    const auto me = static_cast<std::size_t>(comm.rank());
+    const auto [P, me, hx, hm, half, inner, pinner] = slab_layout();
     const double scale = 1.0 / std::pow(static_cast<double>(n_), d_);
-    const std::size_t hx = static_cast<std::size_t>(n_ / 2 + 1),
-                      hm = static_cast<std::size_t>(m_ / 2 + 1);
-    const std::size_t half = static_cast<std::size_t>(n_ / 2);
-    const int inner = d_ == 3 ? n_ : 1, pinner = d_ == 3 ? m_ : 1; // rows per plane
     const std::vector<double>* ka = axis < 0 ? nullptr : &k_[static_cast<std::size_t>(axis)];
     // Pack: my n-grid planes, each to the padded owner of its plane.
     send_.resize(up_.sent);
@@ -284,13 +290,8 @@ void PeriodicGrid::to_padded_distributed(const std::complex<double>* f, RealFiel
 void PeriodicGrid::from_padded_distributed(const RealField& f, std::complex<double>* out) const {
     padded_->forward(f, pad_b_);
     const auto& comm = communicator();
-    const auto P = static_cast<std::size_t>(comm.size());
-    const auto me = static_cast<std::size_t>(comm.rank());
+    const auto [P, me, hx, hm, half, inner, pinner] = slab_layout();
     const double scale = std::pow(static_cast<double>(n_) / m_, d_);
-    const std::size_t hx = static_cast<std::size_t>(n_ / 2 + 1),
-                      hm = static_cast<std::size_t>(m_ / 2 + 1);
-    const std::size_t half = static_cast<std::size_t>(n_ / 2);
-    const int inner = d_ == 3 ? n_ : 1, pinner = d_ == 3 ? m_ : 1;
     // Pack: my padded planes that hold resolved modes, each to the n-grid owner of its plane.
     send_.resize(down_.sent);
     auto offset = down_.offset;

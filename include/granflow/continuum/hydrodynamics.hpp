@@ -197,6 +197,10 @@ class Hydrodynamics {
     void linear_rhs(const double* y, double* ydot) const;
     void rhs_part(const double* y, double* ydot, LocalConstants::Part part) const;
     mutable double precondition_u_ = 0.0, precondition_long_ = 0.0, precondition_b_ = 0.0;
+    struct Diffusivities {
+        double transverse, longitudinal, heat;
+    };
+    Diffusivities diffusivities(double rho, double sqrt_theta) const;
     double implicit_rate(std::size_t f, std::size_t s) const;
 
     HydroOptions o_;

@@ -185,6 +185,9 @@ bool local_terms(const LocalConstants& k, const LocalBlock<D>& blk, std::size_t 
     // Switches as factors (zeta* is already 0 without cooling): branch-free, so vectorisable.
     const double heating = k.viscous_heating ? 1.0 : 0.0;
     const double energy = k.energy_equation ? 1.0 : 0.0;
+    // The ImEx split's parts as factors: the diffusive fluxes, the rest.
+    const double visc = k.part == LocalConstants::Part::explicit_part ? 0.0 : 1.0;
+    const double rest = k.part == LocalConstants::Part::diffusion ? 0.0 : 1.0;
     // Upper-triangle index pairs of the symmetric flux F_ij.
     constexpr auto pairs = [] {
         std::array<std::array<std::size_t, 2>, NFlux> t{};
@@ -215,9 +218,6 @@ bool local_terms(const LocalConstants& k, const LocalBlock<D>& blk, std::size_t 
         }
         const double eta_b =
             eta_b_c[i] * s * es + (blk.compression ? k.shock_q * r * blk.compression[i] : 0.0);
-        // The ImEx split's parts as factors (branch-free): the diffusive fluxes, the rest.
-        const double visc = k.part == LocalConstants::Part::explicit_part ? 0.0 : 1.0;
-        const double rest = k.part == LocalConstants::Part::diffusion ? 0.0 : 1.0;
         // Traceless strain S, stress over density F = Pi/rho (docs/physics.md section 4).
         const double ps = packed_pressure(k, phi[i]);
         if (blk.packing_work) blk.packing_work[i] = rest * ps * div;

@@ -81,6 +81,13 @@ class PeriodicGrid {
     Exchange plan_exchange(const std::vector<int>& first, const std::vector<int>& rows,
                            std::vector<int> destination) const;
     void plan_exchanges();
+    // The spectral layout both exchanges walk: ranks, this rank, the half-spectrum widths of
+    // the two grids, the resolved modes per row, and rows per plane of each grid.
+    struct SlabLayout {
+        std::size_t ranks, me, hx, hm, half;
+        int inner, pinner;
+    };
+    SlabLayout slab_layout() const;
     void to_padded_distributed(const std::complex<double>* f, RealField& out, int axis) const;
     void from_padded_distributed(const RealField& f, std::complex<double>* out) const;
     mutable std::vector<double> send_, recv_;
