@@ -31,46 +31,50 @@ class CellList {
         stride_ = (capacity + 3) / 4 * 4; // whole 16-byte blocks
         capacity_ = capacity;
         slots_.assign(cells * static_cast<std::size_t>(stride_), -1);
-        count_.assign(cells, 0);
     }
 
     int stride() const { return stride_; }
-    int count(std::int32_t cell) const { return count_[static_cast<std::size_t>(cell)]; }
+    // A cell's particles fill its first slots and the rest hold -1, so the count is read from
+    // the slot block itself: a neighbourhood costs one memory line per cell row, not two.
+    static int occupied(const std::int32_t* s, int stride) {
+        int c = 0;
+        for (int k = 0; k < stride; ++k) c += s[k] >= 0;
+        return c;
+    }
+    int count(std::int32_t cell) const { return occupied(slots(cell), stride_); }
     const std::int32_t* slots(std::int32_t cell) const {
         return slots_.data() + static_cast<std::size_t>(cell) * static_cast<std::size_t>(stride_);
     }
 
     void insert(std::int32_t cell, std::int32_t i) {
-        auto& c = count_[static_cast<std::size_t>(cell)];
+        std::int32_t* s = block(cell);
+        const int c = occupied(s, stride_);
         if (c >= capacity_)
             throw std::logic_error("cell " + std::to_string(cell) +
                                    " over capacity: particles overlap");
-        slots_[static_cast<std::size_t>(cell) * static_cast<std::size_t>(stride_) + c] = i;
-        ++c;
+        s[c] = i;
     }
 
     void remove(std::int32_t cell, std::int32_t i) {
-        std::int32_t* s =
-            slots_.data() + static_cast<std::size_t>(cell) * static_cast<std::size_t>(stride_);
-        auto& c = count_[static_cast<std::size_t>(cell)];
+        std::int32_t* s = block(cell);
+        const int c = occupied(s, stride_);
         for (int k = 0; k < c; ++k)
             if (s[k] == i) {
                 s[k] = s[c - 1];
                 s[c - 1] = -1;
-                --c;
                 return;
             }
         throw std::logic_error("particle " + std::to_string(i) + " missing from its cell");
     }
 
-    std::size_t memory_bytes() const {
-        return slots_.capacity() * sizeof(std::int32_t) + count_.capacity() * sizeof(std::uint16_t);
-    }
+    std::size_t memory_bytes() const { return slots_.capacity() * sizeof(std::int32_t); }
 
   private:
     int stride_ = 4, capacity_ = 4;
+    std::int32_t* block(std::int32_t cell) {
+        return slots_.data() + static_cast<std::size_t>(cell) * static_cast<std::size_t>(stride_);
+    }
     std::vector<std::int32_t> slots_;
-    std::vector<std::uint16_t> count_;
 };
 
 } // namespace granflow::particle

@@ -80,6 +80,10 @@ Engine<D>::Engine(double L, const std::vector<Vec<D>>& positions,
         // Storage order matters only once the particles no longer fit in cache.
         sort_interval_ = n * sizeof(Particle) > (std::size_t{2} << 20) ? 25.0 : -1.0;
     }
+    // Prefetching pays once the records outgrow a core's L2 (1 MiB here); below, the lines are
+    // at hand and the address arithmetic is pure cost (measured: +10% per collision at
+    // N = 5000, neutral at 20000, -45% at 10^6; tests/bench/particle_bench).
+    prefetch_ = n * sizeof(Particle) > (std::size_t{1} << 20);
 
     particles_.resize(n);
     id_.resize(n);
@@ -142,8 +146,17 @@ int Engine<D>::gather(const std::array<int, D>& home, const std::array<int, D>& 
     auto wrap = [&nc](int c, int k) { return c < 0 ? c + nc[k] : (c >= nc[k] ? c - nc[k] : c); };
     auto take = [&](std::int32_t cell) {
         const std::int32_t* s = cells_.slots(cell);
-        for (int k = 0; k < stride; ++k) out[n + k] = s[k];
-        n += cells_.count(cell);
+        if (stride == 4) { // the 2D default: one 16-byte block
+            int c = 0;
+            for (int k = 0; k < 4; ++k) {
+                out[n + k] = s[k];
+                c += s[k] >= 0;
+            }
+            n += c;
+        } else {
+            for (int k = 0; k < stride; ++k) out[n + k] = s[k];
+            n += CellList::occupied(s, stride);
+        }
     };
     if constexpr (D == 2) {
         for (int oy = lo[1]; oy <= hi[1]; ++oy) {
@@ -327,6 +340,12 @@ template <int D>
 void Engine<D>::collide(std::int32_t i, std::int32_t j) {
     Particle& a = particles_[i];
     Particle& b = particles_[j];
+    if (prefetch_) { // the partner's neighbourhood, while the velocities are updated and i predicts
+        std::array<int, D> lo, hi;
+        lo.fill(-1);
+        hi.fill(1);
+        prefetch_cells(box_.coords_of_cell(b.cell), lo, hi);
+    }
     advance(a);
     advance(b);
     const Vec<D> sep = box_.separation(a.r, b.r);
@@ -432,31 +451,51 @@ void Engine<D>::cross(std::int32_t i) {
     predict(i, c, lo, hi, true);
 }
 
-// The event loop is bound by memory latency: events follow each other in time, not in space.
-// Measured: 15-25% faster at every N from 10^3 (neutral) to 10^6.
+// The event loop is bound by memory latency once the particles no longer fit in the caches:
+// events follow each other in time, not in space, so each one starts with cold lines.
 // The record of the event being started was prefetched one event ago (as the runner-up); from
-// it, fetch the partner and the rows of neighbour cells at once rather than one miss after
-// another, and start on the record of the probable next event.
+// it, fetch at once, rather than one miss after another, what the event will touch: the slot
+// rows of the cells it will search (the 3^D block for a collision, the entered cell and the
+// slab beyond it for a crossing), the partner's record and both calendar paths, then start on
+// the record of the probable next event.
 template <int D>
-void Engine<D>::prefetch_for(std::int32_t i) const {
-    const Particle& q = particles_[static_cast<std::size_t>(i)];
-    if (q.coll_partner >= 0)
-        __builtin_prefetch(&particles_[static_cast<std::size_t>(q.coll_partner)]);
+[[gnu::always_inline]] inline void Engine<D>::prefetch_cells(const std::array<int, D>& home,
+                                                             const std::array<int, D>& lo,
+                                                             const std::array<int, D>& hi) const {
     const auto& nc = box_.cells;
-    const auto home = box_.coords_of_cell(q.cell);
     auto wrap = [&nc](int c, int k) { return c < 0 ? c + nc[k] : (c >= nc[k] ? c - nc[k] : c); };
-    const int x0 = wrap(home[0] - 1, 0), x1 = wrap(home[0] + 1, 0);
-    auto row = [&](int base) {
+    const int x0 = wrap(home[0] + lo[0], 0), x1 = wrap(home[0] + hi[0], 0);
+    auto row = [&](int base) { // a row's first and last cell: the lines between come with them
         __builtin_prefetch(cells_.slots(base + x0));
         __builtin_prefetch(cells_.slots(base + x1));
     };
     if constexpr (D == 2) {
-        for (int o = -1; o <= 1; ++o) row(wrap(home[1] + o, 1) * nc[0]);
+        for (int o = lo[1]; o <= hi[1]; ++o) row(wrap(home[1] + o, 1) * nc[0]);
     } else {
-        for (int oz = -1; oz <= 1; ++oz)
-            for (int oy = -1; oy <= 1; ++oy)
+        for (int oz = lo[2]; oz <= hi[2]; ++oz)
+            for (int oy = lo[1]; oy <= hi[1]; ++oy)
                 row((wrap(home[2] + oz, 2) * nc[1] + wrap(home[1] + oy, 1)) * nc[0]);
     }
+}
+
+template <int D>
+[[gnu::always_inline]] inline void Engine<D>::prefetch_for(std::int32_t i) const {
+    const Particle& q = particles_[static_cast<std::size_t>(i)];
+    const Crossing& x = crossings_[static_cast<std::size_t>(i)];
+    calendar_.prefetch_path(i);
+    const auto home = box_.coords_of_cell(q.cell);
+    std::array<int, D> lo, hi;
+    lo.fill(-1);
+    hi.fill(1);
+    if (q.coll_time > x.time && (x.dir == 1 || x.dir == -1)) {
+        __builtin_prefetch(cells_.slots(q.cell), 1); // it leaves this cell
+        lo[x.dim] = std::min(x.dir, 2 * x.dir);      // the cell it enters and the slab beyond
+        hi[x.dim] = std::max(x.dir, 2 * x.dir);
+    } else if (q.coll_partner >= 0) {
+        __builtin_prefetch(&particles_[static_cast<std::size_t>(q.coll_partner)]);
+        calendar_.prefetch_path(q.coll_partner);
+    }
+    prefetch_cells(home, lo, hi);
     const auto next = static_cast<std::size_t>(calendar_.runner_up());
     __builtin_prefetch(&particles_[next]);
     __builtin_prefetch(&crossings_[next]);
@@ -469,7 +508,7 @@ bool Engine<D>::run_until_collisions(std::uint64_t target) {
         if (e.time == kInf) return false;
         now_ = e.time;
         const std::int32_t i = e.index;
-        prefetch_for(i);
+        if (prefetch_) prefetch_for(i);
         const Particle& p = particles_[i];
         if (p.coll_time <= crossings_[i].time) {
             const std::int32_t j = p.coll_partner;

@@ -152,6 +152,8 @@ class Engine {
     void collide(std::int32_t i, std::int32_t j);
     void cross(std::int32_t i);
     void prefetch_for(std::int32_t i) const;
+    void prefetch_cells(const std::array<int, D>& home, const std::array<int, D>& lo,
+                        const std::array<int, D>& hi) const;
     void rescale_velocities();
     void adapt_cell_width();
     void rebase_clock(double s);
@@ -167,6 +169,7 @@ class Engine {
     double omega_unit_ = 0.0;  // Enskog collision frequency at T = 1 (mean free time = 1/omega)
     double rescale_factor_;
     double sort_interval_;
+    bool prefetch_ = true; // see the constructor
 
     std::vector<Particle> particles_;
     std::vector<Crossing> crossings_;

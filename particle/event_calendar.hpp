@@ -1,13 +1,20 @@
 #pragma once
-// Event calendar: a complete binary tournament tree over one key per particle.
+// Event calendar: a tournament tree over groups of eight particles' event times.
 //
-// Invariants (checked by tests/particle/test_event_calendar.cpp):
-//  - node k (1 <= k < 2P) holds the smallest (time, index) among the leaves below it, where the
-//    leaves are nodes P..2P-1, leaf P+i belongs to particle i, and unused leaves hold +infinity;
-//  - siblings 2k and 2k+1 are adjacent in memory, so one update touches one cache line a level;
-//  - ties are broken by the lower particle index, so the order of events is deterministic.
-// update() costs log2(P) comparisons whatever the event; top() is O(1).
+// Layout (why: at 10^6 particles the calendar is touched on every event at a random place, so
+// its size and the number of cold levels an update crosses set much of the cost per event):
+//  - the event times of particles 8g..8g+7 sit in one 64-byte line (group g);
+//  - a complete binary tree over the groups: node k (1 <= k < 2G) holds the smallest
+//    (time, index) among the particles below it, leaf G+g holds group g's smallest, and
+//    padding particles hold +infinity;
+//  - siblings 2k and 2k+1 are adjacent in memory, so one update touches one line a level;
+//  - ties go to the lower particle index at every level, so the winner is the smallest
+//    (time, index) pair and the order of events is the same as with one leaf per particle.
+// 12 bytes per particle instead of 32, and three levels fewer than a tree with one leaf per
+// particle. Invariants checked by tests/particle/test_event_calendar.cpp.
+// update() costs one group scan and log2(G) comparisons whatever the event; top() is O(1).
 
+#include <array>
 #include <bit>
 #include <cstdint>
 #include <limits>
@@ -22,14 +29,19 @@ class EventCalendar {
         std::int32_t index;
     };
 
+    static constexpr int kGroup = 8;
+
     explicit EventCalendar(std::size_t n = 0) { resize(n); }
 
     void resize(std::size_t n) {
-        leaves_ = 1;
-        while (leaves_ < n) leaves_ <<= 1;
-        nodes_.assign(2 * leaves_, Entry{infinity(), -1});
-        for (std::size_t i = 0; i < leaves_; ++i)
-            nodes_[leaves_ + i] = Entry{infinity(), static_cast<std::int32_t>(i)};
+        groups_ = 1;
+        while (groups_ * kGroup < n) groups_ <<= 1;
+        const int depth = std::bit_width(groups_) - 1;
+        runner_up_skip_ = depth > kRunnerUpLevels ? depth - kRunnerUpLevels : 0;
+        times_.assign(groups_, Group{});
+        for (Group& g : times_) g.time.fill(infinity());
+        nodes_.assign(2 * groups_, Entry{infinity(), -1});
+        for (std::size_t g = 0; g < groups_; ++g) nodes_[groups_ + g] = group_best(g);
         rebuild();
     }
 
@@ -37,32 +49,40 @@ class EventCalendar {
 
     const Entry& top() const { return nodes_[1]; }
 
-    // The particle with the second-earliest event: the best of the siblings along the winner's
-    // path. Their addresses follow from the winner's index alone, so the loads are independent
-    // (used to prefetch the next event's data while the current one is processed).
+    // The particle with (almost always) the second-earliest event, used only to prefetch the
+    // next event's data while the current one is processed: the best of the siblings along the
+    // winner's path, from the top down to kRunnerUpLevels levels. The winner's group mates and
+    // the bottom levels are left out: the runner-up is there with probability ~2^skip / G, and
+    // their lines are cold at large sizes (reading them cost more than the prefetch saved).
     std::int32_t runner_up() const {
-        std::size_t k = leaves_ + static_cast<std::size_t>(nodes_[1].index);
-        double best_time = infinity();
-        std::int32_t best = nodes_[1].index;
-        for (; k > 1; k >>= 1) {
+        const auto winner = static_cast<std::size_t>(nodes_[1].index);
+        std::uint64_t best_time = std::bit_cast<std::uint64_t>(infinity());
+        std::uint64_t best = winner;
+        for (std::size_t k = (groups_ + winner / kGroup) >> runner_up_skip_; k > 1; k >>= 1) {
             const Entry& s = nodes_[k ^ 1];
-            const bool take = s.time < best_time;
-            best_time = take ? s.time : best_time;
-            best = take ? s.index : best;
+            // Times are non-negative or +inf, so their bit patterns order like the values.
+            const std::uint64_t t = std::bit_cast<std::uint64_t>(s.time);
+            const std::uint64_t mask = -static_cast<std::uint64_t>(t < best_time);
+            best_time = (t & mask) | (best_time & ~mask);
+            best = (static_cast<std::uint32_t>(s.index) & mask) | (best & ~mask);
         }
-        return best;
+        return static_cast<std::int32_t>(best);
     }
 
     // Sets particle i's next event time and restores the invariant on the path to the root.
-    // Replays the tournament along the leaf's path: at each level the running winner meets the
-    // sibling subtree's winner. The sibling addresses are known up front, so their loads overlap;
-    // the select is done on bit patterns so that the compiler cannot turn it into a branch
-    // (the outcome is a coin flip, a branch would mispredict half the time).
+    // Replays the tournament along the group's path: at each level the running winner meets
+    // the sibling subtree's winner. The sibling addresses are known up front, so their loads
+    // overlap; the select is done on bit patterns so that the compiler cannot turn it into a
+    // branch (the outcome is a coin flip, a branch would mispredict half the time).
     void update(std::int32_t i, double time) {
-        std::size_t k = leaves_ + static_cast<std::size_t>(i);
+        const std::size_t g = static_cast<std::size_t>(i) / kGroup;
+        times_[g].time[static_cast<std::size_t>(i) % kGroup] = time;
+        const Entry best = group_best(g);
+        std::size_t k = groups_ + g;
+        time = best.time;
         std::uint64_t up_time = std::bit_cast<std::uint64_t>(time);
-        std::uint64_t up_index = static_cast<std::uint32_t>(i);
-        nodes_[k] = Entry{time, i};
+        std::uint64_t up_index = static_cast<std::uint32_t>(best.index);
+        nodes_[k] = best;
         while (k > 1) {
             const Entry& sibling = nodes_[k ^ 1];
             // Left wins ties, so equal times go to the lower index.
@@ -76,21 +96,58 @@ class EventCalendar {
         }
     }
 
-    // Sets all leaf times at once (size n), then rebuilds the tree bottom-up in O(P).
+    // Sets all times at once (size n), then rebuilds the tree bottom-up in O(n).
     template <class TimeOf>
     void assign(std::size_t n, TimeOf time_of) {
-        for (std::size_t i = 0; i < leaves_; ++i)
-            nodes_[leaves_ + i].time = i < n ? time_of(i) : infinity();
+        for (std::size_t g = 0; g < groups_; ++g) {
+            for (std::size_t m = 0; m < kGroup; ++m) {
+                const std::size_t i = g * kGroup + m;
+                times_[g].time[m] = i < n ? time_of(i) : infinity();
+            }
+            nodes_[groups_ + g] = group_best(g);
+        }
         rebuild();
     }
 
     double time_of(std::int32_t i) const {
-        return nodes_[leaves_ + static_cast<std::size_t>(i)].time;
+        return times_[static_cast<std::size_t>(i) / kGroup]
+            .time[static_cast<std::size_t>(i) % kGroup];
     }
 
-    std::size_t memory_bytes() const { return nodes_.capacity() * sizeof(Entry); }
+    // Prefetches what an update of particle i touches in the cold part of the calendar: its
+    // group's line and the bottom levels of the group's path (the upper levels stay cached).
+    void prefetch_path(std::int32_t i) const {
+        const std::size_t g = static_cast<std::size_t>(i) / kGroup;
+        __builtin_prefetch(&times_[g], 1);
+        for (std::size_t k = groups_ + g, level = 0; k > 1 && level < 4; k >>= 1, ++level)
+            __builtin_prefetch(&nodes_[k], 1);
+    }
+
+    std::size_t memory_bytes() const {
+        return times_.capacity() * sizeof(Group) + nodes_.capacity() * sizeof(Entry);
+    }
 
   private:
+    struct alignas(64) Group {
+        std::array<double, kGroup> time;
+    };
+
+    // The smallest (time, index) of a group, branch-free; strict < keeps the lower index on
+    // ties.
+    Entry group_best(std::size_t g) const {
+        const Group& grp = times_[g];
+        double best_time = grp.time[0];
+        int best = 0;
+        for (int m = 1; m < kGroup; ++m) {
+            const double t = grp.time[static_cast<std::size_t>(m)];
+            const bool take = t < best_time;
+            best_time = take ? t : best_time;
+            best = take ? m : best;
+        }
+        return Entry{best_time,
+                     static_cast<std::int32_t>(g * kGroup + static_cast<std::size_t>(best))};
+    }
+
     // Non-short-circuit logic: the comparisons are data-dependent coin flips, so no branches.
     static bool beats(const Entry& a, const Entry& b) {
         return (a.time < b.time) | ((a.time == b.time) & (a.index < b.index));
@@ -99,10 +156,13 @@ class EventCalendar {
         return nodes_[2 * k + static_cast<std::size_t>(beats(nodes_[2 * k + 1], nodes_[2 * k]))];
     }
     void rebuild() {
-        for (std::size_t k = leaves_ - 1; k >= 1; --k) nodes_[k] = better_child(k);
+        for (std::size_t k = groups_ - 1; k >= 1; --k) nodes_[k] = better_child(k);
     }
 
-    std::size_t leaves_ = 1;
+    static constexpr int kRunnerUpLevels = 12; // 2^13 nodes of 16 bytes: 128 KiB
+    std::size_t groups_ = 1;
+    int runner_up_skip_ = 0;
+    std::vector<Group> times_;
     std::vector<Entry> nodes_;
 };
 
