@@ -452,12 +452,13 @@ void Engine<D>::cross(std::int32_t i) {
 }
 
 // The event loop is bound by memory latency once the particles no longer fit in the caches:
-// events follow each other in time, not in space, so each one starts with cold lines.
-// The record of the event being started was prefetched one event ago (as the runner-up); from
-// it, fetch at once, rather than one miss after another, what the event will touch: the slot
-// rows of the cells it will search (the 3^D block for a collision, the entered cell and the
-// slab beyond it for a crossing), the partner's record and both calendar paths, then start on
-// the record of the probable next event.
+// events follow each other in time, not in space, so each one starts with cold lines, and a
+// prefetch issued when its event starts comes too late. So three events are in flight: while
+// event n runs, the records of event n + 2 are fetched, and from event n + 1's records (fetched
+// one event ago) everything it will touch: the slot rows of the cells it will search (the 3^D
+// block for a collision, the entered cell and the slab beyond for a crossing), the partner's
+// record and both calendar paths. Measured at N = 10^6 (2D, phi = 0.245): 3500 -> 1700-2000
+// ns per collision with the calendar layout; +10% at N = 5000, where it is off (constructor).
 template <int D>
 [[gnu::always_inline]] inline void Engine<D>::prefetch_cells(const std::array<int, D>& home,
                                                              const std::array<int, D>& lo,
@@ -479,7 +480,7 @@ template <int D>
 }
 
 template <int D>
-[[gnu::always_inline]] inline void Engine<D>::prefetch_for(std::int32_t i) const {
+[[gnu::always_inline]] inline void Engine<D>::prefetch_search(std::int32_t i) const {
     const Particle& q = particles_[static_cast<std::size_t>(i)];
     const Crossing& x = crossings_[static_cast<std::size_t>(i)];
     calendar_.prefetch_path(i);
@@ -496,9 +497,15 @@ template <int D>
         calendar_.prefetch_path(q.coll_partner);
     }
     prefetch_cells(home, lo, hi);
-    const auto next = static_cast<std::size_t>(calendar_.runner_up());
-    __builtin_prefetch(&particles_[next]);
-    __builtin_prefetch(&crossings_[next]);
+}
+
+template <int D>
+[[gnu::always_inline]] inline void Engine<D>::prefetch_ahead() const {
+    std::int32_t second = 0, third = 0;
+    calendar_.next_two(second, third);
+    prefetch_search(second);
+    __builtin_prefetch(&particles_[static_cast<std::size_t>(third)]);
+    __builtin_prefetch(&crossings_[static_cast<std::size_t>(third)]);
 }
 
 template <int D>
@@ -508,7 +515,7 @@ bool Engine<D>::run_until_collisions(std::uint64_t target) {
         if (e.time == kInf) return false;
         now_ = e.time;
         const std::int32_t i = e.index;
-        if (prefetch_) prefetch_for(i);
+        if (prefetch_) prefetch_ahead();
         const Particle& p = particles_[i];
         if (p.coll_time <= crossings_[i].time) {
             const std::int32_t j = p.coll_partner;

@@ -151,7 +151,8 @@ class Engine {
     void schedule(std::int32_t i);
     void collide(std::int32_t i, std::int32_t j);
     void cross(std::int32_t i);
-    void prefetch_for(std::int32_t i) const;
+    void prefetch_ahead() const;
+    void prefetch_search(std::int32_t i) const;
     void prefetch_cells(const std::array<int, D>& home, const std::array<int, D>& lo,
                         const std::array<int, D>& hi) const;
     void rescale_velocities();

@@ -49,24 +49,38 @@ class EventCalendar {
 
     const Entry& top() const { return nodes_[1]; }
 
-    // The particle with (almost always) the second-earliest event, used only to prefetch the
-    // next event's data while the current one is processed: the best of the siblings along the
-    // winner's path, from the top down to kRunnerUpLevels levels. The winner's group mates and
-    // the bottom levels are left out: the runner-up is there with probability ~2^skip / G, and
-    // their lines are cold at large sizes (reading them cost more than the prefetch saved).
-    std::int32_t runner_up() const {
-        const auto winner = static_cast<std::size_t>(nodes_[1].index);
-        std::uint64_t best_time = std::bit_cast<std::uint64_t>(infinity());
-        std::uint64_t best = winner;
-        for (std::size_t k = (groups_ + winner / kGroup) >> runner_up_skip_; k > 1; k >>= 1) {
-            const Entry& s = nodes_[k ^ 1];
-            // Times are non-negative or +inf, so their bit patterns order like the values.
-            const std::uint64_t t = std::bit_cast<std::uint64_t>(s.time);
-            const std::uint64_t mask = -static_cast<std::uint64_t>(t < best_time);
-            best_time = (t & mask) | (best_time & ~mask);
-            best = (static_cast<std::uint32_t>(s.index) & mask) | (best & ~mask);
+    // The particles with (almost always) the second- and third-earliest events, used only to
+    // prefetch the next events' data while the current one is processed. The runner-up is the
+    // best of the siblings along the winner's path; the third is the better of the second-best
+    // of those siblings and the best of the siblings along the runner-up's path inside its
+    // subtree. Only the top kRunnerUpLevels levels are read, and the winner's group mates are
+    // left out: the missed cases have probability ~2^skip / G, and the lines below are cold
+    // at large sizes (reading them cost more than the prefetch saved).
+    void next_two(std::int32_t& second, std::int32_t& third) const {
+        const std::size_t winner_leaf =
+            groups_ + static_cast<std::size_t>(nodes_[1].index) / kGroup;
+        Best best, next;
+        std::size_t best_node = 1;
+        for (std::size_t k = winner_leaf >> runner_up_skip_; k > 1; k >>= 1) {
+            const std::size_t s = k ^ 1;
+            const std::uint64_t t = std::bit_cast<std::uint64_t>(nodes_[s].time);
+            const std::uint64_t index = static_cast<std::uint32_t>(nodes_[s].index);
+            // Branch-free: the new sibling displaces best (best moves to next) or only next.
+            const std::uint64_t beats_best = -static_cast<std::uint64_t>(t < best.time);
+            const std::uint64_t beats_next = -static_cast<std::uint64_t>(t < next.time);
+            next.time = (best.time & beats_best) |
+                        (((t & beats_next) | (next.time & ~beats_next)) & ~beats_best);
+            next.index = (best.index & beats_best) |
+                         (((index & beats_next) | (next.index & ~beats_next)) & ~beats_best);
+            best.time = (t & beats_best) | (best.time & ~beats_best);
+            best.index = (index & beats_best) | (best.index & ~beats_best);
+            best_node = (s & beats_best) | (best_node & ~beats_best);
         }
-        return static_cast<std::int32_t>(best);
+        const std::size_t second_leaf = groups_ + best.index / kGroup;
+        for (std::size_t k = second_leaf >> runner_up_skip_; k > best_node; k >>= 1)
+            next.consider(nodes_[k ^ 1]);
+        second = static_cast<std::int32_t>(best.index);
+        third = static_cast<std::int32_t>(next.index);
     }
 
     // Sets particle i's next event time and restores the invariant on the path to the root.
@@ -128,6 +142,18 @@ class EventCalendar {
     }
 
   private:
+    // A running minimum on bit patterns (times are non-negative or +inf, so their bit patterns
+    // order like the values), branch-free.
+    struct Best {
+        std::uint64_t time = std::bit_cast<std::uint64_t>(infinity());
+        std::uint64_t index = 0;
+        void consider(const Entry& e) {
+            const std::uint64_t t = std::bit_cast<std::uint64_t>(e.time);
+            const std::uint64_t mask = -static_cast<std::uint64_t>(t < time);
+            time = (t & mask) | (time & ~mask);
+            index = (static_cast<std::uint32_t>(e.index) & mask) | (index & ~mask);
+        }
+    };
     struct alignas(64) Group {
         std::array<double, kGroup> time;
     };
