@@ -80,10 +80,11 @@ Engine<D>::Engine(double L, const std::vector<Vec<D>>& positions,
         // Storage order matters only once the particles no longer fit in cache.
         sort_interval_ = n * sizeof(Particle) > (std::size_t{2} << 20) ? 25.0 : -1.0;
     }
-    // Prefetching pays once the records outgrow a core's L2 (1 MiB here); below, the lines are
-    // at hand and the address arithmetic is pure cost (measured: +10% per collision at
-    // N = 5000, neutral at 20000, -45% at 10^6; tests/bench/particle_bench).
-    prefetch_ = n * sizeof(Particle) > (std::size_t{1} << 20);
+    // Prefetching pays once the records outgrow about twice a core's L2 (1 MiB here); below,
+    // the lines are mostly at hand and the address arithmetic is pure cost. Measured in 2D,
+    // phi = 0.245, one core: +10% per collision at N = 5000, +6% at 20000, -18% at 40000,
+    // -35% at 10^5, -45% at 10^6 (docs/particle_engine.md).
+    prefetch_ = n * sizeof(Particle) > (std::size_t{2} << 20);
 
     particles_.resize(n);
     id_.resize(n);
