@@ -5,14 +5,17 @@
 #include "collision_rule.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstddef>
 #include <limits>
 #include <numeric>
 #include <stdexcept>
 
-#if defined(__AVX512F__)
+#if defined(__SSE2__)
 #include <immintrin.h>
+#endif
+#if defined(__AVX512F__)
 // GCC 12's AVX-512 headers start masked operations from _mm512_undefined_pd(), which
 // -Wmaybe-uninitialized reports at every inlined call; the values are never read.
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
@@ -80,11 +83,13 @@ Engine<D>::Engine(double L, const std::vector<Vec<D>>& positions,
         // Storage order matters only once the particles no longer fit in cache.
         sort_interval_ = n * sizeof(Particle) > (std::size_t{2} << 20) ? 25.0 : -1.0;
     }
-    // Prefetching pays once the records outgrow about twice a core's L2 (1 MiB here); below,
-    // the lines are mostly at hand and the address arithmetic is pure cost. Measured in 2D,
-    // phi = 0.245, one core: +10% per collision at N = 5000, +6% at 20000, -18% at 40000,
-    // -35% at 10^5, -45% at 10^6 (docs/particle_engine.md).
-    prefetch_ = n * sizeof(Particle) > (std::size_t{2} << 20);
+    // Prefetching pays once the records outgrow the caches; below, the lines are mostly at
+    // hand and the address arithmetic is pure cost. Measured, one core, prefetching against
+    // none: 2D phi = 0.245: +10% per collision at N = 5000, +6% at 20000, -18% at 40000, -35%
+    // at 10^5, -45% at 10^6; 3D phi = 0.25-0.45: +4% at N = 32000 (2.6 MB of records), -25% at
+    // 10^5 (8 MB). A 3D event searches three times the cells, so its own work hides more of
+    // the latency (docs/particle_engine.md).
+    prefetch_ = n * sizeof(Particle) > (std::size_t{D == 2 ? 2 : 4} << 20);
 
     particles_.resize(n);
     id_.resize(n);
@@ -147,13 +152,27 @@ int Engine<D>::gather(const std::array<int, D>& home, const std::array<int, D>& 
     auto wrap = [&nc](int c, int k) { return c < 0 ? c + nc[k] : (c >= nc[k] ? c - nc[k] : c); };
     auto take = [&](std::int32_t cell) {
         const std::int32_t* s = cells_.slots(cell);
-        if (stride == 4) { // the 2D default: one 16-byte block
+        if (stride == 4) { // the 2D default: one 16-byte block, its count from a sign mask
+#if defined(__SSE2__)
+            const __m128i block = _mm_loadu_si128(reinterpret_cast<const __m128i*>(s));
+            _mm_storeu_si128(reinterpret_cast<__m128i*>(out + n), block);
+            n += std::popcount(static_cast<unsigned>(
+                _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpgt_epi32(block, _mm_set1_epi32(-1))))));
+#else
             int c = 0;
             for (int k = 0; k < 4; ++k) {
                 out[n + k] = s[k];
                 c += s[k] >= 0;
             }
             n += c;
+#endif
+#if defined(__AVX2__)
+        } else if (stride == 8) { // the 3D default (cells of sigma): one 32-byte block
+            const __m256i block = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(s));
+            _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + n), block);
+            n += std::popcount(static_cast<unsigned>(_mm256_movemask_ps(
+                _mm256_castsi256_ps(_mm256_cmpgt_epi32(block, _mm256_set1_epi32(-1))))));
+#endif
         } else {
             for (int k = 0; k < stride; ++k) out[n + k] = s[k];
             n += CellList::occupied(s, stride);
