@@ -5,11 +5,16 @@
 // whose diagonal w sqrt(d)/k is below sigma can hold at most one centre in each, so at most
 // k^d non-overlapping particles fit (k = 2 for sigma <= w < sigma sqrt(2) in 2D: 4 slots).
 
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#if defined(__SSE2__)
+#include <immintrin.h>
+#endif
 
 namespace granflow::particle {
 
@@ -42,6 +47,30 @@ class CellList {
         return c;
     }
     int count(std::int32_t cell) const { return occupied(slots(cell), stride_); }
+    // Copies a cell's whole slot block to out (stride() entries) and returns its count; the
+    // usual blocks (4 slots in 2D, 8 in 3D) in one vector load, counted from its sign mask
+    // (a scalar count made the in-cache engine 3% slower).
+    int copy_block(std::int32_t cell, std::int32_t* out) const {
+        const std::int32_t* s = slots(cell);
+#if defined(__SSE2__)
+        if (stride_ == 4) {
+            const __m128i block = _mm_loadu_si128(reinterpret_cast<const __m128i*>(s));
+            _mm_storeu_si128(reinterpret_cast<__m128i*>(out), block);
+            return std::popcount(static_cast<unsigned>(
+                _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpgt_epi32(block, _mm_set1_epi32(-1))))));
+        }
+#endif
+#if defined(__AVX2__)
+        if (stride_ == 8) {
+            const __m256i block = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(s));
+            _mm256_storeu_si256(reinterpret_cast<__m256i*>(out), block);
+            return std::popcount(static_cast<unsigned>(_mm256_movemask_ps(
+                _mm256_castsi256_ps(_mm256_cmpgt_epi32(block, _mm256_set1_epi32(-1))))));
+        }
+#endif
+        for (int k = 0; k < stride_; ++k) out[k] = s[k];
+        return occupied(s, stride_);
+    }
     const std::int32_t* slots(std::int32_t cell) const {
         return slots_.data() + static_cast<std::size_t>(cell) * static_cast<std::size_t>(stride_);
     }
@@ -67,7 +96,9 @@ class CellList {
         throw std::logic_error("particle " + std::to_string(i) + " missing from its cell");
     }
 
-    std::size_t memory_bytes() const { return slots_.capacity() * sizeof(std::int32_t); }
+    std::size_t memory_bytes() const {
+        return slots_.capacity() * sizeof(std::int32_t);
+    }
 
   private:
     int stride_ = 4, capacity_ = 4;

@@ -5,17 +5,14 @@
 #include "collision_rule.hpp"
 
 #include <algorithm>
-#include <bit>
 #include <cmath>
 #include <cstddef>
 #include <limits>
 #include <numeric>
 #include <stdexcept>
 
-#if defined(__SSE2__)
-#include <immintrin.h>
-#endif
 #if defined(__AVX512F__)
+#include <immintrin.h>
 // GCC 12's AVX-512 headers start masked operations from _mm512_undefined_pd(), which
 // -Wmaybe-uninitialized reports at every inlined call; the values are never read.
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
@@ -146,38 +143,10 @@ template <int D>
 int Engine<D>::gather(const std::array<int, D>& home, const std::array<int, D>& lo,
                       const std::array<int, D>& hi) {
     const auto& nc = box_.cells;
-    const int stride = cells_.stride();
     std::int32_t* out = candidates_.data();
     int n = 0;
     auto wrap = [&nc](int c, int k) { return c < 0 ? c + nc[k] : (c >= nc[k] ? c - nc[k] : c); };
-    auto take = [&](std::int32_t cell) {
-        const std::int32_t* s = cells_.slots(cell);
-        if (stride == 4) { // the 2D default: one 16-byte block, its count from a sign mask
-#if defined(__SSE2__)
-            const __m128i block = _mm_loadu_si128(reinterpret_cast<const __m128i*>(s));
-            _mm_storeu_si128(reinterpret_cast<__m128i*>(out + n), block);
-            n += std::popcount(static_cast<unsigned>(
-                _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpgt_epi32(block, _mm_set1_epi32(-1))))));
-#else
-            int c = 0;
-            for (int k = 0; k < 4; ++k) {
-                out[n + k] = s[k];
-                c += s[k] >= 0;
-            }
-            n += c;
-#endif
-#if defined(__AVX2__)
-        } else if (stride == 8) { // the 3D default (cells of sigma): one 32-byte block
-            const __m256i block = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(s));
-            _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + n), block);
-            n += std::popcount(static_cast<unsigned>(_mm256_movemask_ps(
-                _mm256_castsi256_ps(_mm256_cmpgt_epi32(block, _mm256_set1_epi32(-1))))));
-#endif
-        } else {
-            for (int k = 0; k < stride; ++k) out[n + k] = s[k];
-            n += CellList::occupied(s, stride);
-        }
-    };
+    auto take = [&](std::int32_t cell) { n += cells_.copy_block(cell, out + n); };
     if constexpr (D == 2) {
         for (int oy = lo[1]; oy <= hi[1]; ++oy) {
             const int row = wrap(home[1] + oy, 1) * nc[0];

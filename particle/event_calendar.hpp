@@ -37,7 +37,7 @@ class EventCalendar {
         groups_ = 1;
         while (groups_ * kGroup < n) groups_ <<= 1;
         const int depth = std::bit_width(groups_) - 1;
-        runner_up_skip_ = depth > kRunnerUpLevels ? depth - kRunnerUpLevels : 0;
+        look_ahead_skip_ = depth > kLookAheadLevels ? depth - kLookAheadLevels : 0;
         times_.assign(groups_, Group{});
         for (Group& g : times_) g.time.fill(infinity());
         nodes_.assign(2 * groups_, Entry{infinity(), -1});
@@ -53,7 +53,7 @@ class EventCalendar {
     // prefetch the next events' data while the current one is processed. The runner-up is the
     // best of the siblings along the winner's path; the third is the better of the second-best
     // of those siblings and the best of the siblings along the runner-up's path inside its
-    // subtree. Only the top kRunnerUpLevels levels are read, and the winner's group mates are
+    // subtree. Only the top kLookAheadLevels levels are read, and the winner's group mates are
     // left out: the missed cases have probability ~2^skip / G, and the lines below are cold
     // at large sizes (reading them cost more than the prefetch saved).
     void next_two(std::int32_t& second, std::int32_t& third) const {
@@ -61,7 +61,7 @@ class EventCalendar {
             groups_ + static_cast<std::size_t>(nodes_[1].index) / kGroup;
         Best best, next;
         std::size_t best_node = 1;
-        for (std::size_t k = winner_leaf >> runner_up_skip_; k > 1; k >>= 1) {
+        for (std::size_t k = winner_leaf >> look_ahead_skip_; k > 1; k >>= 1) {
             const std::size_t s = k ^ 1;
             const std::uint64_t t = std::bit_cast<std::uint64_t>(nodes_[s].time);
             const std::uint64_t index = static_cast<std::uint32_t>(nodes_[s].index);
@@ -77,7 +77,7 @@ class EventCalendar {
             best_node = (s & beats_best) | (best_node & ~beats_best);
         }
         const std::size_t second_leaf = groups_ + best.index / kGroup;
-        for (std::size_t k = second_leaf >> runner_up_skip_; k > best_node; k >>= 1)
+        for (std::size_t k = second_leaf >> look_ahead_skip_; k > best_node; k >>= 1)
             next.consider(nodes_[k ^ 1]);
         second = static_cast<std::int32_t>(best.index);
         third = static_cast<std::int32_t>(next.index);
@@ -185,9 +185,9 @@ class EventCalendar {
         for (std::size_t k = groups_ - 1; k >= 1; --k) nodes_[k] = better_child(k);
     }
 
-    static constexpr int kRunnerUpLevels = 12; // 2^13 nodes of 16 bytes: 128 KiB
+    static constexpr int kLookAheadLevels = 12; // 2^13 nodes of 16 bytes: 128 KiB
     std::size_t groups_ = 1;
-    int runner_up_skip_ = 0;
+    int look_ahead_skip_ = 0;
     std::vector<Group> times_;
     std::vector<Entry> nodes_;
 };

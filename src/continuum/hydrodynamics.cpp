@@ -601,9 +601,11 @@ void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
     if (packing_on()) ydot[base_ + 2] = -packing / points + units_.zeta_star * y[base_ + 2];
 }
 
-} // namespace granflow::continuum
-
-namespace granflow::continuum {
+// The filtered spectral derivative D_j at mode s: i k_j f(k), zero at the Nyquist modes (odd:
+// sum_x v D_j w = -sum_x w D_j v).
+Complex Hydrodynamics::filtered_derivative(int j, std::size_t s) const {
+    return grid_->nyquist(s) ? Complex(0.0) : Complex(0.0, 1.0) * grid_->k(j, s) * filter_[s];
+}
 
 // The variance kernel of the filtered spectral divergence: (D_j g)(x) = sum_y w_j(x - y) g(y)
 // with w_j the inverse transform of i k_j f(k), so that for independent white g_j of local
@@ -611,12 +613,10 @@ namespace granflow::continuum {
 // transform of K (a convolution per use).
 void Hydrodynamics::divergence_kernel() const {
     const std::size_t np = grid_->real_size();
-    const Complex I(0.0, 1.0);
     spectral::SpectralField hat(spec_);
     spectral::RealField w(np), K(np, 0.0);
     for (int j = 0; j < d_; ++j) {
-        for (std::size_t s = 0; s < spec_; ++s)
-            hat[s] = grid_->nyquist(s) ? Complex(0.0) : I * grid_->k(j, s) * filter_[s];
+        for (std::size_t s = 0; s < spec_; ++s) hat[s] = filtered_derivative(j, s);
         grid_->fft().backward(hat, w);
         for (std::size_t p = 0; p < np; ++p) K[p] += w[p] * w[p];
     }
@@ -686,7 +686,6 @@ void Hydrodynamics::random_fluxes(double* y, double dt, Random& rng) const {
                 S[c][p] = a == j ? s_eta * (diag[a] - trace / d_) + bulk : s_eta * rng.normal();
         for (std::size_t j = 0; j < d; ++j) X[j][p] = s_q * rng.normal();
     }
-    const Complex I(0.0, 1.0);
     const auto& fft = grid_->fft();
     spectral::SpectralField hat, acc(spec_);
     // sum_j D_j of the given components.
@@ -696,8 +695,7 @@ void Hydrodynamics::random_fluxes(double* y, double dt, Random& rng) const {
         for (std::size_t j = 0; j < d; ++j) {
             fft.forward(*comps[j], hat);
             for (std::size_t s = 0; s < spec_; ++s)
-                if (!grid_->nyquist(s))
-                    acc[s] += I * grid_->k(static_cast<int>(j), s) * filter_[s] * hat[s];
+                acc[s] += filtered_derivative(static_cast<int>(j), s) * hat[s];
         }
         fft.backward(acc, out);
     };
@@ -727,9 +725,7 @@ void Hydrodynamics::random_fluxes(double* y, double dt, Random& rng) const {
         const Complex* ua = field(y, 1 + a);
         for (std::size_t j = 0; j < d; ++j) {
             for (std::size_t s = 0; s < spec_; ++s)
-                acc[s] = grid_->nyquist(s)
-                             ? Complex(0.0)
-                             : I * grid_->k(static_cast<int>(j), s) * filter_[s] * ua[s];
+                acc[s] = filtered_derivative(static_cast<int>(j), s) * ua[s];
             fft.backward(acc, A[a * d + j]);
         }
     }

@@ -229,7 +229,9 @@ class Hydrodynamics {
     mutable std::vector<std::vector<double>> block_; // per-worker block scratch
     mutable std::vector<double> partial_;            // clock and loss per block
     void divergence_kernel() const;                  // kernel_hat_ (random_fluxes)
-    mutable spectral::SpectralField kernel_hat_;     // transform of sum_j w_j^2
+    // The derivative D_j of random_fluxes at mode s: i k_j f(k), 0 at the Nyquist modes.
+    std::complex<double> filtered_derivative(int j, std::size_t s) const;
+    mutable spectral::SpectralField kernel_hat_; // transform of sum_j w_j^2
     mutable double noise_correction_ = 0.0, noise_correction_abs_ = 0.0;
 };
 
