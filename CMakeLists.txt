@@ -137,18 +137,20 @@ add_library(granflow_particle STATIC
   particle/engine.cpp
   particle/initial_state.cpp
   particle/observables.cpp
-  particle/particle_run.cpp)
+  particle/particle_run.cpp
+  particle/shear_mode.cpp)
 target_include_directories(granflow_particle PUBLIC particle)
 target_link_libraries(granflow_particle PUBLIC granflow_physics granflow_io
                       PRIVATE nlohmann_json::nlohmann_json)
 
 # commands: what the granflow program does besides running one scene (analyze, compare,
-# dispersion, tradeoff), coupled runs and ensembles; the only module that sees both
+# dispersion, tradeoff, viscosity), coupled runs and ensembles; the only module that sees both
 # instruments.
 add_library(granflow_commands STATIC
   src/commands/analyze_command.cpp
   src/commands/compare_command.cpp
   src/commands/dispersion_command.cpp
+  src/commands/viscosity_command.cpp
   src/commands/coupled_run.cpp
   src/commands/ensemble_run.cpp
   src/commands/tradeoff_command.cpp

@@ -9,6 +9,7 @@
 #include "granflow/parallel/communicator.hpp"
 #include "granflow/scene.hpp"
 #include "granflow/version.hpp"
+#include "viscosity_command.hpp"
 
 #include "granflow/continuum/config.hpp"
 #include "granflow/continuum/continuum_run.hpp"
@@ -205,6 +206,20 @@ int main(int argc, char** argv) {
     dispersion->add_flag("--no-plot", no_plot, "skip the PNG");
     dispersion->add_flag("--quiet", disp.quiet, "print nothing but errors");
 
+    auto* viscosity = app.add_subcommand(
+        "viscosity", "the particles' shear viscosity against Enskog's, from decaying shear modes");
+    granflow::ViscosityOptions visc;
+    viscosity->add_option("--phi", visc.phis, "area fractions of elastic hard disks")
+        ->required()
+        ->delimiter(',');
+    viscosity->add_option("--runs", visc.runs, "independent runs per area fraction (12)");
+    viscosity->add_option("--n", visc.n, "disks per run (2500)");
+    viscosity->add_option("--amplitude", visc.amplitude, "mode amplitude U in sqrt(T/m) (0.5)");
+    viscosity->add_option("--melt", visc.melt, "collisions per particle before the modes (400)");
+    viscosity->add_option("--seed", visc.seed, "seed of the first run (1)");
+    viscosity->add_flag("--json", visc.json, "print one JSON object instead of the table");
+    viscosity->add_flag("--quiet", visc.quiet, "print nothing but errors");
+
     auto* analyze = app.add_subcommand(
         "analyze", "correlations, spectra, vortex size, shear indicator of a run's field frames");
     granflow::AnalyzeOptions an;
@@ -285,6 +300,7 @@ int main(int argc, char** argv) {
             if (!cmp.quiet) std::cout << report;
             return 0;
         }
+        if (*viscosity) return granflow::run_viscosity(visc);
         if (*dispersion) {
             if (dispersion->count("--L")) disp.L = box_side;
             disp.plot = !no_plot;

@@ -36,6 +36,7 @@ gtest_discover_tests(granflow_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOU
 add_executable(granflow_validation
   particle/validate_elastic.cpp
   particle/validate_cooling.cpp
+  particle/validate_viscosity.cpp
   continuum/validate_linear_modes.cpp)
 target_link_libraries(granflow_validation PRIVATE granflow_continuum granflow_particle GTest::gtest_main)
 gtest_discover_tests(granflow_validation PROPERTIES LABELS validation TIMEOUT 1200

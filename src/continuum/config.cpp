@@ -77,6 +77,16 @@ physics::GasModel read_gas_model(const Scene& scene, const SystemConfig& system)
     } catch (const std::invalid_argument& e) {
         scene.fail("continuum.contact_value", e.what());
     }
+    const std::string viscosity = scene.get_string("continuum.dense_viscosity", "enskog");
+    if (viscosity == "measured")
+        m.measured_viscosity = true;
+    else if (viscosity != "enskog")
+        scene.fail("continuum.dense_viscosity",
+                   "must be \"enskog\" or \"measured\" (Enskog's times the particles' "
+                   "measured factor above phi = 0.5, docs/physics.md)");
+    if (m.measured_viscosity && m.d != 2)
+        scene.fail("continuum.dense_viscosity",
+                   "\"measured\" is measured for hard disks (system.dimension = 2) only");
     return m;
 }
 
@@ -383,6 +393,7 @@ std::string restart_dynamics(const ContinuumConfig& c) {
         {"continuum.fixed_step", in.fixed_step},
         {"continuum.fluctuating", h.fluctuating},
         {"continuum.contact_value", physics::contact_value_name(h.model.close_packing)},
+        {"continuum.dense_viscosity", h.model.measured_viscosity ? "measured" : "enskog"},
         {"continuum.tc", h.tc},
         {"continuum.shock_viscosity", h.shock_viscosity},
         {"continuum.packing_pressure", h.packing_pressure}};

@@ -46,6 +46,28 @@ TEST(CliCommands, DispersionPrintsJsonWithThresholdsAndBoxTimes) {
     EXPECT_NE(bad_model.err.find("nope"), std::string::npos) << bad_model.err;
 }
 
+// The particles' viscosity measurement: Enskog's nu at the same state point, the measured
+// factor of the continuum's table, a ratio of order one at phi = 0.3 (a quick, noisy run).
+TEST(CliCommands, ViscosityMeasuresTheParticlesAgainstEnskog) {
+    const auto dir = scratch("viscosity");
+    const std::string cmd = std::string(GRANFLOW_EXE) +
+                            " viscosity --phi 0.3,0.6 --runs 2 --n 400 --melt 40 --json > " +
+                            (dir / "out.json").string();
+    ASSERT_EQ(std::system(cmd.c_str()), 0);
+    std::ifstream in(dir / "out.json");
+    const auto j = nlohmann::json::parse(in);
+    ASSERT_EQ(j["points"].size(), 2u);
+    const auto& p = j["points"][0];
+    const double n = 0.3 / (std::numbers::pi / 4);
+    const granflow::physics::GasModel enskog{2, 1.0,
+                                             granflow::physics::TransportModel::elastic_enskog};
+    EXPECT_NEAR(p["nu_enskog"].get<double>(), enskog.transport(n, 1.0).eta / n, 1e-12);
+    EXPECT_NEAR(p["k_sigma"].get<double>(), 2 * std::numbers::pi / std::sqrt(400 / n), 1e-12);
+    EXPECT_GT(p["ratio"].get<double>(), 0.3); // two runs of 400 disks: within a factor of 3
+    EXPECT_LT(p["ratio"].get<double>(), 3.0);
+    EXPECT_EQ(j["points"][1]["measured_factor"].get<double>(), 1.09);
+}
+
 // A coupled scene end to end: particles to tau_end, the continuum from their fields at tau_0,
 // the comparison; the hand-over conserves the energy, and bad coupling keys are refused.
 TEST(CliCommands, CoupledSceneRunsBothAndCompares) {
@@ -442,6 +464,10 @@ fields_tau = [1.0]
              {"dispersion --dim 2 --phi 0.2 --alpha 0.9 --L inf", "--L"},
              {"dispersion --dim 2 --phi 0.2 --alpha 0.9 --L 1e300", "--L"},
              {"dispersion --dim 2 --phi 0.2 --alpha 0.9 --L 1e-300", "--L"},
+             {"viscosity --phi 0.9", "--phi"},
+             {"viscosity --phi 0.3 --runs 1", "--runs"},
+             {"viscosity --phi 0.3 --amplitude nan", "--amplitude"},
+             {"viscosity --phi 0.3 --n 10", "--n"},
              {"analyze " + file + " --bin nan", "--bin"},
              {"analyze " + file + " --bin 0", "--bin"},
              {"analyze " + file + " --tau nan", "--tau"}}) {

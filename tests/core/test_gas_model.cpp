@@ -204,6 +204,7 @@ TEST(GasModel, SolverBlockAgreesWithTheReferenceFunctions) {
                 for (double alpha : {1.0, 0.9, 0.5}) {
                     GasModel m{d, alpha, model};
                     m.close_packing = torquato;
+                    m.measured_viscosity = d == 2 && alpha == 0.9; // the 2D dense factor too
                     std::vector<double> phi;
                     for (double f = 0.01; f < torquato_close_packing(d) - 0.01; f += 0.013)
                         phi.push_back(f);
@@ -247,4 +248,36 @@ TEST(GasModel, CoolingRatesPerCollision) {
             EXPECT_NEAR(hcs_decay_per_collision(d, alpha),
                         2 * g0 * (1 + 3 * a2 / 16) / (1 - a2 / 16), 1e-15);
         }
+}
+
+// continuum.dense_viscosity = "measured": the shear viscosity is Enskog's times the particles'
+// factor, which is 1 up to phi = 0.5, passes through every measured point, rises monotonically
+// and is held at its 0.70 value beyond; nothing else of the model moves.
+TEST(GasModel, MeasuredDenseViscosityFactor) {
+    EXPECT_EQ(measured_viscosity_factor(0.25), 1.0);
+    EXPECT_EQ(measured_viscosity_factor(0.5), 1.0);
+    for (const auto& [phi, f] : kMeasuredViscosity2D)
+        EXPECT_NEAR(measured_viscosity_factor(phi), f, 1e-14 * f) << phi;
+    EXPECT_NEAR(measured_viscosity_factor(0.625), std::sqrt(1.09 * 1.34), 1e-12);
+    EXPECT_EQ(measured_viscosity_factor(0.83), 3.5);
+    double last = 1.0;
+    for (double phi = 0.3; phi < 0.9; phi += 0.001) {
+        const double f = measured_viscosity_factor(phi);
+        EXPECT_GE(f, last) << phi;
+        last = f;
+    }
+    for (const auto& [phi, f] : kMeasuredViscosity2D) { // continuous across every node
+        EXPECT_NEAR(measured_viscosity_factor(phi - 1e-9), f, 1e-6 * f) << phi;
+        EXPECT_NEAR(measured_viscosity_factor(phi + 1e-9), f, 1e-6 * f) << phi;
+    }
+    GasModel enskog{2, 0.9, TransportModel::elastic_enskog}, measured = enskog;
+    measured.measured_viscosity = true;
+    for (double phi : {0.1, 0.25, 0.5, 0.55, 0.66, 0.7, 0.85}) {
+        const double n = number_density(2, phi);
+        const auto a = enskog.transport(n, 1.7), b = measured.transport(n, 1.7);
+        EXPECT_NEAR(b.eta / a.eta, measured_viscosity_factor(phi), 1e-14) << phi;
+        EXPECT_EQ(b.eta_bulk, a.eta_bulk);
+        EXPECT_EQ(b.kappa, a.kappa);
+        EXPECT_EQ(measured.reduced_pressure(phi), enskog.reduced_pressure(phi));
+    }
 }

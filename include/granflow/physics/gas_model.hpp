@@ -11,6 +11,7 @@
 #include "granflow/physics/kinetic_theory.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -56,6 +57,29 @@ inline std::string to_string(TransportModel m) {
     return "?";
 }
 
+// continuum.dense_viscosity = "measured": the shear viscosity of elastic hard disks measured by
+// granflow's own particles, over the Enskog (Gass) value, as a function of phi. Measured from the
+// decay of transverse velocity modes u_x = U sin(2 pi y/L) (U = 0.5 sqrt(T/m), k sigma = 0.06-0.12,
+// 12-24 runs of N = 2500 per point and 4 of N = 10^4 at 0.70, `granflow viscosity` and
+// docs/clustered_state.md): within 2 % of Enskog up to phi = 0.5, then 1.09 +- 0.03 at 0.6,
+// 1.34 +- 0.04 at 0.65, 1.94 +- 0.08 at 0.68 and 3.5 +- 0.1 at 0.70. Enskog's molecular chaos
+// misses the caging of the dense liquid. Above 0.70 the disks enter the liquid-hexatic
+// coexistence and the mode no longer decays as a viscous one (it overshoots zero), so no viscosity
+// is measured there and the factor is held at its value at 0.70: the continuum's clusters
+// (phi ~ 0.83) get the viscosity of the densest liquid, not that of a solid. Interpolated
+// linearly in ln(factor) between the measured points; 1 below 0.5.
+inline constexpr std::array<std::array<double, 2>, 5> kMeasuredViscosity2D{
+    {{0.50, 1.0}, {0.60, 1.09}, {0.65, 1.34}, {0.68, 1.94}, {0.70, 3.5}}};
+inline double measured_viscosity_factor(double phi) {
+    const auto& t = kMeasuredViscosity2D;
+    if (phi <= t.front()[0]) return 1.0;
+    if (phi >= t.back()[0]) return t.back()[1];
+    std::size_t i = 1;
+    while (phi > t[i][0]) ++i;
+    const double w = (phi - t[i - 1][0]) / (t[i][0] - t[i - 1][0]);
+    return std::exp((1.0 - w) * std::log(t[i - 1][1]) + w * std::log(t[i][1]));
+}
+
 struct TransportCoefficients {
     double eta;      // shear viscosity
     double eta_bulk; // bulk viscosity
@@ -70,6 +94,9 @@ struct GasModel {
     // Contact value: the fluid one of docs/physics.md (Henderson, Carnahan-Starling), or Torquato's
     // with its pole at random close packing (kinetic_theory.hpp), for clusters that pack.
     bool close_packing = false;
+    // Shear viscosity: Enskog's (false) or Enskog's times the particles' measured factor
+    // (measured_viscosity_factor; 2D only, continuum.dense_viscosity = "measured").
+    bool measured_viscosity = false;
 
     bool dense() const { return model != TransportModel::dilute; }
 
@@ -201,7 +228,9 @@ struct GasModel {
                                        double inv_x, double dlnchi) const {
         const double e0 = eta0(1.0), k0 = d * (d + 2.0) / (2.0 * (d - 1.0)) * e0;
         const double X = phi * x;
-        const double eta = (1 - t.e1 * X) * (1 + t.e2 * X) * inv_x / t.e3 + t.e4 * phi * X;
+        double eta = (1 - t.e1 * X) * (1 + t.e2 * X) * inv_x / t.e3 + t.e4 * phi * X;
+        if (measured_viscosity && phi > kMeasuredViscosity2D.front()[0])
+            eta *= measured_viscosity_factor(phi);
         const double kappa_k = (t.k0 + t.k1 * X) * inv_x / t.k3;
         const double transfer = 1 + t.k2 * X;
         const double kappa = kappa_k * transfer + t.k4 * phi * X;
