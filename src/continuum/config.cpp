@@ -77,7 +77,9 @@ physics::GasModel read_gas_model(const Scene& scene, const SystemConfig& system)
     } catch (const std::invalid_argument& e) {
         scene.fail("continuum.contact_value", e.what());
     }
-    const std::string viscosity = scene.get_string("continuum.dense_viscosity", "enskog");
+    // The particles' measured factor where it was measured (2D), Enskog's elsewhere.
+    const std::string viscosity =
+        scene.get_string("continuum.dense_viscosity", m.d == 2 ? "measured" : "enskog");
     if (viscosity == "measured")
         m.measured_viscosity = true;
     else if (viscosity != "enskog")
@@ -447,7 +449,8 @@ void check_initial_file(ContinuumConfig& c) {
             // Files from before these keys had none: the same as their defaults.
             static const nlohmann::json defaults = {{"continuum.tc", 0.0},
                                                     {"continuum.shock_viscosity", 0.0},
-                                                    {"continuum.packing_pressure", 0.0}};
+                                                    {"continuum.packing_pressure", 0.0},
+                                                    {"continuum.dense_viscosity", "enskog"}};
             if (!then.contains(name) && defaults.contains(name) && defaults[name] == value)
                 continue;
             if (name == "continuum.grid" && then.contains(name)) {

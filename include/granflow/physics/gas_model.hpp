@@ -57,13 +57,13 @@ inline std::string to_string(TransportModel m) {
     return "?";
 }
 
-// continuum.dense_viscosity = "measured": the shear viscosity of elastic hard disks measured by
-// granflow's own particles, over the Enskog (Gass) value, as a function of phi. Measured from the
-// decay of transverse velocity modes u_x = U sin(2 pi y/L) (U = 0.5 sqrt(T/m), k sigma = 0.06-0.12,
-// 12-24 runs of N = 2500 per point and 4 of N = 10^4 at 0.70, `granflow viscosity` and
-// docs/clustered_state.md): within 2 % of Enskog up to phi = 0.5, then 1.09 +- 0.03 at 0.6,
-// 1.34 +- 0.04 at 0.65, 1.94 +- 0.08 at 0.68 and 3.5 +- 0.1 at 0.70. Enskog's molecular chaos
-// misses the caging of the dense liquid. Above 0.70 the disks enter the liquid-hexatic
+// continuum.dense_viscosity = "measured" (the 2D default): the shear viscosity of elastic hard
+// disks measured by granflow's own particles, over the Enskog (Gass) value, as a function of phi.
+// Measured from the decay of transverse velocity modes u_x = U sin(2 pi y/L) (U = 0.5 sqrt(T/m), k
+// sigma = 0.06-0.12, 12-24 runs of N = 2500 per point and 4 of N = 10^4 at 0.70, `granflow
+// viscosity` and docs/clustered_state.md): within 2 % of Enskog up to phi = 0.5, then 1.09 +- 0.03
+// at 0.6, 1.34 +- 0.04 at 0.65, 1.94 +- 0.08 at 0.68 and 3.5 +- 0.1 at 0.70. Enskog's molecular
+// chaos misses the caging of the dense liquid. Above 0.70 the disks enter the liquid-hexatic
 // coexistence and the mode no longer decays as a viscous one (it overshoots zero), so no viscosity
 // is measured there and the factor is held at its value at 0.70: the continuum's clusters
 // (phi ~ 0.83) get the viscosity of the densest liquid, not that of a solid. Interpolated
