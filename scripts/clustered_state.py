@@ -40,6 +40,8 @@ def read_frames(path):
 def interp_log_t(t_from, y_from, t_to):
     """y at t_to, linear in ln t; nan outside the range."""
     ok = (t_from > 0) & np.isfinite(y_from)
+    if not ok.any():  # e.g. no vortex minimum in any frame: xi undefined throughout
+        return np.full(np.shape(t_to), np.nan)
     lt, y = np.log(t_from[ok]), y_from[ok]
     out = np.interp(np.log(t_to), lt, y, left=np.nan, right=np.nan)
     return out
