@@ -7,6 +7,7 @@
 #include "granflow/physics/kinetic_theory.hpp"
 #include "granflow/random.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <numbers>
@@ -105,6 +106,27 @@ ShearModeDecay measure_shear_mode_decay(const ShearModeOptions& o) {
     }
     const physics::GasModel enskog{2, 1.0, physics::TransportModel::elastic_enskog};
     out.nu_enskog = enskog.transport(n, 1.0).eta / n;
+    return out;
+}
+
+ShearModeEnsemble measure_shear_mode_ensemble(const ShearModeOptions& options, int runs) {
+    if (runs < 2) throw std::invalid_argument("shear mode decay: at least 2 runs");
+    std::vector<double> ratio;
+    ShearModeEnsemble out;
+    for (int r = 0; r < runs; ++r) {
+        ShearModeOptions o = options;
+        o.seed = options.seed + static_cast<std::uint64_t>(r);
+        const auto d = measure_shear_mode_decay(o);
+        ratio.push_back(d.nu / d.nu_enskog);
+        out.nu += d.nu / runs;
+        out.nu_enskog = d.nu_enskog;
+        out.k = d.k;
+        out.max_heating = std::max(out.max_heating, d.heating);
+    }
+    double v = 0.0;
+    for (double x : ratio) out.ratio += x / runs;
+    for (double x : ratio) v += (x - out.ratio) * (x - out.ratio) / (runs - 1);
+    out.ratio_standard_error = std::sqrt(v / runs);
     return out;
 }
 

@@ -34,4 +34,12 @@ struct ShearModeDecay {
 // Throws std::invalid_argument for a state the initial-state generator cannot make.
 ShearModeDecay measure_shear_mode_decay(const ShearModeOptions& options);
 
+// `runs` independent runs (seeds options.seed, options.seed + 1, ...): nu/nu_Enskog as a mean
+// with its standard error, beside the mean nu, Enskog's nu, k and the largest heating of any run.
+struct ShearModeEnsemble {
+    double ratio = 0.0, ratio_standard_error = 0.0, nu = 0.0, nu_enskog = 0.0, k = 0.0;
+    double max_heating = 0.0;
+};
+ShearModeEnsemble measure_shear_mode_ensemble(const ShearModeOptions& options, int runs);
+
 } // namespace granflow::particle

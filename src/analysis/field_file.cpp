@@ -26,10 +26,8 @@ void read_stored_model(const std::string& json, physics::GasModel& model) {
     model.model = physics::parse_transport_model(name("continuum.transport", "elastic_enskog"));
     model.close_packing =
         physics::parse_contact_value(name("continuum.contact_value", "henderson"));
-    const std::string viscosity = name("continuum.dense_viscosity", "enskog");
-    if (viscosity != "enskog" && viscosity != "measured")
-        throw std::invalid_argument("continuum.dense_viscosity = " + viscosity + " is unknown");
-    model.measured_viscosity = viscosity == "measured";
+    model.measured_viscosity =
+        physics::parse_dense_viscosity(name("continuum.dense_viscosity", "enskog"));
 }
 } // namespace
 

@@ -12,7 +12,6 @@
 
 #include <nlohmann/json.hpp>
 
-#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <stdexcept>
@@ -41,43 +40,31 @@ int run_viscosity(const ViscosityOptions& o) {
         std::printf("%6s %6s %10s %10s %16s %10s %8s\n", "phi", "runs", "nu", "nu_Enskog",
                     "eta/eta_Enskog", "measured", "k sigma");
     for (double phi : o.phis) {
-        std::vector<double> ratio;
-        double nu_mean = 0.0, nu_e = 0.0, k = 0.0;
-        for (int r = 0; r < o.runs; ++r) {
-            particle::ShearModeOptions so;
-            so.n = static_cast<std::size_t>(o.n);
-            so.phi = phi;
-            so.seed = o.seed + static_cast<std::uint64_t>(r);
-            so.amplitude = o.amplitude;
-            so.melt = o.melt;
-            particle::ShearModeDecay d;
-            try {
-                d = particle::measure_shear_mode_decay(so);
-            } catch (const std::invalid_argument& e) {
-                throw InputError("--phi " + std::to_string(phi) + ": " + e.what());
-            }
-            ratio.push_back(d.nu / d.nu_enskog);
-            nu_mean += d.nu / o.runs;
-            nu_e = d.nu_enskog;
-            k = d.k;
+        particle::ShearModeOptions so;
+        so.n = static_cast<std::size_t>(o.n);
+        so.phi = phi;
+        so.seed = o.seed;
+        so.amplitude = o.amplitude;
+        so.melt = o.melt;
+        particle::ShearModeEnsemble e;
+        try {
+            e = particle::measure_shear_mode_ensemble(so, o.runs);
+        } catch (const std::invalid_argument& x) {
+            throw InputError("--phi " + std::to_string(phi) + ": " + x.what());
         }
-        double m = 0.0, v = 0.0;
-        for (double x : ratio) m += x / o.runs;
-        for (double x : ratio) v += (x - m) * (x - m) / (o.runs - 1);
-        const double se = std::sqrt(v / o.runs);
         const double factor = physics::measured_viscosity_factor(phi);
         if (o.json)
             rows.push_back({{"phi", phi},
                             {"runs", o.runs},
-                            {"nu", nu_mean},
-                            {"nu_enskog", nu_e},
-                            {"ratio", m},
-                            {"ratio_standard_error", se},
+                            {"nu", e.nu},
+                            {"nu_enskog", e.nu_enskog},
+                            {"ratio", e.ratio},
+                            {"ratio_standard_error", e.ratio_standard_error},
                             {"measured_factor", factor},
-                            {"k_sigma", k}});
+                            {"k_sigma", e.k}});
         else if (table)
-            std::printf("%6.3f %6d %10.4g %10.4g %8.3f +- %5.3f %10.3f %8.4f\n", phi, o.runs,
-                        nu_mean, nu_e, m, se, factor, k);
+            std::printf("%6.3f %6d %10.4g %10.4g %8.3f +- %5.3f %10.3f %8.4f\n", phi, o.runs, e.nu,
+                        e.nu_enskog, e.ratio, e.ratio_standard_error, factor, e.k);
     }
     if (o.json && !o.quiet)
         std::cout << nlohmann::json{{"n", o.n}, {"amplitude", o.amplitude}, {"points", rows}}.dump(

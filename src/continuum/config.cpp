@@ -78,14 +78,12 @@ physics::GasModel read_gas_model(const Scene& scene, const SystemConfig& system)
         scene.fail("continuum.contact_value", e.what());
     }
     // The particles' measured factor where it was measured (2D), Enskog's elsewhere.
-    const std::string viscosity =
-        scene.get_string("continuum.dense_viscosity", m.d == 2 ? "measured" : "enskog");
-    if (viscosity == "measured")
-        m.measured_viscosity = true;
-    else if (viscosity != "enskog")
-        scene.fail("continuum.dense_viscosity",
-                   "must be \"enskog\" or \"measured\" (Enskog's times the particles' "
-                   "measured factor above phi = 0.5, docs/physics.md)");
+    try {
+        m.measured_viscosity = physics::parse_dense_viscosity(
+            scene.get_string("continuum.dense_viscosity", physics::dense_viscosity_name(m.d == 2)));
+    } catch (const std::invalid_argument& e) {
+        scene.fail("continuum.dense_viscosity", e.what());
+    }
     if (m.measured_viscosity && m.d != 2)
         scene.fail("continuum.dense_viscosity",
                    "\"measured\" is measured for hard disks (system.dimension = 2) only");
@@ -395,7 +393,7 @@ std::string restart_dynamics(const ContinuumConfig& c) {
         {"continuum.fixed_step", in.fixed_step},
         {"continuum.fluctuating", h.fluctuating},
         {"continuum.contact_value", physics::contact_value_name(h.model.close_packing)},
-        {"continuum.dense_viscosity", h.model.measured_viscosity ? "measured" : "enskog"},
+        {"continuum.dense_viscosity", physics::dense_viscosity_name(h.model.measured_viscosity)},
         {"continuum.tc", h.tc},
         {"continuum.shock_viscosity", h.shock_viscosity},
         {"continuum.packing_pressure", h.packing_pressure}};

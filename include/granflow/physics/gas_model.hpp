@@ -45,6 +45,18 @@ inline std::string contact_value_name(bool close_packing) {
     return close_packing ? "torquato" : "henderson";
 }
 
+// continuum.dense_viscosity: "enskog" or "measured" (measured_viscosity_factor below); true for
+// the measured one.
+inline bool parse_dense_viscosity(const std::string& name) {
+    if (name == "enskog") return false;
+    if (name == "measured") return true;
+    throw std::invalid_argument("must be \"enskog\" or \"measured\" (Enskog's times the "
+                                "particles' measured factor above phi = 0.5, docs/physics.md)");
+}
+inline std::string dense_viscosity_name(bool measured) {
+    return measured ? "measured" : "enskog";
+}
+
 inline std::string to_string(TransportModel m) {
     switch (m) {
     case TransportModel::elastic_enskog:
