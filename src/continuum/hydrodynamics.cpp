@@ -33,6 +33,7 @@ Hydrodynamics::Hydrodynamics(const HydroOptions& options, const parallel::Commun
     grid_ = std::make_unique<spectral::PeriodicGrid>(d_, o_.grid, o_.L / units_.l0, o_.threads,
                                                      o_.fft_measure && right_hand_sides, comm,
                                                      right_hand_sides);
+    if (o_.fluctuating) grid_->use_compact_derivatives(); // random_fluxes' difference
     spec_ = grid_->spectral_size();
     base_ = field_count() * spec_ * 2;
     n_unknowns_ = base_ + (comm.root() ? scalar_count() : 0);
@@ -568,10 +569,10 @@ void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
             for (std::size_t s = 0; s < spec_; ++s) {
                 if (grid_->nyquist(s)) continue;
                 // -1/2 d_j F_ij into u_i, and (symmetric) -1/2 d_i F_ij into u_j.
-                field(ydot, 1 + i)[s] -= 0.5 * I * grid_->k(static_cast<int>(j), s) * flux_hat_[s];
+                field(ydot, 1 + i)[s] -= 0.5 * I * grid_->dk(static_cast<int>(j), s) * flux_hat_[s];
                 if (i != j)
                     field(ydot, 1 + j)[s] -=
-                        0.5 * I * grid_->k(static_cast<int>(i), s) * flux_hat_[s];
+                        0.5 * I * grid_->dk(static_cast<int>(i), s) * flux_hat_[s];
             }
         }
     if (o_.energy_equation)
@@ -580,7 +581,7 @@ void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
             for (std::size_t s = 0; s < spec_; ++s)
                 if (!grid_->nyquist(s))
                     field(ydot, B)[s] +=
-                        (2.0 / d_) * I * grid_->k(static_cast<int>(j), s) * flux_hat_[s];
+                        (2.0 / d_) * I * grid_->dk(static_cast<int>(j), s) * flux_hat_[s];
         }
     // 4. Filter.
     for (std::size_t f = 0; f < nf; ++f) {
@@ -601,46 +602,44 @@ void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
     if (packing_on()) ydot[base_ + 2] = -packing / points + units_.zeta_star * y[base_ + 2];
 }
 
-// The filtered spectral derivative D_j at mode s: i k_j f(k), zero at the Nyquist modes (odd:
-// sum_x v D_j w = -sum_x w D_j v).
-Complex Hydrodynamics::filtered_derivative(int j, std::size_t s) const {
-    return grid_->nyquist(s) ? Complex(0.0) : Complex(0.0, 1.0) * grid_->k(j, s) * filter_[s];
-}
-
-// The variance kernel of the filtered spectral divergence: (D_j g)(x) = sum_y w_j(x - y) g(y)
-// with w_j the inverse transform of i k_j f(k), so that for independent white g_j of local
-// variance v(y), var(sum_j D_j g_j)(x) = sum_y K(x - y) v(y), K = sum_j w_j^2; stored as the
-// transform of K (a convolution per use).
-void Hydrodynamics::divergence_kernel() const {
-    const std::size_t np = grid_->real_size();
-    spectral::SpectralField hat(spec_);
-    spectral::RealField w(np), K(np, 0.0);
-    for (int j = 0; j < d_; ++j) {
-        for (std::size_t s = 0; s < spec_; ++s) hat[s] = filtered_derivative(j, s);
-        grid_->fft().backward(hat, w);
-        for (std::size_t p = 0; p < np; ++p) K[p] += w[p] * w[p];
-    }
-    grid_->fft().forward(K, kernel_hat_);
-}
-
 // The random stress and heat flux over dt as a substep of their own, on the n-grid
-// (docs/physics.md section 4, "Fluctuating hydrodynamics"). D_j is the filtered spectral
-// derivative i k_j f(k); it is odd (sum_x v D_j w = -sum_x w D_j v), so the momentum kick
+// (docs/physics.md section 4, "Fluctuating hydrodynamics"). They live on the cells' corners:
+// each corner draws its own, with the harmonic mean of the variances of the 2^d cells around
+// it, so that the noise a cell receives vanishes with its own heat (and with any neighbour's)
+// and comes from its 2^d corners only. The corners reach the cells through the compact
+// difference D_j (symbol i (2/h) sin(k_j h/2) prod_(m != j) cos(k_m h/2)), which is also the
+// derivative of the deterministic dissipation in fluctuating runs (use_compact_derivatives):
+// at constant coefficients the noise's covariance operator is then exactly the dissipation's,
+// so the equilibrium spectra hold at every shell (discrete fluctuation-dissipation balance).
+// D_j = -G_j^T with G_j the difference from the cells to the corners, so the momentum kick
 // dm_a = rho du~_a = -(1/2) dt D_j S~_aj raises the flow energy sum rho u~^2 by
-// sum [dt S~ : D u~ + dm^2/rho] and leaves the momentum alone (sum dm = 0). Each point's heat
-// e = (d/2) rho theta gives up its share of that and takes the random heat flux, -dt D.X~
-// (which sums to zero), in the form
-//   b' = b + db - var(db)/2 - dm^2/(rho e),   db = -dt (S~ : D u~ + D.X~)/e,
+// sum_corners dt S~ : G u~ + sum_cells dm^2/rho and leaves the momentum alone (sum dm = 0).
+// Each corner's work is paid by its 2^d cells in equal parts; each cell pays its own dm^2/rho
+// and takes the random heat flux, -dt D.X~ (which sums to zero), in the form
+//   b' = b + db - var(db)/2 - dm^2/(rho e),   db = -dt (W + D.X~)/e,
 // with var(db) the exact variance of db given the state (db is Gaussian: linear in the
-// normals), so that e' > 0 always and E[e'] = e - dm^2/rho + O((dm^2/(rho e))^2) at every
-// point: the Ito term of the log variable is the discrete one, computed from the grid's own
-// derivative, not a continuum estimate. What is left of the pathwise change of the total
-// energy is of second order and zero in the mean; a uniform factor on theta removes it, so
-// that the total energy is kept to round-off (its size is booked: noise_energy_correction).
+// normals), so that e' > 0 always and E[e'] = e - dm^2/rho + O((dm^2/(rho e))^2) at every cell.
+// The fields lose the Nyquist modes of the kicks and the heat flux, which they do not carry (a
+// row average in u~ and ln theta: the only part that is not local). What is left of the pathwise
+// change of the total energy is of second order and zero in the mean; a uniform factor on theta
+// removes it, so that the total energy is kept to round-off (its size is booked:
+// noise_energy_correction).
 void Hydrodynamics::random_fluxes(double* y, double dt, Random& rng) const {
     const std::size_t d = static_cast<std::size_t>(d_), B = d + 1, np = grid_->real_size();
-    const std::size_t nf = field_count(), ns = d * (d + 1) / 2;
-    if (kernel_hat_.empty()) divergence_kernel();
+    const std::size_t nf = field_count(), nc = std::size_t{1} << d;
+    const auto n = static_cast<std::size_t>(o_.grid);
+    if (corner_cells_.empty()) {
+        corner_cells_.resize(np * nc);
+        for (std::size_t c = 0; c < np; ++c) {
+            const std::size_t at[3] = {c % n, (c / n) % n, d == 3 ? c / (n * n) : 0};
+            for (std::size_t o = 0; o < nc; ++o) {
+                std::size_t q = 0, stride = 1;
+                for (std::size_t j = 0; j < d; ++j, stride *= n)
+                    q += ((at[j] + ((o >> j) & 1)) % n) * stride;
+                corner_cells_[c * nc + o] = q;
+            }
+        }
+    }
     std::vector<spectral::RealField> f(nf);
     for (std::size_t k = 0; k < nf; ++k) to_real(y, k, f[k]);
     // Coefficients at T = 1 of the local density (the kernel's, local_terms.hpp).
@@ -663,117 +662,119 @@ void Hydrodynamics::random_fluxes(double* y, double dt, Random& rng) const {
         return sum;
     };
     const double energy_before = energy(f);
-    // White noise in space and time: each node's normal over sqrt(cell volume x dt).
-    const double white2 = 1.0 / (std::pow(grid_->spacing(), d_) * dt);
-    const double white = std::sqrt(white2);
-    std::vector<spectral::RealField> S(ns, spectral::RealField(np)), X(d, spectral::RealField(np));
-    spectral::RealField var_x(np), var_eta(np), var_b(np);
+    // The cells' noise variances (per unit white noise).
+    std::vector<double> v_eta(np), v_b(np), v_x(np);
     for (std::size_t p = 0; p < np; ++p) {
         const double theta = std::exp(f[B][p]), t32 = theta * std::sqrt(theta);
-        var_eta[p] = a_eta_ * t32 * eta[p];
-        var_b[p] = a_eta_ * t32 * eta_b[p];
-        var_x[p] = a_kappa_ * theta * t32 * kappa[p];
-        const double s_eta = white * std::sqrt(var_eta[p]), s_b = white * std::sqrt(var_b[p]);
-        const double s_q = white * std::sqrt(var_x[p]);
+        v_eta[p] = a_eta_ * t32 * eta[p];
+        v_b[p] = a_eta_ * t32 * eta_b[p];
+        v_x[p] = a_kappa_ * theta * t32 * kappa[p];
+    }
+    // White noise in space and time: each corner's normal over sqrt(cell volume x dt).
+    const double h = grid_->spacing();
+    const double white2 = 1.0 / (std::pow(h, d_) * dt), white = std::sqrt(white2);
+    const double g = 1.0 / std::ldexp(h, d_ - 1); // the corner differences' 1/(2^(d-1) h)
+    auto sign = [](std::size_t o, std::size_t j) { return ((o >> j) & 1) ? 1.0 : -1.0; };
+    auto harmonic = [&](const std::vector<double>& v, const std::size_t* cells) {
+        double inv = 0.0;
+        for (std::size_t o = 0; o < nc; ++o) {
+            if (!(v[cells[o]] > 0)) return 0.0;
+            inv += 1.0 / v[cells[o]];
+        }
+        return static_cast<double>(nc) / inv;
+    };
+    // The fields do not carry the Nyquist modes (no dissipation acts on them): from_real below
+    // drops them from u~' and b', and with them 2/n of the power of the corner differences on
+    // any grid (d (n/2)^d over all modes, d (n/2)^(d-1) on the Nyquist planes). The heat pays
+    // for the kick's energy and takes the Ito term of what is kept (exact in a uniform state;
+    // the work's share, an average over the corners, has no power there). Dropping them from
+    // the fields, not from the kicks, keeps each cell's charge its own: a projected kick would
+    // bring a cold cell a row average of its neighbours' kicks to pay for.
+    const double kept = 1.0 - 2.0 / static_cast<double>(n);
+    std::vector<spectral::RealField> dm(d, spectral::RealField(np, 0.0));
+    spectral::RealField div_x(np, 0.0), work(np, 0.0), var_de(np, 0.0);
+    double S[3][3], A[3][3], X[3];
+    for (std::size_t c = 0; c < np; ++c) {
+        const std::size_t* cells = corner_cells_.data() + c * nc;
+        const double ve = harmonic(v_eta, cells), vb = harmonic(v_b, cells);
+        const double vx = harmonic(v_x, cells);
+        const double s_eta = white * std::sqrt(ve), s_b = white * std::sqrt(vb);
+        const double s_q = white * std::sqrt(vx);
         // S~ = s_eta (N - tr N/d) + s_b w with N symmetric, N_aa = sqrt(2) w_aa, N_aj = w_aj
         // (a < j): <N_ij N_kl> = d_ik d_jl + d_il d_jk.
         double diag[3], trace = 0.0;
         for (std::size_t a = 0; a < d; ++a) trace += diag[a] = std::sqrt(2.0) * rng.normal();
         const double bulk = s_b * rng.normal();
-        std::size_t c = 0;
+        for (std::size_t a = 0; a < d; ++a) {
+            S[a][a] = s_eta * (diag[a] - trace / d_) + bulk;
+            for (std::size_t j = a + 1; j < d; ++j) S[a][j] = S[j][a] = s_eta * rng.normal();
+        }
+        for (std::size_t j = 0; j < d; ++j) X[j] = s_q * rng.normal();
+        // A_aj = G_j u~_a at the corner.
         for (std::size_t a = 0; a < d; ++a)
-            for (std::size_t j = a; j < d; ++j, ++c)
-                S[c][p] = a == j ? s_eta * (diag[a] - trace / d_) + bulk : s_eta * rng.normal();
-        for (std::size_t j = 0; j < d; ++j) X[j][p] = s_q * rng.normal();
-    }
-    const auto& fft = grid_->fft();
-    spectral::SpectralField hat, acc(spec_);
-    // sum_j D_j of the given components.
-    auto divergence = [&](const std::vector<const spectral::RealField*>& comps,
-                          spectral::RealField& out) {
-        std::fill(acc.begin(), acc.end(), Complex(0.0));
-        for (std::size_t j = 0; j < d; ++j) {
-            fft.forward(*comps[j], hat);
-            for (std::size_t s = 0; s < spec_; ++s)
-                acc[s] += filtered_derivative(static_cast<int>(j), s) * hat[s];
-        }
-        fft.backward(acc, out);
-    };
-    auto stress = [&](std::size_t a, std::size_t j) -> const spectral::RealField& {
-        const std::size_t lo = std::min(a, j), hi = std::max(a, j);
-        return S[lo * d - lo * (lo - 1) / 2 + (hi - lo)]; // upper triangle, row by row
-    };
-    std::vector<spectral::RealField> div_s(d, spectral::RealField(np));
-    for (std::size_t a = 0; a < d; ++a) {
-        std::vector<const spectral::RealField*> row;
-        for (std::size_t j = 0; j < d; ++j) row.push_back(&stress(a, j));
-        divergence(row, div_s[a]);
-    }
-    spectral::RealField div_x(np);
-    {
-        std::vector<const spectral::RealField*> q;
-        for (std::size_t j = 0; j < d; ++j) q.push_back(&X[j]);
-        divergence(q, div_x);
-    }
-    // var(D.X~)(x) = white^2 sum_y K(x - y) var_x(y).
-    fft.forward(var_x, hat);
-    for (std::size_t s = 0; s < spec_; ++s) hat[s] *= kernel_hat_[s];
-    fft.backward(hat, var_x);
-    // A_aj = D_j u~_a (the velocity gradient with the noise's derivative).
-    std::vector<spectral::RealField> A(d * d, spectral::RealField(np));
-    for (std::size_t a = 0; a < d; ++a) {
-        const Complex* ua = field(y, 1 + a);
-        for (std::size_t j = 0; j < d; ++j) {
-            for (std::size_t s = 0; s < spec_; ++s)
-                acc[s] = filtered_derivative(static_cast<int>(j), s) * ua[s];
-            fft.backward(acc, A[a * d + j]);
-        }
-    }
-    const double half_d = 0.5 * d_;
-    double worst = 0.0; // the largest var(db), and where
-    std::size_t worst_at = 0;
-    for (std::size_t p = 0; p < np; ++p) {
-        const double r = rho[p], e = half_d * r * std::exp(f[B][p]);
-        double kick2 = 0.0;
+            for (std::size_t j = 0; j < d; ++j) {
+                double sum = 0.0;
+                for (std::size_t o = 0; o < nc; ++o) sum += sign(o, j) * f[1 + a][cells[o]];
+                A[a][j] = g * sum;
+            }
+        // The corner's work S~ : A and its variance white^2 [ve 2 A_dev : A_dev + vb (tr A)^2].
+        double w = 0.0, trA = 0.0, dev2 = 0.0;
         for (std::size_t a = 0; a < d; ++a) {
-            const double dm = -0.5 * dt * div_s[a][p];
-            kick2 += dm * dm;
-            f[1 + a][p] += dm / r;
-        }
-        // S~ : A and its variance white^2 [var_eta 2 A_dev : A_dev + var_b (tr A)^2].
-        double work = 0.0, trace = 0.0, dev2 = 0.0;
-        for (std::size_t a = 0; a < d; ++a) {
-            trace += A[a * d + a][p];
-            for (std::size_t j = 0; j < d; ++j) work += stress(a, j)[p] * A[a * d + j][p];
+            trA += A[a][a];
+            for (std::size_t j = 0; j < d; ++j) w += S[a][j] * A[a][j];
         }
         for (std::size_t a = 0; a < d; ++a)
             for (std::size_t j = 0; j < d; ++j) {
-                const double sym =
-                    0.5 * (A[a * d + j][p] + A[j * d + a][p]) - (a == j ? trace / d_ : 0.0);
+                const double sym = 0.5 * (A[a][j] + A[j][a]) - (a == j ? trA / d_ : 0.0);
                 dev2 += sym * sym;
             }
-        const double var_work = white2 * (2.0 * var_eta[p] * dev2 + var_b[p] * trace * trace);
-        const double db = -dt * (work + div_x[p]) / e;
-        const double var_db = dt * dt * (var_work + white2 * var_x[p]) / (e * e);
+        const double share = 1.0 / static_cast<double>(nc);
+        const double var_w = white2 * (2.0 * ve * dev2 + vb * trA * trA) * share * share;
+        const double var_q = white2 * vx * d_ * g * g;
+        for (std::size_t o = 0; o < nc; ++o) {
+            const std::size_t p = cells[o];
+            double q = 0.0;
+            for (std::size_t j = 0; j < d; ++j) {
+                const double sg = g * sign(o, j); // D_j gets -sg X_c; dm_a = -dt/2 D_j S_aj
+                q -= sg * X[j];
+                for (std::size_t a = 0; a < d; ++a) dm[a][p] += 0.5 * dt * sg * S[a][j];
+            }
+            div_x[p] += q;
+            work[p] += w * share;
+            var_de[p] += dt * dt * (var_w + kept * var_q);
+        }
+    }
+    const double half_d = 0.5 * d_;
+    double worst = 0.0, worst_theta = 0.0; // the largest var(db), where, and its theta
+    std::size_t worst_at = 0;
+    for (std::size_t p = 0; p < np; ++p) {
+        const double r = rho[p], e = half_d * r * std::exp(f[B][p]);
+        double kick2 = 0.0; // the kick's flow energy that from_real keeps (below)
+        for (std::size_t a = 0; a < d; ++a) {
+            kick2 += dm[a][p] * dm[a][p] * kept;
+            f[1 + a][p] += dm[a][p] / r;
+        }
+        const double db = -dt * (work[p] + div_x[p]) / e;
+        const double var_db = var_de[p] / (e * e);
         if (var_db > worst) {
             worst = var_db;
             worst_at = p;
+            worst_theta = std::exp(f[B][p]);
         }
         f[B][p] += db - 0.5 * var_db - kick2 / (r * e);
     }
     // One substep's random fluxes should move a small part of a cell's heat. Once they move
-    // more than all of it (var(ln theta) > 1) the cell's ln theta is a random walk that runs
-    // away to zero (its variance grows as 1/e^2: the spectral D.X~ brings every cell its
-    // neighbours' noise): fluctuating hydrodynamics has left the range where it holds.
+    // more than all of it (var(ln theta) > 1) the step is too long for the cell, or the cell
+    // holds too few particles for fluctuating hydrodynamics to hold there.
     if (worst > 1.0) {
-        const auto n = static_cast<std::size_t>(o_.grid);
         const double per_cell = physics::number_density(d_, o_.phi0) * std::pow(o_.L / o_.grid, d_);
         char msg[400];
         std::snprintf(msg, sizeof msg,
-                      "the random heat flux of one step moved more than the heat of cell [%zu, "
+                      "the random fluxes of one step moved more than the heat of cell [%zu, "
                       "%zu] (variance of ln T %.3g, T/T_H = %.3g): %.3g particles per cell are "
-                      "too few for fluctuating hydrodynamics here (use larger cells)",
-                      worst_at % n, (worst_at / n) % n, worst, std::exp(f[B][worst_at]), per_cell);
+                      "too few for fluctuating hydrodynamics here (use larger cells or a "
+                      "shorter continuum.fixed_step)",
+                      worst_at % n, (worst_at / n) % n, worst, worst_theta, per_cell);
         throw std::runtime_error(msg);
     }
     for (std::size_t k = 1; k < nf; ++k) from_real(f[k], k, y);

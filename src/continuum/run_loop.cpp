@@ -99,12 +99,11 @@ LoopResult run_loop(RunDriver& driver, Stepper& stepper, double tau_h, const Loo
             // tolerance; a large residual means the filter is removing the energy of
             // unresolved gradients: say so and stop.
             if (s.check_energy && residual && std::abs(*residual) > c.max_energy_error) {
-                char msg[320];
+                char msg[480];
                 std::snprintf(msg, sizeof msg,
                               "continuum: stopped at tau = %.6g: energy balance broken by %.3g "
-                              "(continuum.max_energy_error = %.3g): the fields are not resolved "
-                              "on this grid (refine it, or smooth the initial fields)",
-                              tau, *residual, c.max_energy_error);
+                              "(continuum.max_energy_error = %.3g): %s",
+                              tau, *residual, c.max_energy_error, s.unbalanced.c_str());
                 r.status = "failed";
                 r.failure = msg;
                 break;

@@ -155,6 +155,9 @@ struct LoopSettings {
     bool check_energy = true; // stop when the balance is broken by more than allowed
     std::string label = "continuum";
     bool progress = true;
+    // What a broken energy balance means, for the stop message.
+    std::string unbalanced = "the fields are not resolved on this grid (refine it, or smooth the "
+                             "initial fields)";
     // The ranks that run the loop together: a signal on any of them stops all after the same
     // step; only rank 0 shows progress.
     const parallel::Communicator* comm = &parallel::Communicator::single();

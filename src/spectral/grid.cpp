@@ -70,6 +70,7 @@ PeriodicGrid::PeriodicGrid(int dimension, int n, double L, int threads, bool mea
                 padded_index_[s] =
                     (static_cast<std::size_t>(pz) * (d_ >= 2 ? m_ : 1) + py) * hm + x;
             }
+    dk_ = k_;
     if (!padded_) return;
     pad_a_.resize(padded_->spectral_size());
     pad_b_.resize(padded_->spectral_size());
@@ -116,9 +117,23 @@ double PeriodicGrid::k_max() const {
     return std::numbers::pi * n_ / L_;
 }
 
+// The symbol of the corner-to-cell difference: with f at the cells' corners (offset h/2 on every
+// axis), (D_a f)(x) = (1/(2^(d-1) h)) sum over the 2^d corners of +-f, whose symbol is
+// i (2/h) sin(k_a h/2) prod_(m != a) cos(k_m h/2), second-order accurate in h.
+void PeriodicGrid::use_compact_derivatives() {
+    const double h = spacing();
+    for (std::size_t s = 0; s < k2_.size(); ++s)
+        for (int a = 0; a < d_; ++a) {
+            double symbol = (2.0 / h) * std::sin(0.5 * h * k_[static_cast<std::size_t>(a)][s]);
+            for (int m = 0; m < d_; ++m)
+                if (m != a) symbol *= std::cos(0.5 * h * k_[static_cast<std::size_t>(m)][s]);
+            dk_[static_cast<std::size_t>(a)][s] = symbol;
+        }
+}
+
 void PeriodicGrid::derivative(const SpectralField& f, int axis, SpectralField& out) const {
     out.resize(f.size());
-    const auto& ka = k_[static_cast<std::size_t>(axis)];
+    const auto& ka = dk_[static_cast<std::size_t>(axis)];
     for (std::size_t s = 0; s < f.size(); ++s)
         out[s] = nyquist_[s] ? std::complex<double>(0.0) : std::complex<double>(0.0, ka[s]) * f[s];
 }
@@ -139,7 +154,7 @@ void PeriodicGrid::to_padded(const std::complex<double>* f, RealField& out, int 
     const std::size_t hx = static_cast<std::size_t>(n_ / 2 + 1),
                       hm = static_cast<std::size_t>(m_ / 2 + 1);
     const std::size_t nx = static_cast<std::size_t>(n_ / 2); // x = n/2 is Nyquist: zero
-    const std::vector<double>* ka = axis < 0 ? nullptr : &k_[static_cast<std::size_t>(axis)];
+    const std::vector<double>* ka = axis < 0 ? nullptr : &dk_[static_cast<std::size_t>(axis)];
     std::complex<double>* dst = pad_a_.data();
     for (std::size_t row = 0; row < row_source_.size(); ++row, dst += hm) {
         const long src = row_source_[row];
@@ -245,7 +260,7 @@ void PeriodicGrid::to_padded_distributed(const std::complex<double>* f, RealFiel
     const auto& comm = communicator();
     const auto [P, me, hx, hm, half, inner, pinner] = slab_layout();
     const double scale = 1.0 / std::pow(static_cast<double>(n_), d_);
-    const std::vector<double>* ka = axis < 0 ? nullptr : &k_[static_cast<std::size_t>(axis)];
+    const std::vector<double>* ka = axis < 0 ? nullptr : &dk_[static_cast<std::size_t>(axis)];
     // Pack: my n-grid planes, each to the padded owner of its plane.
     send_.resize(up_.sent);
     auto offset = up_.offset;

@@ -305,8 +305,9 @@ fields_tau = )" +
 } // namespace
 
 // Fluctuating hydrodynamics at alpha = 1 keeps the equilibrium statistics (docs/physics.md section
-// 3): S_nn = 1/C_n and S_par = S_perp = 1 (in units of T) at every resolved shell the filter
-// leaves alone, within four standard errors of an 8-member ensemble averaged over two frames.
+// 3): S_nn = 1/C_n and S_par = S_perp = 1 (in units of T) at every shell below k_max (the corner
+// noise and the compact dissipation balance mode by mode), within four standard errors of an
+// 8-member ensemble averaged over two frames.
 TEST(CliContinuum, FluctuatingHydrodynamicsKeepsEquilibriumStatistics) {
     const auto dir = scratch("fluct_eq");
     const auto scene = write_scene(dir, fluctuating_scene(1.0, 20.0, "[0.0, 10.0, 20.0]"));
@@ -316,10 +317,10 @@ TEST(CliContinuum, FluctuatingHydrodynamicsKeepsEquilibriumStatistics) {
     const granflow::physics::GasModel elastic{2, 1.0,
                                               granflow::physics::TransportModel::elastic_enskog};
     const double s0 = 1.0 / elastic.compressibility(0.25);
-    // Shells 2-12 (k below 3/4 of k_max: filter factor above 0.998), frames tau = 10 and 20.
+    // Shells 2-15 (the 16th, at k_max, is part Nyquist modes), frames tau = 10 and 20.
     double nn = 0, perp = 0, var_nn = 0, var_perp = 0, count = 0;
     for (long t : {10L, 20L})
-        for (std::size_t m = 1; m < 12; ++m) {
+        for (std::size_t m = 1; m < 15; ++m) {
             const auto& row = rows.at(t)[m];
             perp += row[1];
             var_perp += row[2] * row[2];
@@ -331,9 +332,10 @@ TEST(CliContinuum, FluctuatingHydrodynamicsKeepsEquilibriumStatistics) {
     EXPECT_NEAR(nn / count, s0, 4 * std::sqrt(var_nn) / count) << "1/C_n = " << s0;
     // Energy. The random fluxes create none: the uniform temperature factors that remove the
     // second-order rest of their local exchange sum to |ln c| < 1e-3 over the run (measured
-    // 0.4-1.4e-4; without the discrete Ito term of ln theta they sum to 0.055). What is left of
-    // the balance is the deterministic solver's on grid-scale-rough fields: 3.0-3.5e-3 by
-    // tau = 20 here (0.02-0.03 with the filter on and the noise inside the right-hand side).
+    // 0.2-0.9e-4; 1.0e-3 when the Ito term leaves out the 2/n of the heat flux's power that the
+    // fields' Nyquist modes drop). What is left of the balance is the deterministic solver's on
+    // grid-scale-rough fields: 4.1-9.0e-4 by tau = 20 here (3.0-3.5e-3 with the spectral noise
+    // divergence and spectral dissipation before the corner noise).
     for (int m = 0; m < 8; ++m) {
         char member[8];
         std::snprintf(member, sizeof member, "r%03d", m);
@@ -344,8 +346,8 @@ TEST(CliContinuum, FluctuatingHydrodynamicsKeepsEquilibriumStatistics) {
 }
 
 // Below the particle numbers per cell that fluctuating hydrodynamics holds at, a run stops with
-// the reason (the random heat flux of a step moving more than a cell's heat), not with a
-// non-finite state: 32^2 cells of 3.75 sigma hold about 4.5 disks each.
+// the reason, not with a non-finite state: 32^2 cells of 3.75 sigma hold about 4.5 disks each,
+// and on fields that rough the deterministic step gains energy (the balance breaks at tau ~ 3).
 TEST(CliContinuum, FluctuatingRunWithTooFewParticlesPerCellSaysSo) {
     const auto dir = scratch("fluct_few");
     auto text = fluctuating_scene(1.0, 20.0, "[0.0]");

@@ -96,3 +96,37 @@ TEST(RandomFluxes, KeepMassMomentumAndTotalEnergyOnEveryPath) {
             EXPECT_NEAR(after.momentum[i], before.momentum[i], 1e-10) << "component " << i;
     }
 }
+
+// The random fluxes reach a cell from its own corners only, with amplitudes that vanish with
+// any of the corners' cells' heat: a cell a million times colder than its neighbours takes a
+// smaller relative change of its heat than they do (a spectral divergence of noise at the cells
+// would bring it its neighbours' heat flux, a change of ln T of order 10^6).
+TEST(RandomFluxes, ACellsNoiseVanishesWithItsOwnHeat) {
+    const Hydrodynamics h(fluctuating_options());
+    std::vector<double> y0(h.size(), 0.0);
+    const std::size_t n = 16, cold = 5 * n + 9;
+    {
+        std::vector<spectral::RealField> f(4, h.grid().real_field());
+        f[3][cold] = std::log(1e-6);
+        for (std::size_t q = 0; q < 4; ++q) h.from_real(f[q], q, y0.data());
+    }
+    spectral::RealField b0, b;
+    h.to_real(y0.data(), 3, b0);
+    ASSERT_LT(b0[cold], -12.0); // still a cold cell without the Nyquist modes
+    Random rng(11);
+    double cold_change = 0.0, hot_change2 = 0.0, hot_count = 0.0;
+    for (int draw = 0; draw < 20; ++draw) {
+        auto y = y0;
+        h.random_fluxes(y.data(), 0.02, rng);
+        h.to_real(y.data(), 3, b);
+        cold_change = std::max(cold_change, std::abs(b[cold] - b0[cold]));
+        for (std::size_t p = 0; p < n * n; ++p)
+            if (p != cold) {
+                hot_change2 += (b[p] - b0[p]) * (b[p] - b0[p]);
+                hot_count += 1.0;
+            }
+    }
+    const double hot_rms = std::sqrt(hot_change2 / hot_count);
+    EXPECT_GT(hot_rms, 1e-3) << "the noise moved no heat";
+    EXPECT_LT(cold_change, hot_rms) << "largest change of ln T in the cold cell";
+}

@@ -103,3 +103,53 @@ TEST(Spectral, QuadraticProductsAreFreeOfAliasing) {
     EXPECT_GT(std::abs(sn[n - a - b]) / (n * n), 0.2);
     EXPECT_LT(std::abs(prod[n - a - b]) / (n * n), 1e-14);
 }
+
+// Compact derivatives (fluctuating runs) are the corner differences: for every pair of axes,
+// D_j G_l f, with G_l from the cells to their corners (offset h/2 on every axis) and D_j = -G_j^T
+// back to the cells, written here as stencils, equals the compact spectral derivative along l
+// then j of a random field, apart from the Nyquist modes, which spectral derivatives leave out.
+TEST(Spectral, CompactDerivativesAreTheCornerDifferences) {
+    for (int d : {2, 3}) {
+        const int n = d == 2 ? 16 : 8;
+        PeriodicGrid g(d, n, 11.0);
+        g.use_compact_derivatives();
+        const std::size_t np = g.real_size(), nc = std::size_t{1} << d;
+        const auto un = static_cast<std::size_t>(n);
+        auto shifted = [&](std::size_t p, std::size_t o, int dir) { // p + dir o, periodic
+            const std::size_t at[3] = {p % un, (p / un) % un, p / (un * un)};
+            std::size_t q = 0, stride = 1;
+            for (int a = 0; a < d; ++a, stride *= un)
+                q += ((at[a] + un + static_cast<std::size_t>(dir) * ((o >> a) & 1)) % un) * stride;
+            return q;
+        };
+        RealField f(np);
+        std::uint64_t state = 12345;
+        for (double& v : f) { // a reproducible field of uniform values in [-1, 1)
+            state = state * 6364136223846793005ull + 1442695040888963407ull;
+            v = static_cast<double>(state >> 11) / 4503599627370496.0 - 1.0;
+        }
+        const double c = 1.0 / std::ldexp(g.spacing(), d - 1);
+        for (int l = 0; l < d; ++l)
+            for (int j = 0; j < d; ++j) {
+                RealField corner(np, 0.0), stencil(np, 0.0);
+                for (std::size_t p = 0; p < np; ++p) // corner p: cells p + o
+                    for (std::size_t o = 0; o < nc; ++o)
+                        corner[p] += c * (((o >> l) & 1) ? 1.0 : -1.0) * f[shifted(p, o, 1)];
+                for (std::size_t p = 0; p < np; ++p) // cell p: corners p - o
+                    for (std::size_t o = 0; o < nc; ++o)
+                        stencil[p] -= c * (((o >> j) & 1) ? 1.0 : -1.0) * corner[shifted(p, o, -1)];
+                SpectralField s, dl, djl;
+                g.fft().forward(stencil, s);
+                for (std::size_t m = 0; m < s.size(); ++m)
+                    if (g.nyquist(m)) s[m] = 0.0;
+                g.fft().backward(s, stencil);
+                g.fft().forward(f, s);
+                g.derivative(s, l, dl);
+                g.derivative(dl, j, djl);
+                RealField spectral;
+                g.fft().backward(djl, spectral);
+                EXPECT_LT(max_error(stencil, spectral), 1e-12)
+                    << "d = " << d << ", D_" << j << " G_" << l;
+            }
+    }
+}

@@ -228,10 +228,9 @@ class Hydrodynamics {
     double a_eta_ = 0.0, a_kappa_ = 0.0;             // the noise amplitudes A_eta, A_kappa
     mutable std::vector<std::vector<double>> block_; // per-worker block scratch
     mutable std::vector<double> partial_;            // clock and loss per block
-    void divergence_kernel() const;                  // kernel_hat_ (random_fluxes)
-    // The derivative D_j of random_fluxes at mode s: i k_j f(k), 0 at the Nyquist modes.
-    std::complex<double> filtered_derivative(int j, std::size_t s) const;
-    mutable spectral::SpectralField kernel_hat_; // transform of sum_j w_j^2
+    // random_fluxes' corners: corner c sits at cell c + (1/2, ..., 1/2) h; corner_cells_[c 2^d
+    // + o] is the cell c + o, o in {0, 1}^d (bit j of o: axis j), periodic.
+    mutable std::vector<std::size_t> corner_cells_;
     mutable double noise_correction_ = 0.0, noise_correction_abs_ = 0.0;
 };
 

@@ -40,13 +40,20 @@ class PeriodicGrid {
     double k(int axis, std::size_t s) const { return k_[static_cast<std::size_t>(axis)][s]; }
     double k_squared(std::size_t s) const { return k2_[s]; }
     double k_max() const; // largest resolved |k_axis| = pi n / L
+    // The derivative's symbol along axis: k_axis, or after use_compact_derivatives() the
+    // compact difference's (2/h) sin(k_axis h/2) prod_(m != axis) cos(k_m h/2), the symbol
+    // of the difference from the cells' corners to the cells (fluctuating runs: their random
+    // fluxes live on the corners, and fluctuation-dissipation balance needs the same operator
+    // in the deterministic dissipation, docs/physics.md section 4).
+    double dk(int axis, std::size_t s) const { return dk_[static_cast<std::size_t>(axis)][s]; }
+    void use_compact_derivatives();
     // Nyquist modes (k_axis = -pi n/L on any axis) carry no odd derivative.
     bool nyquist(std::size_t s) const { return nyquist_[s] != 0; }
 
     RealField real_field(double value = 0.0) const { return RealField(real_size(), value); }
     SpectralField spectral_field() const { return SpectralField(spectral_size()); }
 
-    // out = i k_axis f (Nyquist zeroed, so that the derivative of a real field stays real).
+    // out = i dk_axis f (Nyquist zeroed, so that the derivative of a real field stays real).
     void derivative(const SpectralField& f, int axis, SpectralField& out) const;
     // The product a b, truncated to this grid without aliasing: a and b are interpolated onto
     // a (3n/2)^d grid, multiplied there, transformed and truncated.
@@ -95,8 +102,8 @@ class PeriodicGrid {
     double L_;
     RealFft fft_;
     std::unique_ptr<RealFft> padded_;
-    int m_; // padded points per side
-    std::vector<std::vector<double>> k_;
+    int m_;                                   // padded points per side
+    std::vector<std::vector<double>> k_, dk_; // wavenumbers, the derivative's symbols
     std::vector<double> k2_;
     std::vector<char> nyquist_;
     std::vector<std::size_t> padded_index_; // n-grid spectral index -> padded spectral index
