@@ -523,16 +523,17 @@ std::string run_continuum(const ContinuumConfig& c, const std::filesystem::path&
     }
     LoopSettings settings{&c, true, "continuum", progress};
     if (c.hydro.fluctuating) {
-        // On grid-rough fields the deterministic step's discretisation gains energy, about as
-        // the cube of the noise variance (docs/physics.md section 4): few particles per cell.
+        // Too few particles per cell make the fields too rough for the step (docs/physics.md
+        // section 4: measured limits).
+        const double per_cell = physics::number_density(c.system.dimension, c.system.phi) *
+                                std::pow(c.system.L / c.hydro.grid, c.system.dimension);
         char why[240];
         std::snprintf(why, sizeof why,
                       "%.3g particles per cell are too few for fluctuating hydrodynamics on this "
-                      "grid (its deterministic part gains energy on grid-rough fields: use "
-                      "larger cells)",
-                      physics::number_density(c.system.dimension, c.system.phi) *
-                          std::pow(c.system.L / c.hydro.grid, c.system.dimension));
+                      "grid (use larger cells)",
+                      per_cell);
         settings.unbalanced = why;
+        if (per_cell < 10) settings.hint = std::string(" (") + why + ")";
     }
     const auto result = run_loop(driver, *stepper, start.tau_h, settings);
     const std::string text = driver.finish(result, *stepper);

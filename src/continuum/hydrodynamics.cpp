@@ -229,6 +229,8 @@ void Hydrodynamics::rhs(const double* y, double* ydot) const {
     ++evaluations_;
     if (o_.linearised)
         linear_rhs(y, ydot);
+    else if (conservative())
+        conservative_rhs(y, ydot);
     else
         nonlinear_rhs(y, ydot);
 }
@@ -602,6 +604,204 @@ void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
     if (packing_on()) ydot[base_ + 2] = -packing / points + units_.zeta_star * y[base_ + 2];
 }
 
+// The right-hand side of fluctuating runs in a form that keeps the energy on the n-grid
+// (docs/physics.md section 4): every product at the grid's points, every derivative the
+// compact one (odd: sum f D g = -sum g D f), and each tendency written so that the energy
+// sum_x [rho u~^2 + e], e = (d/2) rho theta, changes only by the cooling:
+//   rho' = -D.(rho u~),                                        a' = rho'/rho
+//   rho u~_a' = -(1/2) [D_j(rho u~_j u~_a) + rho u~_j D_j u~_a - u~_a D_j(rho u~_j)]
+//               - (1/2) D_j Pi_aj + (zeta*/2) rho u~_a
+//   e' = -D.(e u~) - p div u~ + (1/2) eta S:S + eta_b (div u~)^2 + D.Q + zeta* e (1 - cooling)
+//   b' = e'/e - a'
+// with Pi = p I - eta_b div u~ I - eta S, p = rho theta p*, S = D u~ + (D u~)^T - (2/d) div u~,
+// and Q = rho theta G the heat flux of the kernel (local_terms.hpp). The advection's split is
+// the kinetic-energy-preserving one (its three terms cancel in the energy by summation by
+// parts), the pressure and viscous work leave the flow as -u~ . D Pi and reach the heat as
+// -Pi : D u~, the same sum. The pseudo-spectral form (nonlinear_rhs) loses that identity once
+// the fields vary by tens of per cent from cell to cell, as the noise makes them at 10-30
+// particles per cell. The packed-phase pressure p_s joins p in Pi; its work p_s div u~ goes to
+// its store, not to the heat (as in nonlinear_rhs). Only the fields' missing Nyquist modes,
+// dropped from the tendencies, remain of the discretisation's energy error.
+void Hydrodynamics::conservative_rhs(const double* y, double* ydot) const {
+    const std::size_t d = static_cast<std::size_t>(d_), B = d + 1, np = grid_->real_size();
+    const std::size_t nf = field_count();
+    const auto& fft = grid_->fft();
+    // Scratch kept between calls (a right-hand side's worth of fields: allocating it per call
+    // costs more than the transforms on small grids).
+    auto& W = scratch_;
+    const std::size_t fields_needed = nf + 6 * d + 3 * d * d + 16;
+    if (W.size() < fields_needed) W.assign(fields_needed, spectral::RealField(np));
+    if (scratch_hat_.size() < 3) scratch_hat_.assign(3, spectral::SpectralField(spec_));
+    std::size_t next = 0;
+    auto take = [&](std::size_t count) {
+        spectral::RealField* first = W.data() + next;
+        next += count;
+        return first;
+    };
+    spectral::SpectralField &hat = scratch_hat_[0], &acc = scratch_hat_[1], &sum = scratch_hat_[2];
+    auto derivative = [&](const Complex* in, int j, spectral::RealField& out) {
+        for (std::size_t s = 0; s < spec_; ++s)
+            acc[s] = grid_->nyquist(s) ? Complex(0.0) : Complex(0.0, grid_->dk(j, s)) * in[s];
+        fft.backward(acc, out);
+    };
+    // sum_j D_j of the given real fields, accumulated into the spectral `sum`.
+    auto add_divergence = [&](const std::vector<const spectral::RealField*>& comps, double w) {
+        for (std::size_t j = 0; j < d; ++j) {
+            fft.forward(*comps[j], hat);
+            for (std::size_t s = 0; s < spec_; ++s)
+                if (!grid_->nyquist(s))
+                    sum[s] += w * Complex(0.0, grid_->dk(static_cast<int>(j), s)) * hat[s];
+        }
+    };
+    spectral::RealField *f = take(nf), *ga = take(d), *gb = take(d);
+    spectral::RealField* Gu = take(d * d); // Gu[a d + j] = D_j u_a
+    for (std::size_t k = 0; k < nf; ++k) to_real(y, k, f[k]);
+    for (std::size_t j = 0; j < d; ++j) {
+        derivative(field(y, 0), static_cast<int>(j), ga[j]);
+        derivative(field(y, B), static_cast<int>(j), gb[j]);
+        for (std::size_t a = 0; a < d; ++a)
+            derivative(field(y, 1 + a), static_cast<int>(j), Gu[a * d + j]);
+    }
+    spectral::RealField &rho = *take(1), &phi = *take(1), &chi = *take(1), &p_star = *take(1),
+                        &eta_c = *take(1), &eta_b_c = *take(1), &kappa_c = *take(1),
+                        &mu_c = *take(1);
+    bool finite = true;
+    for (std::size_t p = 0; p < np; ++p) {
+        rho[p] = std::exp(f[0][p]);
+        phi[p] = o_.phi0 * rho[p];
+        finite = finite && rho[p] <= 1e300 && f[B][p] <= 690.0; // false for inf and NaN
+    }
+    if (!finite)
+        throw std::runtime_error("non-finite density or temperature in the right-hand side");
+    local_.model.local_block(
+        local_.transport, phi.data(), np,
+        {chi.data(), p_star.data(), eta_c.data(), eta_b_c.data(), kappa_c.data(), mu_c.data()});
+    // The TC model's duration and the packed-phase pressure's strength follow the gas's mean
+    // temperature T_g/T_H = (<rho theta> + (2/d) <rho u~^2>)/<rho> (as in nonlinear_rhs).
+    if (o_.tc > 0 || o_.packing_pressure > 0) {
+        double m = 0.0, en = 0.0;
+        for (std::size_t p = 0; p < np; ++p) {
+            double u2 = 0.0;
+            for (std::size_t a = 0; a < d; ++a) u2 += f[1 + a][p] * f[1 + a][p];
+            m += rho[p];
+            en += rho[p] * (std::exp(f[B][p]) + (2.0 / d_) * u2);
+        }
+        const double ratio = en / m;
+        if (o_.tc > 0) local_.tc_rate = tc_rate_for(o_.tc, ratio);
+        if (o_.packing_pressure > 0)
+            local_.packing_k = o_.packing_pressure * ratio *
+                               (local_.packing_onset + local_.packing_span) / o_.phi0;
+    }
+    const auto& k = local_;
+    const double zeta = k.zeta_star, two_over_d = 2.0 / d_, half_d = 0.5 * d_;
+    double packing = 0.0; // sum of p_s div u~: what the packed-phase pressure stores
+    const double heating = k.viscous_heating ? 1.0 : 0.0, energy = k.energy_equation ? 1.0 : 0.0;
+    // Fluxes at the points: rho u~ (mass), rho u~_j u~_a, Pi_aj, e u~ - Q (energy).
+    spectral::RealField *mass = take(d), *adv = take(d * d), *Pi = take(d * d), *eflux = take(d);
+    spectral::RealField &e = *take(1), &source = *take(1), &rate_a = *take(1), &clock_p = *take(1),
+                        &loss_p = *take(1), &rate_e = *take(1), &out = *take(1), &part = *take(1);
+    spectral::RealField* rate_m = take(d);
+    for (std::size_t p = 0; p < np; ++p) {
+        const double r = rho[p], theta = std::exp(f[B][p]), s = std::sqrt(theta);
+        const double eta = eta_c[p] * s * k.eta_scale, eta_b = eta_b_c[p] * s * k.eta_scale;
+        const double kappa = kappa_c[p] * s * k.kappa_scale, mu = mu_c[p] * theta * s * k.mu_scale;
+        e[p] = half_d * r * theta;
+        double div = 0.0;
+        for (std::size_t a = 0; a < d; ++a) div += Gu[a * d + a][p];
+        double SS = 0.0;
+        const double pressure = r * theta * p_star[p], ps = packed_pressure(k, phi[p]);
+        packing += ps * div;
+        for (std::size_t a = 0; a < d; ++a) {
+            mass[a][p] = r * f[1 + a][p];
+            for (std::size_t j = 0; j < d; ++j) {
+                const double S =
+                    Gu[a * d + j][p] + Gu[j * d + a][p] - (a == j ? two_over_d * div : 0.0);
+                SS += S * S;
+                adv[a * d + j][p] = r * f[1 + j][p] * f[1 + a][p];
+                Pi[a * d + j][p] = (a == j ? pressure + ps - eta_b * div : 0.0) - eta * S;
+            }
+        }
+        for (std::size_t j = 0; j < d; ++j) {
+            // Q_j = rho theta G_j = kappa theta d_j b + mu rho d_j a (the kernel's G times rho
+            // theta).
+            const double Q = energy * (kappa * theta * gb[j][p] + mu * r * ga[j][p]);
+            eflux[j][p] = e[p] * f[1 + j][p] - Q;
+        }
+        const double collide = r * chi[p] / k.chi0 * s;
+        const double inelastic =
+            k.tc_rate > 0.0 ? std::exp(-k.tc_rate / k.chi0 * r * chi[p] * s) : 1.0;
+        source[p] = energy * (-pressure * div + heating * (0.5 * eta * SS + eta_b * div * div) +
+                              zeta * e[p] * (k.hcs - inelastic * collide));
+        clock_p[p] = collide;
+        loss_p[p] = inelastic * collide * r * theta;
+        // The pointwise parts of rho u~_a': -(1/2)[rho u~_j D_j u~_a] + (zeta*/2) rho u~_a.
+        for (std::size_t a = 0; a < d; ++a) {
+            double conv = 0.0;
+            for (std::size_t j = 0; j < d; ++j) conv += f[1 + j][p] * Gu[a * d + j][p];
+            rate_m[a][p] = -0.5 * r * conv + k.hcs * 0.5 * zeta * r * f[1 + a][p];
+        }
+    }
+    // Continuity: rho' = -D.(rho u~).
+    auto zero_sum = [&] { std::fill(sum.begin(), sum.end(), Complex(0.0)); };
+    {
+        zero_sum();
+        std::vector<const spectral::RealField*> c;
+        for (std::size_t j = 0; j < d; ++j) c.push_back(&mass[j]);
+        add_divergence(c, -1.0);
+        fft.backward(sum, rate_a); // rho'
+    }
+    // Momentum: the divergence parts -(1/2) D_j (rho u~_j u~_a + Pi_aj), then + (1/2) u~_a D.(rho
+    // u~).
+    for (std::size_t a = 0; a < d; ++a) {
+        zero_sum();
+        std::vector<const spectral::RealField*> ca, cp;
+        for (std::size_t j = 0; j < d; ++j) {
+            ca.push_back(&adv[a * d + j]);
+            cp.push_back(&Pi[a * d + j]);
+        }
+        add_divergence(ca, -0.5);
+        add_divergence(cp, -0.5);
+        fft.backward(sum, part);
+        for (std::size_t p = 0; p < np; ++p)
+            rate_m[a][p] += part[p] - 0.5 * f[1 + a][p] * rate_a[p]; // u_a D.(rho u) = -u_a rho'
+    }
+    // Energy: e' = -D.(e u~ - Q) + source.
+    {
+        zero_sum();
+        std::vector<const spectral::RealField*> c;
+        for (std::size_t j = 0; j < d; ++j) c.push_back(&eflux[j]);
+        add_divergence(c, -1.0);
+        fft.backward(sum, rate_e);
+    }
+    // The tendencies of a, u~, b.
+    for (std::size_t p = 0; p < np; ++p) out[p] = rate_a[p] / rho[p];
+    from_real(out, 0, ydot);
+    for (std::size_t a = 0; a < d; ++a) {
+        for (std::size_t p = 0; p < np; ++p) out[p] = rate_m[a][p] / rho[p];
+        from_real(out, 1 + a, ydot);
+    }
+    for (std::size_t p = 0; p < np; ++p)
+        out[p] = energy * ((rate_e[p] + source[p]) / e[p] - rate_a[p] / rho[p]);
+    from_real(out, B, ydot);
+    for (std::size_t fi = 0; fi < nf; ++fi) {
+        Complex* dst = field(ydot, fi);
+        for (std::size_t s = 0; s < spec_; ++s) dst[s] *= filter_[s];
+    }
+    if (!holds_scalars()) return;
+    double clock = 0.0, loss = 0.0;
+    for (std::size_t p = 0; p < np; ++p) {
+        clock += clock_p[p];
+        loss += loss_p[p];
+    }
+    const auto points = static_cast<double>(grid_->global_real_size());
+    ydot[base_] = clock / points;
+    ydot[base_ + 1] =
+        o_.cooling && o_.energy_equation
+            ? 0.5 * d_ * units_.zeta_star * loss / points + units_.zeta_star * y[base_ + 1]
+            : 0.0;
+    if (packing_on()) ydot[base_ + 2] = -packing / points + units_.zeta_star * y[base_ + 2];
+}
+
 // The random stress and heat flux over dt as a substep of their own, on the n-grid
 // (docs/physics.md section 4, "Fluctuating hydrodynamics"). They live on the cells' corners:
 // each corner draws its own, with the harmonic mean of the variances of the 2^d cells around
@@ -640,11 +840,19 @@ void Hydrodynamics::random_fluxes(double* y, double dt, Random& rng) const {
             }
         }
     }
-    std::vector<spectral::RealField> f(nf);
+    auto& W = noise_scratch_; // kept between calls
+    if (W.size() < nf + d + 14) W.assign(nf + d + 14, spectral::RealField(np));
+    std::size_t next = 0;
+    auto take = [&](std::size_t count) {
+        spectral::RealField* first = W.data() + next;
+        next += count;
+        return first;
+    };
+    spectral::RealField* f = take(nf);
     for (std::size_t k = 0; k < nf; ++k) to_real(y, k, f[k]);
     // Coefficients at T = 1 of the local density (the kernel's, local_terms.hpp).
-    std::vector<double> rho(np), phi(np), chi(np), p_star(np), eta(np), eta_b(np), kappa(np),
-        mu(np);
+    spectral::RealField &rho = *take(1), &phi = *take(1), &chi = *take(1), &p_star = *take(1),
+                        &eta = *take(1), &eta_b = *take(1), &kappa = *take(1), &mu = *take(1);
     for (std::size_t p = 0; p < np; ++p) {
         rho[p] = std::exp(f[0][p]);
         phi[p] = o_.phi0 * rho[p];
@@ -652,7 +860,7 @@ void Hydrodynamics::random_fluxes(double* y, double dt, Random& rng) const {
     local_.model.local_block(
         local_.transport, phi.data(), np,
         {chi.data(), p_star.data(), eta.data(), eta_b.data(), kappa.data(), mu.data()});
-    auto energy = [&](const std::vector<spectral::RealField>& g) {
+    auto energy = [&](const spectral::RealField* g) {
         double sum = 0.0;
         for (std::size_t p = 0; p < np; ++p) {
             double e = 0.5 * d_ * std::exp(g[B][p]);
@@ -663,7 +871,7 @@ void Hydrodynamics::random_fluxes(double* y, double dt, Random& rng) const {
     };
     const double energy_before = energy(f);
     // The cells' noise variances (per unit white noise).
-    std::vector<double> v_eta(np), v_b(np), v_x(np);
+    spectral::RealField &v_eta = *take(1), &v_b = *take(1), &v_x = *take(1);
     for (std::size_t p = 0; p < np; ++p) {
         const double theta = std::exp(f[B][p]), t32 = theta * std::sqrt(theta);
         v_eta[p] = a_eta_ * t32 * eta[p];
@@ -675,7 +883,7 @@ void Hydrodynamics::random_fluxes(double* y, double dt, Random& rng) const {
     const double white2 = 1.0 / (std::pow(h, d_) * dt), white = std::sqrt(white2);
     const double g = 1.0 / std::ldexp(h, d_ - 1); // the corner differences' 1/(2^(d-1) h)
     auto sign = [](std::size_t o, std::size_t j) { return ((o >> j) & 1) ? 1.0 : -1.0; };
-    auto harmonic = [&](const std::vector<double>& v, const std::size_t* cells) {
+    auto harmonic = [&](const spectral::RealField& v, const std::size_t* cells) {
         double inv = 0.0;
         for (std::size_t o = 0; o < nc; ++o) {
             if (!(v[cells[o]] > 0)) return 0.0;
@@ -691,8 +899,10 @@ void Hydrodynamics::random_fluxes(double* y, double dt, Random& rng) const {
     // the fields, not from the kicks, keeps each cell's charge its own: a projected kick would
     // bring a cold cell a row average of its neighbours' kicks to pay for.
     const double kept = 1.0 - 2.0 / static_cast<double>(n);
-    std::vector<spectral::RealField> dm(d, spectral::RealField(np, 0.0));
-    spectral::RealField div_x(np, 0.0), work(np, 0.0), var_de(np, 0.0);
+    spectral::RealField* dm = take(d);
+    spectral::RealField &div_x = *take(1), &work = *take(1), &var_de = *take(1);
+    for (std::size_t a = 0; a < d; ++a) std::fill(dm[a].begin(), dm[a].end(), 0.0);
+    for (auto* r : {&div_x, &work, &var_de}) std::fill(r->begin(), r->end(), 0.0);
     double S[3][3], A[3][3], X[3];
     for (std::size_t c = 0; c < np; ++c) {
         const std::size_t* cells = corner_cells_.data() + c * nc;

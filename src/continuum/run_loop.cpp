@@ -134,7 +134,7 @@ LoopResult run_loop(RunDriver& driver, Stepper& stepper, double tau_h, const Loo
         } catch (const std::exception& e) {
             r.status = "failed";
             r.failure = std::string("continuum: stopped at tau = ") + std::to_string(tau) + ": " +
-                        e.what() + "; last good state: " + driver.last_good_state();
+                        e.what() + "; last good state: " + driver.last_good_state() + s.hint;
             break;
         }
         const double seconds =

@@ -158,6 +158,8 @@ struct LoopSettings {
     // What a broken energy balance means, for the stop message.
     std::string unbalanced = "the fields are not resolved on this grid (refine it, or smooth the "
                              "initial fields)";
+    // Added to the message of a run that stops on an error (what the run's settings say of it).
+    std::string hint = "";
     // The ranks that run the loop together: a signal on any of them stops all after the same
     // step; only rank 0 shows progress.
     const parallel::Communicator* comm = &parallel::Communicator::single();

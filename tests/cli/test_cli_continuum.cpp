@@ -334,20 +334,37 @@ TEST(CliContinuum, FluctuatingHydrodynamicsKeepsEquilibriumStatistics) {
     // second-order rest of their local exchange sum to |ln c| < 1e-3 over the run (measured
     // 0.2-0.9e-4; 1.0e-3 when the Ito term leaves out the 2/n of the heat flux's power that the
     // fields' Nyquist modes drop). What is left of the balance is the deterministic solver's on
-    // grid-scale-rough fields: 4.1-9.0e-4 by tau = 20 here (3.0-3.5e-3 with the spectral noise
-    // divergence and spectral dissipation before the corner noise).
+    // grid-scale-rough fields: 2.7-4.0e-5 by tau = 20 here with its energy-keeping form
+    // (4.1-9.0e-4 in the pseudo-spectral form, 3.0-3.5e-3 before the corner noise).
     for (int m = 0; m < 8; ++m) {
         char member[8];
         std::snprintf(member, sizeof member, "r%03d", m);
         const auto s = summary(dir / "out" / member);
         EXPECT_LT(std::abs(s["noise_energy_correction"].get<double>()), 1e-3) << member;
-        EXPECT_LT(s["energy_balance_residual"].get<double>(), 1e-2) << member;
+        EXPECT_LT(s["energy_balance_residual"].get<double>(), 2e-4) << member;
     }
 }
 
-// Below the particle numbers per cell that fluctuating hydrodynamics holds at, a run stops with
-// the reason, not with a non-finite state: 32^2 cells of 3.75 sigma hold about 4.5 disks each,
-// and on fields that rough the deterministic step gains energy (the balance breaks at tau ~ 3).
+// The energy over tau = 100 at alpha = 1 with 30 particles per cell (32^2 cells of 9.7 sigma):
+// within 1e-3 of its start (measured -6.2e-4 in both members; -2.1e-3 at 20 per cell, -1.8e-2
+// at 10: what the fields' missing Nyquist modes take from the tendencies, docs/physics.md).
+TEST(CliContinuum, FluctuatingRunKeepsItsEnergyAtThirtyParticlesPerCell) {
+    const auto dir = scratch("fluct_energy");
+    auto text = fluctuating_scene(1.0, 100.0, "[0.0, 100.0]");
+    text.replace(text.find("L = 400.0"), 9, "L = 311.0");
+    text.replace(text.find("realisations = 8"), 16, "realisations = 2");
+    const auto scene = write_scene(dir, text);
+    const auto r = run("run " + scene.string() + " --out " + (dir / "out").string(), dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    for (const char* member : {"r000", "r001"}) {
+        const auto s = summary(dir / "out" / member);
+        EXPECT_LT(std::abs(s["ln_energy_ratio"].get<double>()), 1e-3) << member;
+    }
+}
+
+// Below the particle numbers per cell that fluctuating hydrodynamics holds at, a run that stops
+// says why: 32^2 cells of 3.75 sigma hold about 4.5 disks each, and fields that rough take the
+// state out of the step's reach within tens of tau (at 10 per cell runs reach tau = 100).
 TEST(CliContinuum, FluctuatingRunWithTooFewParticlesPerCellSaysSo) {
     const auto dir = scratch("fluct_few");
     auto text = fluctuating_scene(1.0, 20.0, "[0.0]");

@@ -184,6 +184,10 @@ class Hydrodynamics {
 
   private:
     void nonlinear_rhs(const double* y, double* ydot) const;
+    // Fluctuating runs: the energy-keeping form at the grid's points (conservative_rhs; they
+    // have no shock viscosity).
+    bool conservative() const { return o_.fluctuating && local_.shock_q == 0.0; }
+    void conservative_rhs(const double* y, double* ydot) const;
     double mean_temperature_ratio() const; // T_g/T_H from the padded fields
     // False when a density or temperature is not finite.
     template <int D>
@@ -231,6 +235,9 @@ class Hydrodynamics {
     // random_fluxes' corners: corner c sits at cell c + (1/2, ..., 1/2) h; corner_cells_[c 2^d
     // + o] is the cell c + o, o in {0, 1}^d (bit j of o: axis j), periodic.
     mutable std::vector<std::size_t> corner_cells_;
+    // conservative_rhs's and random_fluxes' work arrays, kept between calls.
+    mutable std::vector<spectral::RealField> scratch_, noise_scratch_;
+    mutable std::vector<spectral::SpectralField> scratch_hat_;
     mutable double noise_correction_ = 0.0, noise_correction_abs_ = 0.0;
 };
 
