@@ -239,7 +239,14 @@ ContinuumConfig read_continuum_config(const Scene& scene) {
             scene.fail("continuum.integrator",
                        "fluctuating hydrodynamics is integrated by \"srk3\" (fixed steps)");
         if (h.linearised) scene.fail("continuum.fluctuating", "is for the nonlinear equations");
-    } else if (in.method == Method::srk3) {
+        const std::string form = scene.get_string("continuum.fluctuating_rhs", "energy");
+        if (form != "energy" && form != "spectral")
+            scene.fail("continuum.fluctuating_rhs", "must be \"energy\" or \"spectral\"");
+        h.energy_keeping = form == "energy";
+    } else if (scene.has("continuum.fluctuating_rhs")) {
+        scene.fail("continuum.fluctuating_rhs", "is for continuum.fluctuating = true");
+    }
+    if (!h.fluctuating && in.method == Method::srk3) {
         scene.fail("continuum.integrator", "\"srk3\" is for continuum.fluctuating = true");
     }
     // The ImEx split: "constant" (the mean state's diffusion implicit, solved directly) or
@@ -398,6 +405,7 @@ std::string restart_dynamics(const ContinuumConfig& c) {
         {"continuum.shock_viscosity", h.shock_viscosity},
         {"continuum.packing_pressure", h.packing_pressure}};
     if (h.variable_implicit) j["continuum.implicit"] = "variable"; // older files: "constant"
+    if (h.fluctuating) j["continuum.fluctuating_rhs"] = h.energy_keeping ? "energy" : "spectral";
     // Without the packed-phase pressure its volume fractions do not matter.
     if (h.packing_pressure > 0) {
         j["continuum.packing_onset"] = h.packing_onset;
@@ -448,7 +456,8 @@ void check_initial_file(ContinuumConfig& c) {
             static const nlohmann::json defaults = {{"continuum.tc", 0.0},
                                                     {"continuum.shock_viscosity", 0.0},
                                                     {"continuum.packing_pressure", 0.0},
-                                                    {"continuum.dense_viscosity", "enskog"}};
+                                                    {"continuum.dense_viscosity", "enskog"},
+                                                    {"continuum.fluctuating_rhs", "spectral"}};
             if (!then.contains(name) && defaults.contains(name) && defaults[name] == value)
                 continue;
             if (name == "continuum.grid" && then.contains(name)) {

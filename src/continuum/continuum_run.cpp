@@ -381,6 +381,8 @@ std::string PeriodicDriver::finish(const LoopResult& r, const Stepper& stepper) 
     if (c_.hydro.fluctuating) {
         summary["noise_energy_correction"] = hydro_.noise_energy_correction();
         summary["noise_energy_correction_abs"] = hydro_.noise_energy_correction_abs();
+        summary["nyquist_energy_correction"] = hydro_.nyquist_energy_correction();
+        summary["noise_splits"] = hydro_.noise_splits();
     }
     summary["frames"] = frames_;
     summary["grid"] = c_.hydro.grid;

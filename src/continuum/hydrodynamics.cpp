@@ -629,7 +629,7 @@ void Hydrodynamics::conservative_rhs(const double* y, double* ydot) const {
     // Scratch kept between calls (a right-hand side's worth of fields: allocating it per call
     // costs more than the transforms on small grids).
     auto& W = scratch_;
-    const std::size_t fields_needed = nf + 6 * d + 3 * d * d + 16;
+    const std::size_t fields_needed = 2 * nf + 5 * d + 3 * d * d + 15;
     if (W.size() < fields_needed) W.assign(fields_needed, spectral::RealField(np));
     if (scratch_hat_.size() < 3) scratch_hat_.assign(3, spectral::SpectralField(spec_));
     std::size_t next = 0;
@@ -699,7 +699,7 @@ void Hydrodynamics::conservative_rhs(const double* y, double* ydot) const {
     // Fluxes at the points: rho u~ (mass), rho u~_j u~_a, Pi_aj, e u~ - Q (energy).
     spectral::RealField *mass = take(d), *adv = take(d * d), *Pi = take(d * d), *eflux = take(d);
     spectral::RealField &e = *take(1), &source = *take(1), &rate_a = *take(1), &clock_p = *take(1),
-                        &loss_p = *take(1), &rate_e = *take(1), &out = *take(1), &part = *take(1);
+                        &loss_p = *take(1), &rate_e = *take(1), &part = *take(1);
     spectral::RealField* rate_m = take(d);
     for (std::size_t p = 0; p < np; ++p) {
         const double r = rho[p], theta = std::exp(f[B][p]), s = std::sqrt(theta);
@@ -773,20 +773,42 @@ void Hydrodynamics::conservative_rhs(const double* y, double* ydot) const {
         add_divergence(c, -1.0);
         fft.backward(sum, rate_e);
     }
-    // The tendencies of a, u~, b.
-    for (std::size_t p = 0; p < np; ++p) out[p] = rate_a[p] / rho[p];
-    from_real(out, 0, ydot);
-    for (std::size_t a = 0; a < d; ++a) {
-        for (std::size_t p = 0; p < np; ++p) out[p] = rate_m[a][p] / rho[p];
-        from_real(out, 1 + a, ydot);
+    // The tendencies of a, u~, b at the points, T[0..nf).
+    spectral::RealField* T = take(nf);
+    for (std::size_t p = 0; p < np; ++p) {
+        T[0][p] = rate_a[p] / rho[p];
+        for (std::size_t a = 0; a < d; ++a) T[1 + a][p] = rate_m[a][p] / rho[p];
+        T[B][p] = energy * ((rate_e[p] + source[p]) / e[p] - rate_a[p] / rho[p]);
     }
-    for (std::size_t p = 0; p < np; ++p)
-        out[p] = energy * ((rate_e[p] + source[p]) / e[p] - rate_a[p] / rho[p]);
-    from_real(out, B, ydot);
+    // The energy rate sum_x [E a' + 2 rho u~.u~' + e b'], E = rho u~^2 + e, of tendencies at the
+    // points (exactly the cooling's, by the forms above) and of what the spectral state keeps
+    // of them (no Nyquist modes, the filter if one is asked for): the difference goes to the
+    // heat as one uniform rate of ln theta (last_nyquist_rate_, booked by the integrator as
+    // nyquist_energy_correction), so the grid's unrepresented modes give their energy to the
+    // heat, as dissipation would, instead of losing it.
+    auto energy_rate = [&](const spectral::RealField* t) {
+        double total = 0.0;
+        for (std::size_t p = 0; p < np; ++p) {
+            double flow = 0.0, power = 0.0;
+            for (std::size_t a = 0; a < d; ++a) {
+                flow += f[1 + a][p] * f[1 + a][p];
+                power += f[1 + a][p] * t[1 + a][p];
+            }
+            total += (rho[p] * flow + e[p]) * t[0][p] + 2.0 * rho[p] * power + e[p] * t[B][p];
+        }
+        return total;
+    };
+    const double rate_points = energy_rate(T);
     for (std::size_t fi = 0; fi < nf; ++fi) {
+        from_real(T[fi], fi, ydot);
         Complex* dst = field(ydot, fi);
         for (std::size_t s = 0; s < spec_; ++s) dst[s] *= filter_[s];
+        to_real(ydot, fi, T[fi]);
     }
+    double heat = 0.0;
+    for (std::size_t p = 0; p < np; ++p) heat += e[p];
+    last_nyquist_rate_ = energy * (rate_points - energy_rate(T)) / heat;
+    field(ydot, B)[0] += static_cast<double>(np) * last_nyquist_rate_;
     if (!holds_scalars()) return;
     double clock = 0.0, loss = 0.0;
     for (std::size_t p = 0; p < np; ++p) {
@@ -824,7 +846,7 @@ void Hydrodynamics::conservative_rhs(const double* y, double* ydot) const {
 // change of the total energy is of second order and zero in the mean; a uniform factor on theta
 // removes it, so that the total energy is kept to round-off (its size is booked:
 // noise_energy_correction).
-void Hydrodynamics::random_fluxes(double* y, double dt, Random& rng) const {
+double Hydrodynamics::random_substep(double* y, double dt, Random& rng, bool estimate) const {
     const std::size_t d = static_cast<std::size_t>(d_), B = d + 1, np = grid_->real_size();
     const std::size_t nf = field_count(), nc = std::size_t{1} << d;
     const auto n = static_cast<std::size_t>(o_.grid);
@@ -911,15 +933,17 @@ void Hydrodynamics::random_fluxes(double* y, double dt, Random& rng) const {
         const double s_eta = white * std::sqrt(ve), s_b = white * std::sqrt(vb);
         const double s_q = white * std::sqrt(vx);
         // S~ = s_eta (N - tr N/d) + s_b w with N symmetric, N_aa = sqrt(2) w_aa, N_aj = w_aj
-        // (a < j): <N_ij N_kl> = d_ik d_jl + d_il d_jk.
-        double diag[3], trace = 0.0;
-        for (std::size_t a = 0; a < d; ++a) trace += diag[a] = std::sqrt(2.0) * rng.normal();
-        const double bulk = s_b * rng.normal();
-        for (std::size_t a = 0; a < d; ++a) {
-            S[a][a] = s_eta * (diag[a] - trace / d_) + bulk;
-            for (std::size_t j = a + 1; j < d; ++j) S[a][j] = S[j][a] = s_eta * rng.normal();
+        // (a < j): <N_ij N_kl> = d_ik d_jl + d_il d_jk. (No draws for an estimate.)
+        if (!estimate) {
+            double diag[3], trace = 0.0;
+            for (std::size_t a = 0; a < d; ++a) trace += diag[a] = std::sqrt(2.0) * rng.normal();
+            const double bulk = s_b * rng.normal();
+            for (std::size_t a = 0; a < d; ++a) {
+                S[a][a] = s_eta * (diag[a] - trace / d_) + bulk;
+                for (std::size_t j = a + 1; j < d; ++j) S[a][j] = S[j][a] = s_eta * rng.normal();
+            }
+            for (std::size_t j = 0; j < d; ++j) X[j] = s_q * rng.normal();
         }
-        for (std::size_t j = 0; j < d; ++j) X[j] = s_q * rng.normal();
         // A_aj = G_j u~_a at the corner.
         for (std::size_t a = 0; a < d; ++a)
             for (std::size_t j = 0; j < d; ++j) {
@@ -931,7 +955,8 @@ void Hydrodynamics::random_fluxes(double* y, double dt, Random& rng) const {
         double w = 0.0, trA = 0.0, dev2 = 0.0;
         for (std::size_t a = 0; a < d; ++a) {
             trA += A[a][a];
-            for (std::size_t j = 0; j < d; ++j) w += S[a][j] * A[a][j];
+            if (!estimate)
+                for (std::size_t j = 0; j < d; ++j) w += S[a][j] * A[a][j];
         }
         for (std::size_t a = 0; a < d; ++a)
             for (std::size_t j = 0; j < d; ++j) {
@@ -941,6 +966,11 @@ void Hydrodynamics::random_fluxes(double* y, double dt, Random& rng) const {
         const double share = 1.0 / static_cast<double>(nc);
         const double var_w = white2 * (2.0 * ve * dev2 + vb * trA * trA) * share * share;
         const double var_q = white2 * vx * d_ * g * g;
+        if (estimate) {
+            for (std::size_t o = 0; o < nc; ++o)
+                var_de[cells[o]] += dt * dt * (var_w + kept * var_q);
+            continue;
+        }
         for (std::size_t o = 0; o < nc; ++o) {
             const std::size_t p = cells[o];
             double q = 0.0;
@@ -955,6 +985,14 @@ void Hydrodynamics::random_fluxes(double* y, double dt, Random& rng) const {
         }
     }
     const double half_d = 0.5 * d_;
+    if (estimate) { // the largest var(db) over the cells
+        double largest = 0.0;
+        for (std::size_t p = 0; p < np; ++p) {
+            const double e = half_d * rho[p] * std::exp(f[B][p]);
+            largest = std::max(largest, var_de[p] / (e * e));
+        }
+        return largest;
+    }
     double worst = 0.0, worst_theta = 0.0; // the largest var(db), where, and its theta
     std::size_t worst_at = 0;
     for (std::size_t p = 0; p < np; ++p) {
@@ -999,6 +1037,25 @@ void Hydrodynamics::random_fluxes(double* y, double dt, Random& rng) const {
     field(y, B)[0] += static_cast<double>(np) * shift;
     noise_correction_ += shift;
     noise_correction_abs_ += std::abs(shift);
+    return worst;
+}
+
+// var(db) of a substep is proportional to its length and known from the state before any
+// normal is drawn, so a substep that would move more than a small part of some cell's heat
+// (var(ln theta) above kNoiseSplit: strong velocity gradients through the work S~ : G u~, or a
+// hot cell's heat flux into a cold neighbour's corner) is split into as many equal substeps as
+// bring it below, each of them checked again on its own state: the same noise in law, drawn
+// in shorter pieces.
+void Hydrodynamics::random_fluxes(double* y, double dt, Random& rng, int depth) const {
+    constexpr double kNoiseSplit = 0.25;
+    const double worst = random_substep(y, dt, rng, true);
+    if (worst <= kNoiseSplit || depth >= 12) {
+        random_substep(y, dt, rng, false); // past 12 splits its own check stops the run
+        return;
+    }
+    const int parts = static_cast<int>(std::ceil(std::min(worst / kNoiseSplit, 4096.0)));
+    noise_splits_ += parts - 1;
+    for (int i = 0; i < parts; ++i) random_fluxes(y, dt / parts, rng, depth + 1);
 }
 
 } // namespace granflow::continuum

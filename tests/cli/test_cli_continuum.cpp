@@ -770,6 +770,11 @@ grid = 16
          "continuum.fluctuating=true --set continuum.fixed_step=0.01 --set "
          "continuum.shock_viscosity=1",
          "continuum.shock_viscosity"},
+        {&continuum,
+         "continuum.fluctuating=true --set continuum.fixed_step=0.01 --set "
+         "continuum.fluctuating_rhs=\"padded\"",
+         "continuum.fluctuating_rhs"},
+        {&continuum, "continuum.fluctuating_rhs=\"spectral\"", "continuum.fluctuating_rhs"},
     };
     for (const auto& c : cases) {
         const auto out = dir / "out";

@@ -65,6 +65,11 @@ struct HydroOptions {
     // Landau-Lifshitz fluctuating hydrodynamics: a random stress and heat flux with the
     // amplitudes of the local eta, eta_b, kappa and T (random_fluxes, a substep of its own).
     bool fluctuating = false;
+    // Fluctuating runs' deterministic step: the energy-keeping form at the grid's points
+    // (conservative_rhs, true) or the pseudo-spectral one of deterministic runs (false), which
+    // gains energy on grid-rough fields but runs further into clustered states
+    // (continuum.fluctuating_rhs, docs/physics.md section 4).
+    bool energy_keeping = true;
     int threads = 1;
     // FFTW times candidate algorithms when planning (FFTW_MEASURE): faster transforms, most of
     // all the MPI transposes (docs/parallel.md), but the plan, hence the round-off, may differ
@@ -165,11 +170,19 @@ class Hydrodynamics {
     // flux q/(n0 T_H omega_H l0).
     // The random stress and heat flux over dt (a substep of its own, hydrodynamics.cpp), with
     // the energy they move between flow and heat booked exactly on every path.
-    void random_fluxes(double* y, double dt, Random& rng) const;
+    void random_fluxes(double* y, double dt, Random& rng, int depth = 0) const;
+    // The substeps random_fluxes added to keep each one's var(ln theta) small (noise_splits).
+    long noise_splits() const { return noise_splits_; }
     // The uniform temperature factors c that random_fluxes applied to keep the total energy
     // (the second-order rest of its local exchange): sum of ln c and of |ln c|.
     double noise_energy_correction() const { return noise_correction_; }
     double noise_energy_correction_abs() const { return noise_correction_abs_; }
+    // Fluctuating runs (conservative_rhs): the uniform rate of ln theta that gives the heat the
+    // energy the last right-hand side's tendencies lost with the Nyquist modes the state does
+    // not hold; the integrator books it with its stage weight (book_nyquist), and the sum is
+    // the run's nyquist_energy_correction.
+    void book_nyquist(double weight) const { nyquist_correction_ += weight * last_nyquist_rate_; }
+    double nyquist_energy_correction() const { return nyquist_correction_; }
 
     // Invariants on the n-grid: mass <e^a> and scaled momentum <e^a u~> (which grows as
     // exp(zeta*/2 tau_H) because v_H decays while the physical momentum is constant).
@@ -186,7 +199,9 @@ class Hydrodynamics {
     void nonlinear_rhs(const double* y, double* ydot) const;
     // Fluctuating runs: the energy-keeping form at the grid's points (conservative_rhs; they
     // have no shock viscosity).
-    bool conservative() const { return o_.fluctuating && local_.shock_q == 0.0; }
+    bool conservative() const {
+        return o_.fluctuating && o_.energy_keeping && local_.shock_q == 0.0;
+    }
     void conservative_rhs(const double* y, double* ydot) const;
     double mean_temperature_ratio() const; // T_g/T_H from the padded fields
     // False when a density or temperature is not finite.
@@ -239,6 +254,10 @@ class Hydrodynamics {
     mutable std::vector<spectral::RealField> scratch_, noise_scratch_;
     mutable std::vector<spectral::SpectralField> scratch_hat_;
     mutable double noise_correction_ = 0.0, noise_correction_abs_ = 0.0;
+    mutable double last_nyquist_rate_ = 0.0, nyquist_correction_ = 0.0;
+    mutable long noise_splits_ = 0;
+    // One substep of random_fluxes; with estimate, only the largest var(db) it would have.
+    double random_substep(double* y, double dt, Random& rng, bool estimate) const;
 };
 
 } // namespace granflow::continuum
