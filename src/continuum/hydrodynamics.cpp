@@ -914,12 +914,14 @@ double Hydrodynamics::random_substep(double* y, double dt, Random& rng, bool est
         return static_cast<double>(nc) / inv;
     };
     // The fields do not carry the Nyquist modes (no dissipation acts on them): from_real below
-    // drops them from u~' and b', and with them 2/n of the power of the corner differences on
-    // any grid (d (n/2)^d over all modes, d (n/2)^(d-1) on the Nyquist planes). The heat pays
-    // for the kick's energy and takes the Ito term of what is kept (exact in a uniform state;
-    // the work's share, an average over the corners, has no power there). Dropping them from
-    // the fields, not from the kicks, keeps each cell's charge its own: a projected kick would
-    // bring a cold cell a row average of its neighbours' kicks to pay for.
+    // drops them from u~' and b', and with them a share of the kicks' energy and of db's
+    // variance: 2/n of a corner difference's power in a uniform state (d (n/2)^d over all
+    // modes, d (n/2)^(d-1) on the Nyquist planes), otherwise what each substep measures below
+    // (at 10 particles per cell, 2/n left a bias of -2.5e-2 in the uniform factor over 100 tau;
+    // measured, -2e-3 to +2e-5). The heat pays for the kick's energy and takes the Ito term of
+    // what is kept. Dropping them from the fields, not from the kicks, keeps each cell's charge
+    // its own: a projected kick would bring a cold cell a row average of its neighbours' kicks
+    // to pay for.
     const double kept = 1.0 - 2.0 / static_cast<double>(n);
     spectral::RealField* dm = take(d);
     spectral::RealField &div_x = *take(1), &work = *take(1), &var_de = *take(1);
@@ -967,8 +969,7 @@ double Hydrodynamics::random_substep(double* y, double dt, Random& rng, bool est
         const double var_w = white2 * (2.0 * ve * dev2 + vb * trA * trA) * share * share;
         const double var_q = white2 * vx * d_ * g * g;
         if (estimate) {
-            for (std::size_t o = 0; o < nc; ++o)
-                var_de[cells[o]] += dt * dt * (var_w + kept * var_q);
+            for (std::size_t o = 0; o < nc; ++o) var_de[cells[o]] += dt * dt * (var_w + var_q);
             continue;
         }
         for (std::size_t o = 0; o < nc; ++o) {
@@ -981,7 +982,7 @@ double Hydrodynamics::random_substep(double* y, double dt, Random& rng, bool est
             }
             div_x[p] += q;
             work[p] += w * share;
-            var_de[p] += dt * dt * (var_w + kept * var_q);
+            var_de[p] += dt * dt * (var_w + var_q);
         }
     }
     const double half_d = 0.5 * d_;
@@ -993,23 +994,67 @@ double Hydrodynamics::random_substep(double* y, double dt, Random& rng, bool est
         }
         return largest;
     }
+    // The share of the kicks' flow energy sum dm^2/rho that the fields keep once from_real
+    // drops the Nyquist modes of u~ + dm/rho: measured on this substep's kicks (2/n of it in a
+    // uniform state; in a rough one the division by rho moves power into and out of them), so
+    // that the heat pays for what the flow gets.
+    double kick_kept = kept;
+    {
+        const auto& fft = grid_->fft();
+        spectral::SpectralField hat;
+        spectral::RealField du(np);
+        double all = 0.0, held = 0.0;
+        for (std::size_t a = 0; a < d; ++a) {
+            for (std::size_t p = 0; p < np; ++p) {
+                du[p] = dm[a][p] / rho[p];
+                all += dm[a][p] * du[p];
+            }
+            fft.forward(du, hat);
+            for (std::size_t s = 0; s < spec_; ++s)
+                if (grid_->nyquist(s)) hat[s] = 0.0;
+            fft.backward(hat, du);
+            for (std::size_t p = 0; p < np; ++p) held += rho[p] * du[p] * du[p];
+        }
+        if (all > 0) kick_kept = held / all;
+    }
+    // db in every cell, then the share of its variance that ln theta keeps once from_real
+    // drops the Nyquist modes of b': measured on this substep's db, weighted by the heat
+    // (what the energy's second order sees); 1 - 2/n of the heat flux's in a uniform state.
+    spectral::RealField& db = div_x; // reused: div_x is read for the last time here
+    double weighted = 0.0, held = 0.0;
+    for (std::size_t p = 0; p < np; ++p) {
+        const double e = half_d * rho[p] * std::exp(f[B][p]);
+        db[p] = -dt * (work[p] + div_x[p]) / e;
+        weighted += e * db[p] * db[p];
+    }
+    {
+        const auto& fft = grid_->fft();
+        spectral::SpectralField hat;
+        spectral::RealField kept_db(np);
+        fft.forward(db, hat);
+        for (std::size_t s = 0; s < spec_; ++s)
+            if (grid_->nyquist(s)) hat[s] = 0.0;
+        fft.backward(hat, kept_db);
+        for (std::size_t p = 0; p < np; ++p)
+            held += half_d * rho[p] * std::exp(f[B][p]) * kept_db[p] * kept_db[p];
+    }
+    const double db_kept = weighted > 0 ? held / weighted : kept;
     double worst = 0.0, worst_theta = 0.0; // the largest var(db), where, and its theta
     std::size_t worst_at = 0;
     for (std::size_t p = 0; p < np; ++p) {
         const double r = rho[p], e = half_d * r * std::exp(f[B][p]);
         double kick2 = 0.0; // the kick's flow energy that from_real keeps (below)
         for (std::size_t a = 0; a < d; ++a) {
-            kick2 += dm[a][p] * dm[a][p] * kept;
+            kick2 += dm[a][p] * dm[a][p] * kick_kept;
             f[1 + a][p] += dm[a][p] / r;
         }
-        const double db = -dt * (work[p] + div_x[p]) / e;
         const double var_db = var_de[p] / (e * e);
         if (var_db > worst) {
             worst = var_db;
             worst_at = p;
             worst_theta = std::exp(f[B][p]);
         }
-        f[B][p] += db - 0.5 * var_db - kick2 / (r * e);
+        f[B][p] += db[p] - 0.5 * db_kept * var_db - kick2 / (r * e);
     }
     // One substep's random fluxes should move a small part of a cell's heat. Once they move
     // more than all of it (var(ln theta) > 1) the step is too long for the cell, or the cell
