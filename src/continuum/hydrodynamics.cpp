@@ -595,7 +595,14 @@ void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
         for (std::size_t i = base_; i < n_unknowns_; ++i) ydot[i] = 0.0;
         return;
     }
-    const auto points = static_cast<double>(grid_->global_padded_size());
+    scalar_tendencies(y, ydot, clock, loss, packing,
+                      static_cast<double>(grid_->global_padded_size()));
+}
+
+// The collision clock, the dissipated energy and the packed-phase store from their sums over
+// the points of the grid they were taken on (hydrodynamics.hpp: dissipated, packing_store).
+void Hydrodynamics::scalar_tendencies(const double* y, double* ydot, double clock, double loss,
+                                      double packing, double points) const {
     ydot[base_] = clock / points;
     ydot[base_ + 1] =
         o_.cooling && o_.energy_equation
@@ -815,13 +822,8 @@ void Hydrodynamics::conservative_rhs(const double* y, double* ydot) const {
         clock += clock_p[p];
         loss += loss_p[p];
     }
-    const auto points = static_cast<double>(grid_->global_real_size());
-    ydot[base_] = clock / points;
-    ydot[base_ + 1] =
-        o_.cooling && o_.energy_equation
-            ? 0.5 * d_ * units_.zeta_star * loss / points + units_.zeta_star * y[base_ + 1]
-            : 0.0;
-    if (packing_on()) ydot[base_ + 2] = -packing / points + units_.zeta_star * y[base_ + 2];
+    scalar_tendencies(y, ydot, clock, loss, packing,
+                      static_cast<double>(grid_->global_real_size()));
 }
 
 // The random stress and heat flux over dt as a substep of their own, on the n-grid

@@ -302,6 +302,16 @@ kind = "noise"
 fields_tau = )" +
            fields + "\n";
 }
+// The fluctuating scene in another box (`side`: "L = ...") with fewer members, frames at 0
+// and tau_end, run into dir/out.
+auto run_fluctuating_variant(const fs::path& dir, double alpha, double tau_end,
+                             const std::string& side, int members) {
+    auto text = fluctuating_scene(alpha, tau_end, "[0.0, " + std::to_string(tau_end) + "]");
+    text.replace(text.find("L = 400.0"), 9, side);
+    text.replace(text.find("realisations = 8"), 16, "realisations = " + std::to_string(members));
+    const auto scene = write_scene(dir, text);
+    return run("run " + scene.string() + " --out " + (dir / "out").string(), dir);
+}
 } // namespace
 
 // Fluctuating hydrodynamics at alpha = 1 keeps the equilibrium statistics (docs/physics.md section
@@ -351,11 +361,7 @@ TEST(CliContinuum, FluctuatingHydrodynamicsKeepsEquilibriumStatistics) {
 // per cell, docs/physics.md).
 TEST(CliContinuum, FluctuatingRunKeepsItsEnergyAtThirtyParticlesPerCell) {
     const auto dir = scratch("fluct_energy");
-    auto text = fluctuating_scene(1.0, 100.0, "[0.0, 100.0]");
-    text.replace(text.find("L = 400.0"), 9, "L = 311.0");
-    text.replace(text.find("realisations = 8"), 16, "realisations = 2");
-    const auto scene = write_scene(dir, text);
-    const auto r = run("run " + scene.string() + " --out " + (dir / "out").string(), dir);
+    const auto r = run_fluctuating_variant(dir, 1.0, 100.0, "L = 311.0", 2);
     ASSERT_EQ(r.code, 0) << r.err;
     for (const char* member : {"r000", "r001"}) {
         const auto s = summary(dir / "out" / member);
@@ -372,11 +378,7 @@ TEST(CliContinuum, FluctuatingRunKeepsItsEnergyAtThirtyParticlesPerCell) {
 // state out of the step's reach within tens of tau (at 10 per cell runs reach tau = 100).
 TEST(CliContinuum, FluctuatingRunWithTooFewParticlesPerCellSaysSo) {
     const auto dir = scratch("fluct_few");
-    auto text = fluctuating_scene(1.0, 20.0, "[0.0]");
-    text.replace(text.find("L = 400.0"), 9, "L = 120.0");
-    text.replace(text.find("realisations = 8"), 16, "realisations = 1");
-    const auto scene = write_scene(dir, text);
-    const auto r = run("run " + scene.string() + " --out " + (dir / "out").string(), dir);
+    const auto r = run_fluctuating_variant(dir, 1.0, 20.0, "L = 120.0", 1);
     EXPECT_NE(r.code, 0);
     EXPECT_NE(r.err.find("particles per cell are too few for fluctuating hydrodynamics"),
               std::string::npos)

@@ -203,6 +203,8 @@ class Hydrodynamics {
         return o_.fluctuating && o_.energy_keeping && local_.shock_q == 0.0;
     }
     void conservative_rhs(const double* y, double* ydot) const;
+    void scalar_tendencies(const double* y, double* ydot, double clock, double loss, double packing,
+                           double points) const;
     double mean_temperature_ratio() const; // T_g/T_H from the padded fields
     // False when a density or temperature is not finite.
     template <int D>
