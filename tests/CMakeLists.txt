@@ -37,8 +37,13 @@ add_executable(granflow_validation
   particle/validate_elastic.cpp
   particle/validate_cooling.cpp
   particle/validate_viscosity.cpp
-  continuum/validate_linear_modes.cpp)
-target_link_libraries(granflow_validation PRIVATE granflow_continuum granflow_particle GTest::gtest_main)
+  continuum/validate_linear_modes.cpp
+  continuum/validate_fluctuations.cpp)
+target_link_libraries(granflow_validation PRIVATE granflow_continuum granflow_particle GTest::gtest_main
+                      nlohmann_json::nlohmann_json)
+target_include_directories(granflow_validation PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(granflow_validation PRIVATE GRANFLOW_EXE="$<TARGET_FILE:granflow>")
+add_dependencies(granflow_validation granflow)
 gtest_discover_tests(granflow_validation PROPERTIES LABELS validation TIMEOUT 1200
                      DISCOVERY_TIMEOUT 60)
 

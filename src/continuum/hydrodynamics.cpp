@@ -828,17 +828,17 @@ void Hydrodynamics::conservative_rhs(const double* y, double* ydot) const {
 
 // The random stress and heat flux over dt as a substep of their own, on the n-grid
 // (docs/physics.md section 4, "Fluctuating hydrodynamics"). They live on the cells' corners:
-// each corner draws its own, with the harmonic mean of the variances of the 2^d cells around
-// it, so that the noise a cell receives vanishes with its own heat (and with any neighbour's)
-// and comes from its 2^d corners only. The corners reach the cells through the compact
-// difference D_j (symbol i (2/h) sin(k_j h/2) prod_(m != j) cos(k_m h/2)), which is also the
-// derivative of the deterministic dissipation in fluctuating runs (use_compact_derivatives):
-// at constant coefficients the noise's covariance operator is then exactly the dissipation's,
-// so the equilibrium spectra hold at every shell (discrete fluctuation-dissipation balance).
-// D_j = -G_j^T with G_j the difference from the cells to the corners, so the momentum kick
-// dm_a = rho du~_a = -(1/2) dt D_j S~_aj raises the flow energy sum rho u~^2 by
-// sum_corners dt S~ : G u~ + sum_cells dm^2/rho and leaves the momentum alone (sum dm = 0).
-// Each corner's work is paid by its 2^d cells in equal parts; each cell pays its own dm^2/rho
+// each corner draws its own, with a mean of the variances of the 2^d cells around
+// it (geometric, capped at 2^d times the least), so that the noise a cell receives vanishes
+// with its own heat (and with any neighbour's) and comes from its 2^d corners only. The corners
+// reach the cells through the compact difference D_j (symbol i (2/h) sin(k_j h/2) prod_(m != j)
+// cos(k_m h/2)), which is also the derivative of the deterministic dissipation in fluctuating runs
+// (use_compact_derivatives): at constant coefficients the noise's covariance operator is then
+// exactly the dissipation's, so the equilibrium spectra hold at every shell (discrete
+// fluctuation-dissipation balance). D_j = -G_j^T with G_j the difference from the cells to the
+// corners, so the momentum kick dm_a = rho du~_a = -(1/2) dt D_j S~_aj raises the flow energy sum
+// rho u~^2 by sum_corners dt S~ : G u~ + sum_cells dm^2/rho and leaves the momentum alone (sum dm =
+// 0). Each corner's work is paid by its 2^d cells in equal parts; each cell pays its own dm^2/rho
 // and takes the random heat flux, -dt D.X~ (which sums to zero), in the form
 //   b' = b + db - var(db)/2 - dm^2/(rho e),   db = -dt (W + D.X~)/e,
 // with var(db) the exact variance of db given the state (db is Gaussian: linear in the
@@ -907,13 +907,20 @@ double Hydrodynamics::random_substep(double* y, double dt, Random& rng, bool est
     const double white2 = 1.0 / (std::pow(h, d_) * dt), white = std::sqrt(white2);
     const double g = 1.0 / std::ldexp(h, d_ - 1); // the corner differences' 1/(2^(d-1) h)
     auto sign = [](std::size_t o, std::size_t j) { return ((o >> j) & 1) ? 1.0 : -1.0; };
-    auto harmonic = [&](const spectral::RealField& v, const std::size_t* cells) {
-        double inv = 0.0;
+    // A corner's variance from its 2^d cells': their geometric mean, capped at 2^d times the
+    // least, so that it vanishes with any of their heat. The mean matters once the cells'
+    // variances scatter (ln theta by 0.3 at 10 particles per cell): against the equilibrium
+    // spectra there (8 runs, shells 2-15) the harmonic mean gives S_perp 8 % and S_nn 10 % low,
+    // the arithmetic one 6 % and 15 % high, the geometric one 1.000 +- 0.010 and 2 % high
+    // (docs/physics.md section 4): it averages in log space, as the equations' variables do.
+    auto corner_mean = [&](const spectral::RealField& v, const std::size_t* cells) {
+        double logs = 0.0, least = v[cells[0]];
         for (std::size_t o = 0; o < nc; ++o) {
             if (!(v[cells[o]] > 0)) return 0.0;
-            inv += 1.0 / v[cells[o]];
+            logs += std::log(v[cells[o]]);
+            least = std::min(least, v[cells[o]]);
         }
-        return static_cast<double>(nc) / inv;
+        return std::min(std::exp(logs / static_cast<double>(nc)), static_cast<double>(nc) * least);
     };
     // The fields do not carry the Nyquist modes (no dissipation acts on them): from_real below
     // drops them from u~' and b', and with them a share of the kicks' energy and of db's
@@ -932,8 +939,8 @@ double Hydrodynamics::random_substep(double* y, double dt, Random& rng, bool est
     double S[3][3], A[3][3], X[3];
     for (std::size_t c = 0; c < np; ++c) {
         const std::size_t* cells = corner_cells_.data() + c * nc;
-        const double ve = harmonic(v_eta, cells), vb = harmonic(v_b, cells);
-        const double vx = harmonic(v_x, cells);
+        const double ve = corner_mean(v_eta, cells), vb = corner_mean(v_b, cells);
+        const double vx = corner_mean(v_x, cells);
         const double s_eta = white * std::sqrt(ve), s_b = white * std::sqrt(vb);
         const double s_q = white * std::sqrt(vx);
         // S~ = s_eta (N - tr N/d) + s_b w with N symmetric, N_aa = sqrt(2) w_aa, N_aj = w_aj

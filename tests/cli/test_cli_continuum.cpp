@@ -342,7 +342,7 @@ TEST(CliContinuum, FluctuatingHydrodynamicsKeepsEquilibriumStatistics) {
     EXPECT_NEAR(nn / count, s0, 4 * std::sqrt(var_nn) / count) << "1/C_n = " << s0;
     // Energy. The random fluxes create none: the uniform temperature factors that remove the
     // second-order rest of their local exchange sum to |ln c| < 1e-3 over the run (measured
-    // 1.3-5.6e-5; 1.0e-3 when the Ito term leaves out the share of db's variance that the
+    // 1.5-5.8e-5; 1.0e-3 when the Ito term leaves out the share of db's variance that the
     // fields' Nyquist modes drop). What is left of the balance is the deterministic step's:
     // 1.2-4.1e-7 by tau = 20 here with its energy-keeping form (4.1-9.0e-4 in the
     // pseudo-spectral form, 3.0-3.5e-3 before the corner noise).
@@ -356,9 +356,9 @@ TEST(CliContinuum, FluctuatingHydrodynamicsKeepsEquilibriumStatistics) {
 }
 
 // The energy over tau = 100 at alpha = 1 with 30 particles per cell (32^2 cells of 9.7 sigma):
-// within 1e-3 of its start (measured 4e-7 in both members, with 6.4e-4 returned to the heat
-// from the tendencies' missing Nyquist modes: without that return -6.2e-4, and -1.8e-2 at 10
-// per cell, docs/physics.md).
+// within 1e-3 of its start (measured 1.5e-7 and 7e-7, with 7.3e-4 returned to the heat from
+// the tendencies' missing Nyquist modes: without that return -6.2e-4, and -1.8e-2 at 10 per
+// cell, docs/physics.md).
 TEST(CliContinuum, FluctuatingRunKeepsItsEnergyAtThirtyParticlesPerCell) {
     const auto dir = scratch("fluct_energy");
     const auto r = run_fluctuating_variant(dir, 1.0, 100.0, "L = 311.0", 2);
@@ -366,8 +366,8 @@ TEST(CliContinuum, FluctuatingRunKeepsItsEnergyAtThirtyParticlesPerCell) {
     for (const char* member : {"r000", "r001"}) {
         const auto s = summary(dir / "out" / member);
         EXPECT_LT(std::abs(s["ln_energy_ratio"].get<double>()), 1e-3) << member;
-        // What the two uniform factors did: the Nyquist return (6.4e-4) and the random
-        // fluxes' second-order rest (3e-5 to 1.3e-4), the discretisation's own error here.
+        // What the two uniform factors did: the Nyquist return (7.3e-4) and the random
+        // fluxes' second-order rest (2e-5 to 1.2e-4), the discretisation's own error here.
         EXPECT_LT(std::abs(s["nyquist_energy_correction"].get<double>()), 2e-3) << member;
         EXPECT_LT(std::abs(s["noise_energy_correction"].get<double>()), 1e-3) << member;
     }
