@@ -133,6 +133,7 @@ LoopResult run_loop(RunDriver& driver, Stepper& stepper, double tau_h, const Loo
             break;
         } catch (const std::exception& e) {
             r.status = "failed";
+            r.failed_at_tau = tau;
             r.failure = std::string("continuum: stopped at tau = ") + std::to_string(tau) + ": " +
                         e.what() + "; last good state: " + driver.last_good_state() + s.hint;
             break;
@@ -203,6 +204,7 @@ std::string ContinuumOutput::finish(const nlohmann::json& summary, const std::st
 
 nlohmann::json loop_summary(const LoopResult& r, const Stepper& stepper, double tau, double seconds,
                             Method method) {
+    if (r.failed_at_tau >= 0) tau = r.failed_at_tau;
     nlohmann::json j = {{"kind", "continuum"},
                         {"status", r.status},
                         {"tau", tau},

@@ -147,6 +147,9 @@ struct LoopResult {
     std::string status = "tau_end reached"; // or "failed", "interrupted by a signal"
     std::string failure;                    // the one-line message of a failed run
     double tau_h = 0.0;
+    // The collision clock of the last good state of a run that failed (its state may not be
+    // finite any more); negative otherwise.
+    double failed_at_tau = -1.0;
     StepSeries steps;
 };
 

@@ -380,6 +380,11 @@ TEST(CliContinuum, FluctuatingRunWithTooFewParticlesPerCellSaysSo) {
     const auto dir = scratch("fluct_few");
     const auto r = run_fluctuating_variant(dir, 1.0, 20.0, "L = 120.0", 1);
     EXPECT_NE(r.code, 0);
+    // The summary gives the clock of the last good state (not of the state that broke down).
+    const auto s = summary(dir / "out");
+    ASSERT_TRUE(s["tau"].is_number()) << s.dump();
+    EXPECT_GT(s["tau"].get<double>(), 0.0);
+    EXPECT_LT(s["tau"].get<double>(), 20.0);
     EXPECT_NE(r.err.find("particles per cell are too few for fluctuating hydrodynamics"),
               std::string::npos)
         << r.err;
