@@ -110,6 +110,26 @@ FieldFile open_field_file(const std::string& path) {
             f.time.size() != dims[0])
             throw InputError(path + ": fields/tau, time or ln_energy_ratio do not match the " +
                              std::to_string(dims[0]) + " frames");
+        if (kind == FieldSource::continuum) {
+            // Fixed steps (fluctuating runs) land a frame up to one step past its tau: that
+            // step in tau, the fixed step in tau_H times the fastest clock between frames.
+            const auto settings = nlohmann::json::parse(
+                root.group("restart/frame_0").attribute_string("dynamics"), nullptr, false);
+            const double step = settings.is_object() && settings.contains("continuum.fixed_step") &&
+                                        settings["continuum.fixed_step"].is_number()
+                                    ? settings["continuum.fixed_step"].get<double>()
+                                    : 0.0;
+            if (step > 0 && f.tau.size() > 1 && fl.exists("tau_H")) {
+                const auto tau_h = fl.read_doubles("tau_H");
+                double rate = 0.0;
+                for (std::size_t k = 1; k < tau_h.size() && k < f.tau.size(); ++k)
+                    if (tau_h[k] > tau_h[k - 1])
+                        rate = std::max(rate, (f.tau[k] - f.tau[k - 1]) / (tau_h[k] - tau_h[k - 1]));
+                if (std::isfinite(rate)) f.frame_lag = step * rate;
+            } else if (step > 0) {
+                f.frame_lag = step; // one frame: the clock's rate is about 1 near the HCS
+            }
+        }
     } catch (const h5::Error& e) {
         throw InputError(path + ": " + e.what());
     }

@@ -137,7 +137,7 @@ std::string run_compare(const CompareOptions& o) {
     std::optional<analysis::ShellSpectra> first_c;
     double first_tau = 0;
     for (std::size_t kc = 0; kc < C.frames(); ++kc) {
-        const double tol = P.tau_resolution();
+        const double tol = P.tau_resolution() + C.frame_lag;
         std::optional<std::size_t> kp;
         for (std::size_t k = 0; k < P.frames(); ++k)
             if (std::abs(P.tau[k] - C.tau[kc]) <= tol + 1e-9 * std::abs(C.tau[kc])) kp = k;

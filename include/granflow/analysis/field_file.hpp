@@ -32,8 +32,10 @@ struct FieldFile {
     std::vector<double> tau, ln_energy_ratio, time; // per frame (time: real t)
     std::size_t frames() const { return tau.size(); }
     // How closely frames of equal tau agree: particles reach a tau to within one collision,
-    // 2/N, so frames match within a few of those; continuum frames sit on their tau.
+    // 2/N, so frames match within a few of those; continuum frames sit on their tau, or with
+    // fixed steps up to frame_lag past it.
     double tau_resolution() const { return N > 0 ? 4.0 / static_cast<double>(N) : 1e-6; }
+    double frame_lag = 0.0;
     GridFields frame(std::size_t k) const;
     // Particles: the cells' own kinetic temperatures (2/d)(e - u^2/2) of frame k, as written.
     std::vector<double> cell_temperature(std::size_t k) const;
