@@ -124,7 +124,8 @@ FieldFile open_field_file(const std::string& path) {
                 double rate = 0.0;
                 for (std::size_t k = 1; k < tau_h.size() && k < f.tau.size(); ++k)
                     if (tau_h[k] > tau_h[k - 1])
-                        rate = std::max(rate, (f.tau[k] - f.tau[k - 1]) / (tau_h[k] - tau_h[k - 1]));
+                        rate =
+                            std::max(rate, (f.tau[k] - f.tau[k - 1]) / (tau_h[k] - tau_h[k - 1]));
                 if (std::isfinite(rate)) f.frame_lag = step * rate;
             } else if (step > 0) {
                 f.frame_lag = step; // one frame: the clock's rate is about 1 near the HCS

@@ -123,6 +123,50 @@ fields_tau = [8.0]
                    dir, "coupling.tau_0");
 }
 
+// A fluctuating continuum from the particles' raw fields: its fixed steps land each frame up to
+// a step past its tau, and the comparison still pairs every frame with the particles' (before,
+// only the hand-over frame was compared). 2000 disks on 8^2 cells: 31 per cell.
+TEST(CliCommands, CoupledFluctuatingContinuumComparesEveryFrame) {
+    const auto dir = scratch("coupled_fluct");
+    const std::string text = R"([run]
+kind = "coupled"
+tau_end = 8.0
+[system]
+dimension = 2
+N = 2000
+L = 80.0
+epsilon = 0.1
+[particles]
+equilibration = 2.0
+[coupling]
+tau_0 = 3.0
+smoothing = 0.0
+[continuum]
+grid = 8
+fluctuating = true
+fixed_step = 0.05
+[observables]
+series_dtau = 1.0
+fields_tau = [5.0, 8.0]
+)";
+    const auto scene = write_scene(dir, text);
+    const auto r = run("run " + scene.string() + " --out " + (dir / "out").string(), dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    std::ifstream in(dir / "out" / "compare" / "frames.csv");
+    std::string line;
+    std::getline(in, line); // header
+    std::vector<double> taus;
+    while (std::getline(in, line)) {
+        double tau;
+        if (std::sscanf(line.c_str(), "%lf", &tau) == 1) taus.push_back(tau);
+    }
+    ASSERT_EQ(taus.size(), 3u);
+    EXPECT_NEAR(taus[0], 3.0, 1e-12);
+    EXPECT_GE(taus[1], 5.0);
+    EXPECT_LT(taus[1], 5.2); // one step of 0.05 tau_H at most past it
+    EXPECT_GE(taus[2], 8.0);
+}
+
 // The hand-over's smoothing, per shell (continuum.h5 initial_smoothing): by default every shell
 // is smoothed by exp(-k^2 s^2/2); with coupling.keep_unstable the shells below the larger of
 // the linear theory's thresholds are handed over whole and those above lose less. The hand-over
