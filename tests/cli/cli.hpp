@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -91,6 +92,26 @@ inline std::map<long, std::vector<std::array<double, 5>>> ensemble_spectra(const
             rows[std::lround(t)].push_back({k, S, e, a, b});
     }
     return rows;
+}
+
+// The mean over the given frames and over shells 2-15 (the 16th, at k_max, is part Nyquist
+// modes) of S_perp and S_nn, with the standard errors of those means.
+struct ShellMeans {
+    double perp, perp_err, nn, nn_err;
+};
+inline ShellMeans shell_means(const std::map<long, std::vector<std::array<double, 5>>>& rows,
+                              const std::vector<long>& taus) {
+    double nn = 0, perp = 0, var_nn = 0, var_perp = 0, count = 0;
+    for (long t : taus)
+        for (std::size_t m = 1; m < 15; ++m) {
+            const auto& row = rows.at(t)[m];
+            perp += row[1];
+            var_perp += row[2] * row[2];
+            nn += row[3];
+            var_nn += row[4] * row[4];
+            count += 1;
+        }
+    return {perp / count, std::sqrt(var_perp) / count, nn / count, std::sqrt(var_nn) / count};
 }
 
 inline fs::path write_scene(const fs::path& dir, const std::string& text) {

@@ -68,11 +68,9 @@ TEST(CliCommands, ViscosityMeasuresTheParticlesAgainstEnskog) {
     EXPECT_EQ(j["points"][1]["measured_factor"].get<double>(), 1.09);
 }
 
-// A coupled scene end to end: particles to tau_end, the continuum from their fields at tau_0,
-// the comparison; the hand-over conserves the energy, and bad coupling keys are refused.
-TEST(CliCommands, CoupledSceneRunsBothAndCompares) {
-    const auto dir = scratch("coupled_scene");
-    const std::string text = R"([run]
+namespace {
+// A small coupled scene: 2000 disks, the continuum on 16^2 cells from tau = 3 to 8.
+const std::string kCoupledScene = R"([run]
 kind = "coupled"
 tau_end = 8.0
 [system]
@@ -90,6 +88,13 @@ grid = 16
 series_dtau = 1.0
 fields_tau = [8.0]
 )";
+} // namespace
+
+// A coupled scene end to end: particles to tau_end, the continuum from their fields at tau_0,
+// the comparison; the hand-over conserves the energy, and bad coupling keys are refused.
+TEST(CliCommands, CoupledSceneRunsBothAndCompares) {
+    const auto dir = scratch("coupled_scene");
+    const std::string text = kCoupledScene;
     const auto scene = write_scene(dir, text);
     const auto r = run("run " + scene.string() + " --out " + (dir / "out").string(), dir);
     ASSERT_EQ(r.code, 0) << r.err;
@@ -128,27 +133,10 @@ fields_tau = [8.0]
 // only the hand-over frame was compared). 2000 disks on 8^2 cells: 31 per cell.
 TEST(CliCommands, CoupledFluctuatingContinuumComparesEveryFrame) {
     const auto dir = scratch("coupled_fluct");
-    const std::string text = R"([run]
-kind = "coupled"
-tau_end = 8.0
-[system]
-dimension = 2
-N = 2000
-L = 80.0
-epsilon = 0.1
-[particles]
-equilibration = 2.0
-[coupling]
-tau_0 = 3.0
-smoothing = 0.0
-[continuum]
-grid = 8
-fluctuating = true
-fixed_step = 0.05
-[observables]
-series_dtau = 1.0
-fields_tau = [5.0, 8.0]
-)";
+    std::string text = kCoupledScene;
+    text.replace(text.find("grid = 16"), 9, "grid = 8\nfluctuating = true\nfixed_step = 0.05");
+    text.replace(text.find("tau_0 = 3.0"), 11, "tau_0 = 3.0\nsmoothing = 0.0");
+    text.replace(text.find("fields_tau = [8.0]"), 18, "fields_tau = [5.0, 8.0]");
     const auto scene = write_scene(dir, text);
     const auto r = run("run " + scene.string() + " --out " + (dir / "out").string(), dir);
     ASSERT_EQ(r.code, 0) << r.err;

@@ -327,19 +327,10 @@ TEST(CliContinuum, FluctuatingHydrodynamicsKeepsEquilibriumStatistics) {
     const granflow::physics::GasModel elastic{2, 1.0,
                                               granflow::physics::TransportModel::elastic_enskog};
     const double s0 = 1.0 / elastic.compressibility(0.25);
-    // Shells 2-15 (the 16th, at k_max, is part Nyquist modes), frames tau = 10 and 20.
-    double nn = 0, perp = 0, var_nn = 0, var_perp = 0, count = 0;
-    for (long t : {10L, 20L})
-        for (std::size_t m = 1; m < 15; ++m) {
-            const auto& row = rows.at(t)[m];
-            perp += row[1];
-            var_perp += row[2] * row[2];
-            nn += row[3];
-            var_nn += row[4] * row[4];
-            count += 1;
-        }
-    EXPECT_NEAR(perp / count, 1.0, 4 * std::sqrt(var_perp) / count);
-    EXPECT_NEAR(nn / count, s0, 4 * std::sqrt(var_nn) / count) << "1/C_n = " << s0;
+    // Shells 2-15, frames tau = 10 and 20.
+    const auto mean = shell_means(rows, {10L, 20L});
+    EXPECT_NEAR(mean.perp, 1.0, 4 * mean.perp_err);
+    EXPECT_NEAR(mean.nn, s0, 4 * mean.nn_err) << "1/C_n = " << s0;
     // Energy. The random fluxes create none: the uniform temperature factors that remove the
     // second-order rest of their local exchange sum to |ln c| < 1e-3 over the run (measured
     // 1.5-5.8e-5; 1.0e-3 when the Ito term leaves out the share of db's variance that the

@@ -51,18 +51,9 @@ fields_tau = [0.0, 20.0, 40.0, 60.0, 80.0, 100.0]
     const granflow::physics::GasModel elastic{2, 1.0,
                                               granflow::physics::TransportModel::elastic_enskog};
     const double s0 = 1.0 / elastic.compressibility(0.25);
-    double nn = 0, perp = 0, var_nn = 0, var_perp = 0, count = 0;
-    for (long t : {20L, 40L, 60L, 80L, 100L})
-        for (std::size_t m = 1; m < 15; ++m) {
-            const auto& row = rows.at(t)[m];
-            perp += row[1];
-            var_perp += row[2] * row[2];
-            nn += row[3];
-            var_nn += row[4] * row[4];
-            count += 1;
-        }
-    EXPECT_NEAR(perp / count, 1.0, 4 * std::sqrt(var_perp) / count);
-    EXPECT_NEAR(nn / count, s0, 4 * std::sqrt(var_nn) / count) << "1/C_n = " << s0;
-    std::printf("S_perp %.4f +- %.4f, S_nn %.4f +- %.4f (1/C_n = %.4f)\n", perp / count,
-                std::sqrt(var_perp) / count, nn / count, std::sqrt(var_nn) / count, s0);
+    const auto mean = shell_means(rows, {20L, 40L, 60L, 80L, 100L});
+    EXPECT_NEAR(mean.perp, 1.0, 4 * mean.perp_err);
+    EXPECT_NEAR(mean.nn, s0, 4 * mean.nn_err) << "1/C_n = " << s0;
+    std::printf("S_perp %.4f +- %.4f, S_nn %.4f +- %.4f (1/C_n = %.4f)\n", mean.perp, mean.perp_err,
+                mean.nn, mean.nn_err, s0);
 }
