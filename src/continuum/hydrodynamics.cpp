@@ -503,6 +503,16 @@ double Hydrodynamics::mean_temperature_ratio() const {
     return sums[1] / sums[0];
 }
 
+// The TC model's duration and the packed-phase pressure's strength at the gas's mean
+// temperature T_g/T_H (mean_temperature_ratio).
+void Hydrodynamics::follow_mean_temperature(double ratio) const {
+    if (o_.tc > 0) local_.tc_rate = tc_rate_for(o_.tc, ratio);
+    // K n_max T_g in units of n0 T_H, n_max = n0 phi_max/phi0.
+    if (o_.packing_pressure > 0)
+        local_.packing_k =
+            o_.packing_pressure * ratio * (local_.packing_onset + local_.packing_span) / o_.phi0;
+}
+
 void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
 
     const std::size_t nf = field_count(), d = static_cast<std::size_t>(d_);
@@ -519,14 +529,8 @@ void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
     const std::size_t np = pad_[0].size();
     if (local_.shock_q > 0) smoothed_compression();
     const bool diffusion_only = local_.part == LocalConstants::Part::diffusion;
-    if ((o_.tc > 0 || o_.packing_pressure > 0) && !diffusion_only) {
-        const double ratio = mean_temperature_ratio(); // T_g/T_H
-        if (o_.tc > 0) local_.tc_rate = tc_rate_for(o_.tc, ratio);
-        // K n_max T_g in units of n0 T_H, n_max = n0 phi_max/phi0.
-        if (o_.packing_pressure > 0)
-            local_.packing_k = o_.packing_pressure * ratio *
-                               (local_.packing_onset + local_.packing_span) / o_.phi0;
-    }
+    if ((o_.tc > 0 || o_.packing_pressure > 0) && !diffusion_only)
+        follow_mean_temperature(mean_temperature_ratio()); // T_g/T_H
     // Blocks are independent: with continuum.threads > 1 they are shared out (OpenMP), and
     // the clock and loss are summed afterwards in block order, so the result is the same
     // bit for bit for any number of threads.
@@ -693,11 +697,7 @@ void Hydrodynamics::conservative_rhs(const double* y, double* ydot) const {
             m += rho[p];
             en += rho[p] * (std::exp(f[B][p]) + (2.0 / d_) * u2);
         }
-        const double ratio = en / m;
-        if (o_.tc > 0) local_.tc_rate = tc_rate_for(o_.tc, ratio);
-        if (o_.packing_pressure > 0)
-            local_.packing_k = o_.packing_pressure * ratio *
-                               (local_.packing_onset + local_.packing_span) / o_.phi0;
+        follow_mean_temperature(en / m);
     }
     const auto& k = local_;
     const double zeta = k.zeta_star, two_over_d = 2.0 / d_, half_d = 0.5 * d_;
@@ -848,7 +848,7 @@ void Hydrodynamics::conservative_rhs(const double* y, double* ydot) const {
 // change of the total energy is of second order and zero in the mean; a uniform factor on theta
 // removes it, so that the total energy is kept to round-off (its size is booked:
 // noise_energy_correction).
-double Hydrodynamics::random_substep(double* y, double dt, Random& rng, bool estimate) const {
+double Hydrodynamics::random_substep(double* y, double dt, Random& rng, double split_above) const {
     const std::size_t d = static_cast<std::size_t>(d_), B = d + 1, np = grid_->real_size();
     const std::size_t nf = field_count(), nc = std::size_t{1} << d;
     const auto n = static_cast<std::size_t>(o_.grid);
@@ -865,7 +865,7 @@ double Hydrodynamics::random_substep(double* y, double dt, Random& rng, bool est
         }
     }
     auto& W = noise_scratch_; // kept between calls
-    if (W.size() < nf + d + 14) W.assign(nf + d + 14, spectral::RealField(np));
+    if (W.size() < nf + d * d + d + 17) W.assign(nf + d * d + d + 17, spectral::RealField(np));
     std::size_t next = 0;
     auto take = [&](std::size_t count) {
         spectral::RealField* first = W.data() + next;
@@ -936,51 +936,60 @@ double Hydrodynamics::random_substep(double* y, double dt, Random& rng, bool est
     spectral::RealField &div_x = *take(1), &work = *take(1), &var_de = *take(1);
     for (std::size_t a = 0; a < d; ++a) std::fill(dm[a].begin(), dm[a].end(), 0.0);
     for (auto* r : {&div_x, &work, &var_de}) std::fill(r->begin(), r->end(), 0.0);
-    double S[3][3], A[3][3], X[3];
+    // Pass 1, the state alone: each corner's variances and velocity gradient A_aj = G_j u~_a,
+    // and the variance of every cell's db (known before any normal is drawn).
+    spectral::RealField *cv = take(3), *cA = take(d * d); // ve, vb, vx; A[a d + j] per corner
+    const double share = 1.0 / static_cast<double>(nc);
     for (std::size_t c = 0; c < np; ++c) {
         const std::size_t* cells = corner_cells_.data() + c * nc;
-        const double ve = corner_mean(v_eta, cells), vb = corner_mean(v_b, cells);
-        const double vx = corner_mean(v_x, cells);
-        const double s_eta = white * std::sqrt(ve), s_b = white * std::sqrt(vb);
-        const double s_q = white * std::sqrt(vx);
-        // S~ = s_eta (N - tr N/d) + s_b w with N symmetric, N_aa = sqrt(2) w_aa, N_aj = w_aj
-        // (a < j): <N_ij N_kl> = d_ik d_jl + d_il d_jk. (No draws for an estimate.)
-        if (!estimate) {
-            double diag[3], trace = 0.0;
-            for (std::size_t a = 0; a < d; ++a) trace += diag[a] = std::sqrt(2.0) * rng.normal();
-            const double bulk = s_b * rng.normal();
-            for (std::size_t a = 0; a < d; ++a) {
-                S[a][a] = s_eta * (diag[a] - trace / d_) + bulk;
-                for (std::size_t j = a + 1; j < d; ++j) S[a][j] = S[j][a] = s_eta * rng.normal();
-            }
-            for (std::size_t j = 0; j < d; ++j) X[j] = s_q * rng.normal();
-        }
-        // A_aj = G_j u~_a at the corner.
+        const double ve = cv[0][c] = corner_mean(v_eta, cells);
+        const double vb = cv[1][c] = corner_mean(v_b, cells);
+        const double vx = cv[2][c] = corner_mean(v_x, cells);
+        double A[3][3], trA = 0.0, dev2 = 0.0;
         for (std::size_t a = 0; a < d; ++a)
             for (std::size_t j = 0; j < d; ++j) {
                 double sum = 0.0;
                 for (std::size_t o = 0; o < nc; ++o) sum += sign(o, j) * f[1 + a][cells[o]];
-                A[a][j] = g * sum;
+                A[a][j] = cA[a * d + j][c] = g * sum;
             }
-        // The corner's work S~ : A and its variance white^2 [ve 2 A_dev : A_dev + vb (tr A)^2].
-        double w = 0.0, trA = 0.0, dev2 = 0.0;
-        for (std::size_t a = 0; a < d; ++a) {
-            trA += A[a][a];
-            if (!estimate)
-                for (std::size_t j = 0; j < d; ++j) w += S[a][j] * A[a][j];
-        }
+        for (std::size_t a = 0; a < d; ++a) trA += A[a][a];
         for (std::size_t a = 0; a < d; ++a)
             for (std::size_t j = 0; j < d; ++j) {
                 const double sym = 0.5 * (A[a][j] + A[j][a]) - (a == j ? trA / d_ : 0.0);
                 dev2 += sym * sym;
             }
-        const double share = 1.0 / static_cast<double>(nc);
+        // The corner's work S~ : A has variance white^2 [ve 2 A_dev : A_dev + vb (tr A)^2].
         const double var_w = white2 * (2.0 * ve * dev2 + vb * trA * trA) * share * share;
         const double var_q = white2 * vx * d_ * g * g;
-        if (estimate) {
-            for (std::size_t o = 0; o < nc; ++o) var_de[cells[o]] += dt * dt * (var_w + var_q);
-            continue;
+        for (std::size_t o = 0; o < nc; ++o) var_de[cells[o]] += dt * dt * (var_w + var_q);
+    }
+    const double half_d = 0.5 * d_;
+    {
+        double largest = 0.0; // the largest var(db) over the cells
+        for (std::size_t p = 0; p < np; ++p) {
+            const double e = half_d * rho[p] * std::exp(f[B][p]);
+            largest = std::max(largest, var_de[p] / (e * e));
         }
+        if (largest > split_above) return largest; // the caller splits the substep
+    }
+    // Pass 2: the draws, corner by corner, and what they bring each cell.
+    for (std::size_t c = 0; c < np; ++c) {
+        const std::size_t* cells = corner_cells_.data() + c * nc;
+        const double s_eta = white * std::sqrt(cv[0][c]), s_b = white * std::sqrt(cv[1][c]);
+        const double s_q = white * std::sqrt(cv[2][c]);
+        // S~ = s_eta (N - tr N/d) + s_b w with N symmetric, N_aa = sqrt(2) w_aa, N_aj = w_aj
+        // (a < j): <N_ij N_kl> = d_ik d_jl + d_il d_jk.
+        double S[3][3], X[3], diag[3], trace = 0.0;
+        for (std::size_t a = 0; a < d; ++a) trace += diag[a] = std::sqrt(2.0) * rng.normal();
+        const double bulk = s_b * rng.normal();
+        for (std::size_t a = 0; a < d; ++a) {
+            S[a][a] = s_eta * (diag[a] - trace / d_) + bulk;
+            for (std::size_t j = a + 1; j < d; ++j) S[a][j] = S[j][a] = s_eta * rng.normal();
+        }
+        for (std::size_t j = 0; j < d; ++j) X[j] = s_q * rng.normal();
+        double w = 0.0; // the corner's work S~ : A
+        for (std::size_t a = 0; a < d; ++a)
+            for (std::size_t j = 0; j < d; ++j) w += S[a][j] * cA[a * d + j][c];
         for (std::size_t o = 0; o < nc; ++o) {
             const std::size_t p = cells[o];
             double q = 0.0;
@@ -991,17 +1000,7 @@ double Hydrodynamics::random_substep(double* y, double dt, Random& rng, bool est
             }
             div_x[p] += q;
             work[p] += w * share;
-            var_de[p] += dt * dt * (var_w + var_q);
         }
-    }
-    const double half_d = 0.5 * d_;
-    if (estimate) { // the largest var(db) over the cells
-        double largest = 0.0;
-        for (std::size_t p = 0; p < np; ++p) {
-            const double e = half_d * rho[p] * std::exp(f[B][p]);
-            largest = std::max(largest, var_de[p] / (e * e));
-        }
-        return largest;
     }
     // The share of the kicks' flow energy sum dm^2/rho that the fields keep once from_real
     // drops the Nyquist modes of u~ + dm/rho: measured on this substep's kicks (2/n of it in a
@@ -1102,11 +1101,10 @@ double Hydrodynamics::random_substep(double* y, double dt, Random& rng, bool est
 // in shorter pieces.
 void Hydrodynamics::random_fluxes(double* y, double dt, Random& rng, int depth) const {
     constexpr double kNoiseSplit = 0.25;
-    const double worst = random_substep(y, dt, rng, true);
-    if (worst <= kNoiseSplit || depth >= 12) {
-        random_substep(y, dt, rng, false); // past 12 splits its own check stops the run
-        return;
-    }
+    // Past 12 splits the substep is drawn whatever its variance; its own check stops the run.
+    const double limit = depth >= 12 ? std::numeric_limits<double>::infinity() : kNoiseSplit;
+    const double worst = random_substep(y, dt, rng, limit);
+    if (worst <= limit) return; // drawn
     const int parts = static_cast<int>(std::ceil(std::min(worst / kNoiseSplit, 4096.0)));
     noise_splits_ += parts - 1;
     for (int i = 0; i < parts; ++i) random_fluxes(y, dt / parts, rng, depth + 1);

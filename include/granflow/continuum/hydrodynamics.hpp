@@ -203,6 +203,7 @@ class Hydrodynamics {
         return o_.fluctuating && o_.energy_keeping && local_.shock_q == 0.0;
     }
     void conservative_rhs(const double* y, double* ydot) const;
+    void follow_mean_temperature(double ratio) const;
     void scalar_tendencies(const double* y, double* ydot, double clock, double loss, double packing,
                            double points) const;
     double mean_temperature_ratio() const; // T_g/T_H from the padded fields
@@ -258,8 +259,9 @@ class Hydrodynamics {
     mutable double noise_correction_ = 0.0, noise_correction_abs_ = 0.0;
     mutable double last_nyquist_rate_ = 0.0, nyquist_correction_ = 0.0;
     mutable long noise_splits_ = 0;
-    // One substep of random_fluxes; with estimate, only the largest var(db) it would have.
-    double random_substep(double* y, double dt, Random& rng, bool estimate) const;
+    // One substep of random_fluxes, drawn unless its largest var(db) passes split_above (then
+    // the state is left alone); returns that largest var(db).
+    double random_substep(double* y, double dt, Random& rng, double split_above) const;
 };
 
 } // namespace granflow::continuum
