@@ -139,7 +139,8 @@ add_library(granflow_particle STATIC
   particle/initial_state.cpp
   particle/observables.cpp
   particle/particle_run.cpp
-  particle/shear_mode.cpp)
+  particle/shear_mode.cpp
+  particle/hcs_noise.cpp)
 target_include_directories(granflow_particle PUBLIC particle)
 target_link_libraries(granflow_particle PUBLIC granflow_physics granflow_io
                       PRIVATE nlohmann_json::nlohmann_json)
@@ -152,6 +153,7 @@ add_library(granflow_commands STATIC
   src/commands/compare_command.cpp
   src/commands/dispersion_command.cpp
   src/commands/viscosity_command.cpp
+  src/commands/noise_command.cpp
   src/commands/coupled_run.cpp
   src/commands/ensemble_run.cpp
   src/commands/tradeoff_command.cpp

@@ -83,7 +83,8 @@ std::vector<LinearTheory::Mode> LinearTheory::longitudinal_modes(double k) const
     return modes;
 }
 
-LinearTheory::NoisySpectra LinearTheory::noisy_spectra(double k, double tau) const {
+LinearTheory::NoisySpectra LinearTheory::noisy_spectra(double k, double tau,
+                                                       NoiseScale noise) const {
     using C = std::complex<double>;
     const auto& c = c_;
     const auto M = longitudinal_matrix(k, c.l0, c.c_n, c.p_star, c.g_n, c.zeta_star, c.nu_long,
@@ -97,7 +98,10 @@ LinearTheory::NoisySpectra LinearTheory::noisy_spectra(double k, double tau) con
     Seq(0, 0) = 1.0 / c.c_n;
     Seq(1, 1) = 0.5;
     Seq(2, 2) = 2.0 / model_.d;
-    const Eigen::Matrix3cd Q = -(Mel * Seq + Seq * Mel.adjoint());
+    // The elastic Q is diagonal: the viscous (w_par) and conductive (theta) dissipation.
+    const Eigen::Vector3cd scale(1.0, std::sqrt(noise.stress), std::sqrt(noise.heat));
+    const Eigen::Matrix3cd Q =
+        scale.asDiagonal() * (-(Mel * Seq + Seq * Mel.adjoint())) * scale.asDiagonal();
     Eigen::ComplexEigenSolver<Eigen::Matrix3cd> solver(M, true);
     const Eigen::Matrix3cd V = solver.eigenvectors(), Vi = V.inverse();
     const Eigen::Vector3cd lam = solver.eigenvalues();
@@ -113,9 +117,11 @@ LinearTheory::NoisySpectra LinearTheory::noisy_spectra(double k, double tau) con
         }
     const Eigen::Matrix3cd S = V * X * V.adjoint();
     const double z = shear_rate(k), kp2 = 0.5 * c.zeta_star / c.nu_hat;
+    // dS/dtau = 2 z S + 2 nu k^2 noise.stress, S(0) = 1, with nu k^2/(-z) = k^2/(k^2 - k_perp^2).
+    const double grow = std::exp(2 * z * tau);
     const double perp = std::abs(k * k - kp2) > 1e-14 * kp2
-                            ? (k * k - kp2 * std::exp(2 * z * tau)) / (k * k - kp2)
-                            : 1.0 + c.zeta_star * tau;
+                            ? grow + noise.stress * k * k / (k * k - kp2) * (1.0 - grow)
+                            : 1.0 + noise.stress * c.zeta_star * tau;
     return {S(0, 0).real() / Seq(0, 0).real(), S(1, 1).real() / Seq(1, 1).real(), perp,
             S(2, 2).real() / Seq(2, 2).real()};
 }

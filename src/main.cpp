@@ -9,6 +9,7 @@
 #include "granflow/parallel/communicator.hpp"
 #include "granflow/scene.hpp"
 #include "granflow/version.hpp"
+#include "noise_command.hpp"
 #include "viscosity_command.hpp"
 
 #include "granflow/continuum/config.hpp"
@@ -202,6 +203,9 @@ int main(int argc, char** argv) {
                            "with --L: the noisy linear theory's S_nn, S_par, S_perp over "
                            "equilibrium after this tau (--json: noisy_spectra)");
     dispersion->add_option("--shells", disp.shells, "shells k = 2 pi m/L for --spectra-tau (16)");
+    dispersion->add_option("--noise", disp.noise,
+                           "--spectra-tau's noise: landau_lifshitz (default) or granular (the "
+                           "particles' measured stress noise)");
     dispersion->add_flag("--json", disp.json, "print one JSON object instead of the table");
     dispersion->add_flag("--no-plot", no_plot, "skip the PNG");
     dispersion->add_flag("--quiet", disp.quiet, "print nothing but errors");
@@ -219,6 +223,23 @@ int main(int argc, char** argv) {
     viscosity->add_option("--seed", visc.seed, "seed of the first run (1)");
     viscosity->add_flag("--json", visc.json, "print one JSON object instead of the table");
     viscosity->add_flag("--quiet", visc.quiet, "print nothing but errors");
+
+    auto* noise = app.add_subcommand(
+        "noise", "the particles' transverse-velocity noise in the HCS against Landau-Lifshitz's");
+    granflow::NoiseOptions nse;
+    noise->add_option("--alpha", nse.alphas, "restitution coefficients")
+        ->required()
+        ->delimiter(',');
+    noise->add_option("--phi", nse.phis, "area fractions")->required()->delimiter(',');
+    noise->add_option("--runs", nse.runs, "independent runs per point (4)");
+    noise->add_option("--n", nse.n, "disks per run (0: from --k-over-kperp)");
+    noise->add_option("--k-over-kperp", nse.k_over_kperp,
+                      "the box's 2 pi/L over the linear theory's k_perp* (1.6)");
+    noise->add_option("--length", nse.length, "collisions per particle measured per run (4000)");
+    noise->add_option("--relax", nse.relax, "inelastic collisions per particle before (200)");
+    noise->add_option("--seed", nse.seed, "seed of the first run (1)");
+    noise->add_flag("--json", nse.json, "print one JSON object instead of the table");
+    noise->add_flag("--quiet", nse.quiet, "print nothing but errors");
 
     auto* analyze = app.add_subcommand(
         "analyze", "correlations, spectra, vortex size, shear indicator of a run's field frames");
@@ -304,6 +325,7 @@ int main(int argc, char** argv) {
             return 0;
         }
         if (*viscosity) return granflow::run_viscosity(visc);
+        if (*noise) return granflow::run_noise(nse);
         if (*dispersion) {
             if (dispersion->count("--L")) disp.L = box_side;
             disp.plot = !no_plot;

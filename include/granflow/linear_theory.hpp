@@ -41,6 +41,12 @@ struct ModeRates {
     std::complex<double> sound_plus, sound_minus;
 };
 
+// Factors on the noise of LinearTheory::noisy_spectra: `stress` on the random stress's,
+// `heat` on the random heat flux's.
+struct NoiseScale {
+    double stress = 1.0, heat = 1.0;
+};
+
 class LinearTheory {
   public:
     LinearTheory(const physics::GasModel& model, double phi);
@@ -70,10 +76,13 @@ class LinearTheory {
     // int_0^tau e^{M s} Q e^{M^+ s} ds (in the eigenbasis of M, exactly). S_eq per mode is
     // diag(S(0) = 1/C_n, 1/2, 2/d) in (delta rho, w_par, theta) (w = u/v0, v0^2 = 2T/m). The
     // shear ratio is the closed form [k^2 - k_perp^2 e^{2 z tau}]/(k^2 - k_perp^2).
+    // `noise` scales that noise's parts: `stress` the random stress's (w_par and w_perp rows),
+    // `heat` the random heat flux's (theta row), e.g. by the particles' measured ratios
+    // (particle/hcs_noise.hpp); {1, 1} is the equilibrium-like noise.
     struct NoisySpectra {
         double nn, par, perp, ee; // S_nn, S_par, S_perp, S_thetatheta over their S_eq
     };
-    NoisySpectra noisy_spectra(double k, double tau) const;
+    NoisySpectra noisy_spectra(double k, double tau, NoiseScale noise = {}) const;
 
     // Thresholds (as q): roots of z_perp and z_H found numerically, and the closed forms
     // k_perp^2 = n zeta/(2 eta), k_H^2 = (d n zeta/4)(2 g_n p* - C_n)/(C_n kappa - (n p*/T) mu).

@@ -54,6 +54,18 @@ int run_dispersion(const DispersionOptions& o) {
         throw InputError(std::string("--transport: ") + e.what());
     }
     const LinearTheory theory(model, o.phi);
+    if (o.noise != "landau_lifshitz" && o.noise != "granular")
+        throw InputError("--noise " + o.noise + ": must be landau_lifshitz or granular");
+    NoiseScale noise;
+    if (o.noise == "granular") {
+        if (o.dimension != 2) throw InputError("--noise granular: measured for disks (2D) only");
+        try {
+            physics::check_stress_noise_range(o.alpha);
+        } catch (const std::invalid_argument& e) {
+            throw InputError(std::string("--noise granular: ") + e.what());
+        }
+        noise.stress = physics::measured_stress_noise_ratio(o.alpha, o.phi);
+    }
     const double q_perp = theory.q_perp_star();
     const auto q_heat = theory.q_heat_star();
 
@@ -117,15 +129,21 @@ int run_dispersion(const DispersionOptions& o) {
         nlohmann::json k = nlohmann::json::array(), nn = k, par = k, perp = k, tt = k;
         for (int m = 1; m <= o.shells; ++m) {
             const double km = 2.0 * std::numbers::pi * m / *o.L;
-            const auto s = theory.noisy_spectra(km, *o.spectra_tau);
+            const auto s = theory.noisy_spectra(km, *o.spectra_tau, noise);
             k.push_back(km);
             nn.push_back(s.nn);
             par.push_back(s.par);
             perp.push_back(s.perp);
             tt.push_back(s.ee);
         }
-        j["noisy_spectra"] = {{"tau", *o.spectra_tau}, {"k", k},     {"nn", nn}, {"par", par},
-                              {"perp", perp},          {"theta", tt}};
+        j["noisy_spectra"] = {{"tau", *o.spectra_tau},
+                              {"k", k},
+                              {"nn", nn},
+                              {"par", par},
+                              {"perp", perp},
+                              {"theta", tt},
+                              {"noise", o.noise},
+                              {"stress_noise", noise.stress}};
     }
     if (o.plot) {
         const std::string script = std::string(GRANFLOW_SOURCE_DIR) + "/scripts/plot_dispersion.py";

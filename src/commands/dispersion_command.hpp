@@ -19,6 +19,9 @@ struct DispersionOptions {
     // this tau, at the box's first `shells` shells k = 2 pi m/L (LinearTheory::noisy_spectra).
     std::optional<double> spectra_tau;
     int shells = 16;
+    // The spectra's noise: "landau_lifshitz" (the equilibrium-like noise) or "granular" (its
+    // stress part times the particles' measured ratio, physics::measured_stress_noise_ratio).
+    std::string noise = "landau_lifshitz";
 };
 
 // Throws InputError on bad options.

@@ -268,8 +268,23 @@ ContinuumConfig read_continuum_config(const Scene& scene) {
         if (form != "energy" && form != "spectral")
             scene.fail("continuum.fluctuating_rhs", "must be \"energy\" or \"spectral\"");
         h.energy_keeping = form == "energy";
-    } else if (scene.has("continuum.fluctuating_rhs")) {
-        scene.fail("continuum.fluctuating_rhs", "is for continuum.fluctuating = true");
+        const std::string noise = scene.get_string("continuum.noise", "landau_lifshitz");
+        if (noise != "landau_lifshitz" && noise != "granular")
+            scene.fail("continuum.noise", "must be \"landau_lifshitz\" or \"granular\" (the "
+                                          "particles' measured stress noise, docs/physics.md)");
+        h.granular_noise = noise == "granular";
+        if (h.granular_noise) {
+            if (c.system.dimension != 2)
+                scene.fail("continuum.noise", "\"granular\" is measured for disks (2D) only");
+            try {
+                physics::check_stress_noise_range(c.system.alpha);
+            } catch (const std::invalid_argument& e) {
+                scene.fail("continuum.noise", e.what());
+            }
+        }
+    } else {
+        for (const char* key : {"continuum.fluctuating_rhs", "continuum.noise"})
+            if (scene.has(key)) scene.fail(key, "is for continuum.fluctuating = true");
     }
     if (!h.fluctuating && in.method == Method::srk3) {
         scene.fail("continuum.integrator", "\"srk3\" is for continuum.fluctuating = true");
@@ -449,6 +464,7 @@ std::string restart_dynamics(const ContinuumConfig& c) {
         {"continuum.packing_pressure", h.packing_pressure}};
     if (h.variable_implicit) j["continuum.implicit"] = "variable"; // older files: "constant"
     if (h.fluctuating) j["continuum.fluctuating_rhs"] = h.energy_keeping ? "energy" : "spectral";
+    if (h.granular_noise) j["continuum.noise"] = "granular"; // older files: Landau-Lifshitz
     // Without the packed-phase pressure its volume fractions do not matter.
     if (h.packing_pressure > 0) {
         j["continuum.packing_onset"] = h.packing_onset;

@@ -896,10 +896,14 @@ double Hydrodynamics::random_substep(double* y, double dt, Random& rng, double s
     const double energy_before = energy(f);
     // The cells' noise variances (per unit white noise).
     spectral::RealField &v_eta = *take(1), &v_b = *take(1), &v_x = *take(1);
+    const double alpha = local_.model.alpha;
     for (std::size_t p = 0; p < np; ++p) {
         const double theta = std::exp(f[B][p]), t32 = theta * std::sqrt(theta);
-        v_eta[p] = a_eta_ * t32 * eta[p];
-        v_b[p] = a_eta_ * t32 * eta_b[p];
+        const double stress = o_.granular_noise
+                                  ? a_eta_ * physics::measured_stress_noise_ratio(alpha, phi[p])
+                                  : a_eta_;
+        v_eta[p] = stress * t32 * eta[p];
+        v_b[p] = stress * t32 * eta_b[p];
         v_x[p] = a_kappa_ * theta * t32 * kappa[p];
     }
     // White noise in space and time: each corner's normal over sqrt(cell volume x dt).

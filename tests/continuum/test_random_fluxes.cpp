@@ -130,3 +130,31 @@ TEST(RandomFluxes, ACellsNoiseVanishesWithItsOwnHeat) {
     EXPECT_GT(hot_rms, 1e-3) << "the noise moved no heat";
     EXPECT_LT(cold_change, hot_rms) << "largest change of ln T in the cold cell";
 }
+
+// continuum.noise = "granular": the random stress's variance times the particles' measured
+// ratio r(alpha, phi). From a uniform state the same draws then give velocity kicks sqrt(r) times
+// the Landau-Lifshitz ones, so the flow energy they make is r times as large (in a short
+// substep: over a long one the kicks' own heat moves the amplitudes).
+TEST(RandomFluxes, GranularNoiseScalesTheStressVarianceByTheMeasuredRatio) {
+    auto o = fluctuating_options();
+    o.model = physics::GasModel{2, 0.9, physics::TransportModel::elastic_enskog};
+    o.phi0 = 0.05;
+    const double r = physics::measured_stress_noise_ratio(0.9, 0.05);
+    ASSERT_GT(std::abs(r - 1.0), 0.02); // a ratio the test can see
+    const Hydrodynamics ll(o);
+    o.granular_noise = true;
+    const Hydrodynamics granular(o);
+    const std::vector<double> uniform(ll.size(), 0.0);
+    auto flow = [&](const Hydrodynamics& h) {
+        Random rng(3);
+        auto y = uniform;
+        h.random_fluxes(y.data(), 1e-5, rng);
+        const auto n = nodal(h, y.data());
+        double sum = 0.0;
+        for (double f : n.flow) sum += f;
+        return sum;
+    };
+    const double e_ll = flow(ll), e_granular = flow(granular);
+    EXPECT_GT(e_ll, 0.0);
+    EXPECT_NEAR(e_granular / e_ll, r, 1e-5 * r);
+}

@@ -181,3 +181,28 @@ TEST(LinearTheory, NoisySpectraHoldEquilibriumAndMatchADirectIntegration) {
     EXPECT_NEAR(lt.noisy_spectra(k, 2000.0).perp, k * k / (k * k - kp * kp), 1e-9);
     EXPECT_GT(lt.noisy_spectra(0.5 * kp, 40.0).perp, 1.0); // unstable: grows
 }
+
+// Scaled noise: the stationary spectra are linear in the noise, so an elastic gas driven by its
+// own noise times s sits at s times equilibrium in every field, and the cooling gas's stationary
+// shear ratio is s k^2/(k^2 - k_perp^2); scaling only the heat flux's noise leaves the shear
+// ratio alone and moves the temperature more than the longitudinal velocity.
+TEST(LinearTheory, ScaledNoiseScalesTheSpectraItDrives) {
+    const double phi = 0.25;
+    const LinearTheory elastic(GasModel{2, 1.0 - 1e-9, TransportModel::elastic_enskog}, phi);
+    for (double k : {0.05, 0.3}) {
+        const auto s = elastic.noisy_spectra(k, 1e6, {0.8, 0.8});
+        EXPECT_NEAR(s.nn, 0.8, 1e-6) << k;
+        EXPECT_NEAR(s.par, 0.8, 1e-6) << k;
+        EXPECT_NEAR(s.ee, 0.8, 1e-6) << k;
+        EXPECT_NEAR(s.perp, 0.8, 1e-6) << k;
+    }
+    const LinearTheory lt(GasModel{2, 0.9, TransportModel::garzo_dufty}, phi);
+    const double kp = lt.q_perp_star() * std::sqrt(lt.gamma0()), k = 2.0 * kp;
+    EXPECT_NEAR(lt.noisy_spectra(k, 2000.0, {0.7, 1.0}).perp, 0.7 * k * k / (k * k - kp * kp),
+                1e-9);
+    const auto base = lt.noisy_spectra(k, 2000.0), heat = lt.noisy_spectra(k, 2000.0, {1.0, 0.5});
+    EXPECT_DOUBLE_EQ(heat.perp, base.perp);
+    EXPECT_LT(heat.ee, base.ee);
+    EXPECT_LT(base.ee - heat.ee, base.ee * 0.5 + 1e-12);
+    EXPECT_GT((base.ee - heat.ee) / base.ee, (base.par - heat.par) / base.par);
+}

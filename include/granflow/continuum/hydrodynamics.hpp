@@ -65,6 +65,10 @@ struct HydroOptions {
     // Landau-Lifshitz fluctuating hydrodynamics: a random stress and heat flux with the
     // amplitudes of the local eta, eta_b, kappa and T (random_fluxes, a substep of its own).
     bool fluctuating = false;
+    // The random stress's variance times the particles' measured noise ratio
+    // physics::measured_stress_noise_ratio(alpha, phi) at each cell's phi (continuum.noise =
+    // "granular"); false: the Landau-Lifshitz amplitudes as they are ("landau_lifshitz").
+    bool granular_noise = false;
     // Fluctuating runs' deterministic step: the energy-keeping form at the grid's points
     // (conservative_rhs, true) or the pseudo-spectral one of deterministic runs (false), which
     // gains energy on grid-rough fields but runs further into clustered states

@@ -92,6 +92,38 @@ inline double measured_viscosity_factor(double phi) {
     return std::exp((1.0 - w) * std::log(t[i - 1][1]) + w * std::log(t[i][1]));
 }
 
+// continuum.noise = "granular" (2D): the variance of the particles' transverse-velocity noise in
+// the homogeneous cooling state over the Landau-Lifshitz value at their own temperature and
+// viscosity, r = D/D_LL (particle/hcs_noise.hpp, `granflow noise`, docs/physics.md section 4).
+// Measured in stable boxes at k = 1.6 k_perp* (6 runs per point); r = 1 at alpha = 1 by
+// equipartition. Rows alpha, columns phi = kStressNoisePhi; linear in both between the measured
+// points, phi held at the table's ends.
+inline constexpr std::array<double, 3> kStressNoisePhi{0.05, 0.245, 0.4};
+inline constexpr std::array<std::array<double, 4>, 2> kStressNoise2D{{
+    {0.9, 1.074, 1.018, 0.954},
+    {1.0, 1.0, 1.0, 1.0},
+}};
+inline void check_stress_noise_range(double alpha) {
+    if (!(alpha >= kStressNoise2D.front()[0] && alpha <= 1.0))
+        throw std::invalid_argument("\"granular\" is measured for alpha in [" +
+                                    std::to_string(kStressNoise2D.front()[0]) +
+                                    ", 1], not at alpha = " + std::to_string(alpha));
+}
+inline double measured_stress_noise_ratio(double alpha, double phi) {
+    const auto& t = kStressNoise2D;
+    const auto& f = kStressNoisePhi;
+    alpha = std::clamp(alpha, t.front()[0], 1.0);
+    phi = std::clamp(phi, f.front(), f.back());
+    std::size_t i = 1;
+    while (i + 1 < t.size() && alpha > t[i][0]) ++i;
+    std::size_t j = 1;
+    while (j + 1 < f.size() && phi > f[j]) ++j;
+    const double wa = (alpha - t[i - 1][0]) / (t[i][0] - t[i - 1][0]);
+    const double wp = (phi - f[j - 1]) / (f[j] - f[j - 1]);
+    auto row = [&](const std::array<double, 4>& r) { return (1 - wp) * r[j] + wp * r[j + 1]; };
+    return (1 - wa) * row(t[i - 1]) + wa * row(t[i]);
+}
+
 struct TransportCoefficients {
     double eta;      // shear viscosity
     double eta_bulk; // bulk viscosity
