@@ -194,13 +194,15 @@ HcsNoise measure_hcs_noise(const HcsNoiseOptions& o) {
     return out;
 }
 
-HcsNoiseEnsemble measure_hcs_noise_ensemble(const HcsNoiseOptions& options, int runs) {
+HcsNoiseEnsemble measure_hcs_noise_ensemble(const HcsNoiseOptions& options, int runs,
+                                            const std::function<void(int)>& on_run) {
     if (runs < 2) throw std::invalid_argument("hcs noise: at least 2 runs");
     std::vector<HcsNoise> all;
     for (int i = 0; i < runs; ++i) {
         HcsNoiseOptions o = options;
         o.seed = options.seed + static_cast<std::uint64_t>(i);
         all.push_back(measure_hcs_noise(o));
+        if (on_run) on_run(i + 1);
     }
     HcsNoiseEnsemble e;
     e.runs = runs;

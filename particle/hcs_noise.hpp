@@ -20,6 +20,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 
 namespace granflow::particle {
 
@@ -63,6 +64,8 @@ struct HcsNoiseEnsemble {
     double s_par_se = 0.0, s_tt_se = 0.0;
     int runs = 0;
 };
-HcsNoiseEnsemble measure_hcs_noise_ensemble(const HcsNoiseOptions& options, int runs);
+// on_run(done), if given, after each run (progress).
+HcsNoiseEnsemble measure_hcs_noise_ensemble(const HcsNoiseOptions& options, int runs,
+                                            const std::function<void(int)>& on_run = {});
 
 } // namespace granflow::particle

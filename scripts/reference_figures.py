@@ -613,12 +613,17 @@ def main():
     R4 = 4 if a.quick else 4 * R
     mem4 = ensemble(exe, out, "theory_eps0.1", scene, [], R4, a.reuse)
     # The theory with the elastic Enskog transport (the default) and with Garzo-Dufty's
-    # inelastic coefficients (their mu term drives heat down density gradients).
-    transports = [("elastic Enskog", "elastic_enskog"), ("Garzo-Dufty", "garzo_dufty")]
+    # inelastic coefficients (their mu term drives heat down density gradients), each with the
+    # equilibrium-like noise, and Garzo-Dufty's with the particles' measured stress noise
+    # (--noise granular, physics::measured_stress_noise_ratio).
+    transports = [("elastic Enskog", "elastic_enskog", "landau_lifshitz"),
+                  ("Garzo-Dufty", "garzo_dufty", "landau_lifshitz"),
+                  ("Garzo-Dufty, granular noise", "garzo_dufty", "granular")]
     ratios = {}
-    for label, tr in transports:
+    for label, tr, noise in transports:
         lt = dispersion(exe, os.path.join(out, "dispersion_L126"), 5000, 126.0, 0.9,
-                        "--transport", tr, "--spectra-tau", "40", "--shells", "16")
+                        "--transport", tr, "--spectra-tau", "40", "--shells", "16",
+                        "--noise", noise)
         ratios[label] = {"S_nn": np.array(lt["noisy_spectra"]["nn"]),
                          "S_par": np.array(lt["noisy_spectra"]["par"]),
                          "S_perp": np.array(lt["noisy_spectra"]["perp"])}
@@ -640,7 +645,8 @@ def main():
                "the noisy linear theory's ratio S(k, 40)/S_eq (LinearTheory::noisy_spectra: the "
                "noise that holds the elastic gas at equilibrium drives the cooling one; "
                f"k_perp = {kp:.4f}/sigma), with the elastic Enskog transport and with "
-               "Garzo-Dufty's. No fitted parameter. Residuals in standard errors of both "
+               "Garzo-Dufty's, and with Garzo-Dufty's and the particles' measured stress noise "
+               "(granular). No fitted parameter. Residuals in standard errors of both "
                "ensembles (theory_tau40.png, .csv):", "",
                "| function | transport | bins within 2 SE | mean residual | largest residual |",
                "|---|---|---|---|---|"]

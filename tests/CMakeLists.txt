@@ -39,6 +39,7 @@ add_executable(granflow_validation
   particle/validate_elastic.cpp
   particle/validate_cooling.cpp
   particle/validate_viscosity.cpp
+  particle/validate_noise.cpp
   continuum/validate_linear_modes.cpp
   continuum/validate_fluctuations.cpp)
 target_link_libraries(granflow_validation PRIVATE granflow_continuum granflow_particle GTest::gtest_main

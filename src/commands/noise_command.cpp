@@ -8,11 +8,13 @@
 #include "granflow/linear_theory.hpp"
 #include "granflow/physics/gas_model.hpp"
 #include "granflow/physics/kinetic_theory.hpp"
+#include "granflow/progress.hpp"
 #include "granflow/scene.hpp"
 
 #include <nlohmann/json.hpp>
 
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -44,12 +46,7 @@ int run_noise(const NoiseOptions& o) {
         throw InputError("--relax " + std::to_string(o.relax) + ": must lie in [0, 1e6]");
     auto rows = nlohmann::json::array();
     const bool table = !o.json && !o.quiet;
-    if (table)
-        std::printf("%6s %6s %6s %6s | %16s %7s | %16s %7s | %16s %7s | %16s %7s | %16s %6s %6s "
-                    "| %15s %7s\n",
-                    "alpha", "phi", "N", "k/kp*", "S_perp", "theory", "S_nn/S_nn(el)", "theory",
-                    "S_par/S_par(el)", "theory", "S_tt/S_tt(el)", "theory", "r = D/D_LL", "A",
-                    "A(el)", "nu", "nu_GD");
+    bool header_printed = false;
     for (double alpha : o.alphas)
         for (double phi : o.phis) {
             const physics::GasModel model{2, alpha, physics::TransportModel::garzo_dufty};
@@ -62,6 +59,13 @@ int run_noise(const NoiseOptions& o) {
                     throw InputError("--n: give the number of disks at alpha = 1 (no threshold)");
                 const double L = 2.0 * std::numbers::pi / (o.k_over_kperp * k_perp);
                 N = static_cast<int>(std::lround(n_density * L * L));
+                if (N < 20)
+                    throw InputError("--alpha " + std::to_string(alpha) + " --phi " +
+                                     std::to_string(phi) + ": a box stable at --k-over-kperp " +
+                                     std::to_string(o.k_over_kperp) + " holds " +
+                                     std::to_string(N) +
+                                     " disks, fewer than 20 (too small for "
+                                     "hydrodynamics)");
             }
             particle::HcsNoiseOptions ho;
             ho.n = static_cast<std::size_t>(N);
@@ -75,9 +79,24 @@ int run_noise(const NoiseOptions& o) {
             particle::HcsNoiseOptions elastic = ho;
             elastic.alpha = 1.0;
             particle::HcsNoiseEnsemble e, el;
+            char what[64];
+            std::snprintf(what, sizeof what, "noise alpha %g phi %g", alpha, phi);
+            Progress progress(what, "runs", 0.0, 2.0 * o.runs, !o.quiet);
+            const auto t0 = std::chrono::steady_clock::now();
+            auto report = [&](int offset) {
+                return [&, offset](int done) {
+                    const double s =
+                        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+                            .count();
+                    char rate[64];
+                    std::snprintf(rate, sizeof rate, "%.1f s per run", s / (offset + done));
+                    progress.update(offset + done, rate);
+                };
+            };
             try {
-                e = particle::measure_hcs_noise_ensemble(ho, o.runs);
-                el = particle::measure_hcs_noise_ensemble(elastic, o.runs);
+                e = particle::measure_hcs_noise_ensemble(ho, o.runs, report(0));
+                el = particle::measure_hcs_noise_ensemble(elastic, o.runs, report(o.runs));
+                progress.finish();
             } catch (const std::exception& x) {
                 throw InputError("--alpha " + std::to_string(alpha) + " --phi " +
                                  std::to_string(phi) + ": " + x.what());
@@ -119,6 +138,15 @@ int run_noise(const NoiseOptions& o) {
             }
             const double nu_gd = model.transport(n_density, 1.0).eta / n_density;
             const double k_ratio = k_perp > 0 ? k / k_perp : 0.0;
+            if (table && !header_printed) {
+                header_printed = true;
+                std::printf(
+                    "%6s %6s %6s %6s | %16s %7s | %16s %7s | %16s %7s | %16s %7s | %16s %6s %6s "
+                    "| %15s %7s\n",
+                    "alpha", "phi", "N", "k/kp*", "S_perp", "theory", "S_nn/S_nn(el)", "theory",
+                    "S_par/S_par(el)", "theory", "S_tt/S_tt(el)", "theory", "r = D/D_LL", "A",
+                    "A(el)", "nu", "nu_GD");
+            }
             if (o.json)
                 rows.push_back({{"alpha", alpha},
                                 {"phi", phi},

@@ -68,6 +68,45 @@ TEST(CliCommands, ViscosityMeasuresTheParticlesAgainstEnskog) {
     EXPECT_EQ(j["points"][1]["measured_factor"].get<double>(), 1.09);
 }
 
+// The particles' HCS noise measurement: the box's k from the linear theory's k_perp*, the
+// theory's stationary S_perp beside the measured one, Garzo-Dufty's cooling rate, and the
+// granular spectra of dispersion scaled by the continuum's table.
+TEST(CliCommands, NoiseMeasuresTheParticlesTransverseNoise) {
+    const auto dir = scratch("noise");
+    const std::string cmd = std::string(GRANFLOW_EXE) +
+                            " noise --alpha 0.9 --phi 0.245 --runs 2 --length 1000 --relax 50 "
+                            "--json > " +
+                            (dir / "out.json").string();
+    ASSERT_EQ(std::system(cmd.c_str()), 0);
+    std::ifstream in(dir / "out.json");
+    const auto j = nlohmann::json::parse(in);
+    ASSERT_EQ(j["points"].size(), 1u);
+    const auto& p = j["points"][0];
+    EXPECT_NEAR(p["k_over_kperp"].get<double>(), 1.6, 0.05); // N rounded to whole disks
+    const double kk = p["k_over_kperp"].get<double>();
+    EXPECT_NEAR(p["s_perp_theory"].get<double>(), kk * kk / (kk * kk - 1), 1e-3);
+    EXPECT_NEAR(p["zeta"].get<double>(), p["zeta_theory"].get<double>(),
+                0.03 * p["zeta_theory"].get<double>());
+    EXPECT_GT(p["ratio"].get<double>(), 0.7); // two short runs: within 30 %
+    EXPECT_LT(p["ratio"].get<double>(), 1.3);
+    const auto theory = [&](const std::string& noise) {
+        const std::string c = std::string(GRANFLOW_EXE) +
+                              " dispersion --dim 2 --phi 0.05 --alpha 0.9 --L 400 --spectra-tau "
+                              "1e4 --shells 40 --no-plot --json --noise " +
+                              noise + " --out " + (dir / "d").string() + " > " +
+                              (dir / "d.json").string();
+        EXPECT_EQ(std::system(c.c_str()), 0);
+        std::ifstream f(dir / "d.json");
+        return nlohmann::json::parse(f)["noisy_spectra"];
+    };
+    const auto ll = theory("landau_lifshitz"), granular = theory("granular");
+    const double r = granflow::physics::measured_stress_noise_ratio(0.9, 0.05);
+    EXPECT_EQ(granular["stress_noise"].get<double>(), r);
+    const double k = granular["k"][39].get<double>(); // a stable shell: stationary after 1e4
+    ASSERT_GT(ll["perp"][39].get<double>(), 1.0) << k;
+    EXPECT_NEAR(granular["perp"][39].get<double>() / ll["perp"][39].get<double>(), r, 1e-9);
+}
+
 namespace {
 // A small coupled scene: 2000 disks, the continuum on 16^2 cells from tau = 3 to 8.
 const std::string kCoupledScene = R"([run]
@@ -645,6 +684,14 @@ fields_tau = [1.0]
              {"viscosity --phi 0.3 --runs 1", "--runs"},
              {"viscosity --phi 0.3 --amplitude nan", "--amplitude"},
              {"viscosity --phi 0.3 --n 10", "--n"},
+             {"noise --alpha 0.3 --phi 0.2", "--alpha"},
+             {"noise --alpha 0.9 --phi 0.6", "--phi"},
+             {"noise --alpha 1 --phi 0.2", "--n"},
+             {"noise --alpha 0.9 --phi 0.2 --k-over-kperp 0.9", "--k-over-kperp"},
+             {"dispersion --dim 2 --phi 0.2 --alpha 0.9 --L 100 --spectra-tau 1 --noise x",
+              "--noise"},
+             {"dispersion --dim 2 --phi 0.2 --alpha 0.3 --L 100 --spectra-tau 1 --noise granular",
+              "--noise"},
              {"analyze " + file + " --bin nan", "--bin"},
              {"analyze " + file + " --bin 0", "--bin"},
              {"analyze " + file + " --tau nan", "--tau"}}) {

@@ -852,6 +852,16 @@ grid = 16
          "continuum.fluctuating_rhs=\"padded\"",
          "continuum.fluctuating_rhs"},
         {&continuum, "continuum.fluctuating_rhs=\"spectral\"", "continuum.fluctuating_rhs"},
+        // the granular noise: only where it was measured
+        {&continuum, "continuum.noise=\"granular\"", "continuum.noise"},
+        {&continuum,
+         "continuum.fluctuating=true --set continuum.fixed_step=0.01 --set "
+         "continuum.noise=\"brey\"",
+         "continuum.noise"},
+        {&continuum,
+         "continuum.fluctuating=true --set continuum.fixed_step=0.01 --set "
+         "continuum.noise=\"granular\" --set system.epsilon=0.5",
+         "continuum.noise"},
         // the hand-over's filter
         {&continuum, "continuum.initial.filter=\"median\"", "continuum.initial.filter"},
         {&continuum, "continuum.initial.filter=\"wiener\"", "continuum.initial.filter"},
