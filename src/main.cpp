@@ -237,6 +237,8 @@ int main(int argc, char** argv) {
                       "the box's 2 pi/L over the linear theory's k_perp* (1.6)");
     noise->add_option("--length", nse.length, "collisions per particle measured per run (4000)");
     noise->add_option("--relax", nse.relax, "inelastic collisions per particle before (200)");
+    noise->add_option("--fit-from", nse.fit_from, "decay fitted where C/C(0) < this (0.8)");
+    noise->add_option("--fit-to", nse.fit_to, "... and above this (0.25)");
     noise->add_option("--seed", nse.seed, "seed of the first run (1)");
     noise->add_flag("--json", nse.json, "print one JSON object instead of the table");
     noise->add_flag("--quiet", nse.quiet, "print nothing but errors");

@@ -42,6 +42,9 @@ int run_noise(const NoiseOptions& o) {
                          ": must lie in [1.05, 10] (the box must be stable)");
     if (!(o.length >= 100 && o.length <= 1e7))
         throw InputError("--length " + std::to_string(o.length) + ": must lie in [100, 1e7]");
+    if (!(o.fit_to > 0.01 && o.fit_to < o.fit_from && o.fit_from < 1))
+        throw InputError("--fit-from " + std::to_string(o.fit_from) + " --fit-to " +
+                         std::to_string(o.fit_to) + ": need 0.01 < fit-to < fit-from < 1");
     if (!(o.relax >= 0 && o.relax <= 1e6))
         throw InputError("--relax " + std::to_string(o.relax) + ": must lie in [0, 1e6]");
     auto rows = nlohmann::json::array();
@@ -74,6 +77,8 @@ int run_noise(const NoiseOptions& o) {
             ho.seed = o.seed;
             ho.length = o.length;
             ho.relax = o.relax;
+            ho.fit_from = o.fit_from;
+            ho.fit_to = o.fit_to;
             // The elastic gas in the same box: its S_nn(k) and S_par(k) are the equilibrium
             // values the linear theory's ratios are relative to.
             particle::HcsNoiseOptions elastic = ho;
