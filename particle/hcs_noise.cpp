@@ -2,6 +2,7 @@
 
 #include "engine.hpp"
 #include "initial_state.hpp"
+#include "line_fit.hpp"
 
 #include "granflow/random.hpp"
 
@@ -46,20 +47,6 @@ double sample_modes(const std::vector<Vec<2>>& r, const std::vector<Vec<2>>& v, 
     const double density = 1.0 / std::sqrt(static_cast<double>(N));
     for (int m = 0; m < 8; ++m) w[m] = sum[m] * (m >= 2 && m != 4 && m != 5 ? density : velocity);
     return T;
-}
-
-// Least-squares line y = a + b x.
-void line_fit(const std::vector<double>& x, const std::vector<double>& y, double& a, double& b) {
-    const double n = static_cast<double>(x.size());
-    double sx = 0, sy = 0, sxx = 0, sxy = 0;
-    for (std::size_t i = 0; i < x.size(); ++i) {
-        sx += x[i];
-        sy += y[i];
-        sxx += x[i] * x[i];
-        sxy += x[i] * y[i];
-    }
-    b = (n * sxy - sx * sy) / (n * sxx - sx * sx);
-    a = (sy - b * sx) / n;
 }
 
 // Velocities rescaled to T = 1 (the segments restart the engine there, so that no real-unit
@@ -176,16 +163,15 @@ HcsNoise measure_hcs_noise(const HcsNoiseOptions& o) {
     if (x.size() < 3)
         throw std::runtime_error("hcs noise: fewer than 3 lags in the fit range (sample more "
                                  "often)");
-    double a = 0.0, b = 0.0;
-    line_fit(x, y, a, b);
+    const auto fit = line_fit(x, y);
     HcsNoise out;
     out.k = k;
     out.s_perp = c0; // w is normalised by sqrt(N T): 1 at equipartition
     out.s_nn = nn;
     out.s_par = par;
     out.s_tt = tt;
-    out.lambda = -b;
-    out.intercept = std::exp(a);
+    out.lambda = -fit.slope;
+    out.intercept = std::exp(fit.intercept);
     out.zeta = -ln_T_drop / c_total;
     out.ratio = out.lambda * out.s_perp / (out.lambda + 0.5 * out.zeta);
     out.collision_rate = c_total / s_total;

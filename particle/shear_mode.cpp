@@ -2,6 +2,7 @@
 
 #include "engine.hpp"
 #include "initial_state.hpp"
+#include "line_fit.hpp"
 
 #include "granflow/physics/gas_model.hpp"
 #include "granflow/physics/kinetic_theory.hpp"
@@ -15,21 +16,6 @@
 #include <vector>
 
 namespace granflow::particle {
-
-namespace {
-// Least-squares slope of y against x.
-double slope(const std::vector<double>& x, const std::vector<double>& y) {
-    const double n = static_cast<double>(x.size());
-    double sx = 0, sy = 0, sxx = 0, sxy = 0;
-    for (std::size_t i = 0; i < x.size(); ++i) {
-        sx += x[i];
-        sy += y[i];
-        sxx += x[i] * x[i];
-        sxy += x[i] * y[i];
-    }
-    return (n * sxy - sx * sy) / (n * sxx - sx * sx);
-}
-} // namespace
 
 ShearModeDecay measure_shear_mode_decay(const ShearModeOptions& o) {
     if (!(o.amplitude > 0 && o.amplitude < 2) || !(o.fit_to > 0 && o.fit_to < o.fit_from) ||
@@ -101,7 +87,7 @@ ShearModeDecay measure_shear_mode_decay(const ShearModeOptions& o) {
     for (int m = 0; m < 2; ++m) {
         if (s_fit[m].size() < 3)
             throw std::runtime_error("shear mode decay: fewer than 3 samples in the fit range");
-        out.nu += -0.5 * slope(s_fit[m], y_fit[m]) / (k * k);
+        out.nu += -0.5 * line_fit(s_fit[m], y_fit[m]).slope / (k * k);
         out.points += s_fit[m].size();
     }
     const physics::GasModel enskog{2, 1.0, physics::TransportModel::elastic_enskog};
