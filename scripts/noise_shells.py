@@ -26,7 +26,7 @@ def theory(exe, a, shells, noise, out):
            "--L", str(a.L), "--transport", "garzo_dufty", "--spectra-tau", str(a.tau),
            "--shells", str(shells), "--noise", noise, "--no-plot", "--json", "--out", out]
     j = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
-    return j, j["noisy_spectra"]["perp"]
+    return j, j["noisy_spectra"]
 
 
 def main():
@@ -43,10 +43,11 @@ def main():
     s0, s1 = at(0.0), at(a.tau)
     shells = len(s1)
     with tempfile.TemporaryDirectory() as tmp:
-        j, ll = theory(a.granflow, a, shells, "landau_lifshitz", tmp)
-        _, gr = theory(a.granflow, a, shells, "granular", tmp)
+        j, ll_all = theory(a.granflow, a, shells, "landau_lifshitz", tmp)
+        _, gr_all = theory(a.granflow, a, shells, "granular", tmp)
+    ll, gr = ll_all["perp"], gr_all["perp"]
     kp = j["q_perp_star"] * math.sqrt(j["gamma0"])
-    r = _["noisy_spectra"]["stress_noise"]
+    r = gr_all["stress_noise"]
     print(f"k_perp* = {kp:.4f}/sigma; measured stress noise ratio r = {r}; ll: Landau-Lifshitz, "
           "gr: granular")
     print("   k      S(0)    particles        LL   (res)    granular (res)")
@@ -65,6 +66,18 @@ def main():
         if k > 1.3 * kp:
             stable["ll"].append((p / t_ll, err / t_ll))
             stable["gr"].append((p / t_gr, err / t_gr))
+    # S_nn over the same stable shells: the granular noise scales the stress only.
+    for key, th in (("ll", ll_all["nn"]), ("gr", gr_all["nn"])):
+        num = den = 0.0
+        for m in range(shells):
+            if float(s1[m]["k"]) > 1.3 * kp:
+                t = float(s0[m]["S_nn"]) * th[m]
+                e = float(s1[m]["S_nn_err"]) / t
+                num += float(s1[m]["S_nn"]) / t / e**2
+                den += 1 / e**2
+        if den:
+            print(f"stable shells' S_nn, particles/theory ({key}) = {num / den:.4f} ± "
+                  f"{1 / math.sqrt(den):.4f}")
     for key in within:
         print(f"shells within 2 standard errors ({key}): {within[key]} of {shells}")
     for key, v in stable.items():
