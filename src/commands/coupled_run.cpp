@@ -5,6 +5,7 @@
 #include "granflow/interrupt.hpp"
 #include "granflow/io/hdf5.hpp"
 #include "granflow/output.hpp"
+#include "granflow/physics/gas_model.hpp"
 #include "granflow/scene.hpp"
 
 #include "particle_run.hpp"
@@ -48,6 +49,7 @@ std::string run_coupled(const Scene& scene, const std::filesystem::path& out, bo
     // equations cannot make, and the clustered state, which the fluctuating ones cannot reach.
     const bool chained = scene.has("coupling.fluctuating_until");
     double tau_switch = 0.0, switch_step = 0.0;
+    std::string switch_noise;
     if (chained) {
         tau_switch = scene.get_double("coupling.fluctuating_until");
         if (!(tau_switch > tau0 && tau_switch < pc.tau_end))
@@ -60,6 +62,26 @@ std::string run_coupled(const Scene& scene, const std::filesystem::path& out, bo
         if (!(switch_step > 0 && switch_step < 1))
             scene.fail("coupling.fluctuating_step",
                        "must lie in (0, 1) (the fluctuating phase's fixed step, tau_H units)");
+        // The fluctuating phase's noise (continuum.noise of that phase: the deterministic one
+        // has none).
+        switch_noise = scene.get_string("coupling.fluctuating_noise", "landau_lifshitz");
+        if (switch_noise != "landau_lifshitz" && switch_noise != "granular")
+            scene.fail("coupling.fluctuating_noise",
+                       "must be \"landau_lifshitz\" or \"granular\" (the particles' measured "
+                       "stress noise, docs/physics.md)");
+        if (switch_noise == "granular") {
+            if (pc.system.dimension != 2)
+                scene.fail("coupling.fluctuating_noise",
+                           "\"granular\" is measured for disks (2D) only");
+            try {
+                physics::check_stress_noise_range(pc.system.alpha);
+            } catch (const std::invalid_argument& e) {
+                scene.fail("coupling.fluctuating_noise", e.what());
+            }
+        }
+    } else {
+        for (const char* key : {"coupling.fluctuating_step", "coupling.fluctuating_noise"})
+            if (scene.has(key)) scene.fail(key, "is for coupling.fluctuating_until (a chain)");
     }
     // The hand-over's filter (handover_filter.hpp): by default a Gaussian of one cell, or
     // Wiener's at the switch of a chained run.
@@ -118,6 +140,7 @@ std::string run_coupled(const Scene& scene, const std::filesystem::path& out, bo
                                "continuum.shock_viscosity=0"})
             o.emplace_back(kv);
         o.emplace_back(step);
+        o.emplace_back("continuum.noise=\"" + switch_noise + "\"");
         fluct = continuum::read_continuum_config(Scene::from_string(scene.text(), scene.name(), o));
         fluct->tau_end = tau_switch;
     }
@@ -238,6 +261,7 @@ std::string run_coupled(const Scene& scene, const std::filesystem::path& out, bo
     if (fluct) {
         s["fluctuating_until"] = tau_switch;
         s["fluctuating_step"] = switch_step;
+        s["fluctuating_noise"] = switch_noise;
         s["continuum_fluctuating"] = nlohmann::json::parse(f_summary);
         if (c_summary.empty()) s.erase("continuum"); // the chain stopped before the switch
     }

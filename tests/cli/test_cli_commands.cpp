@@ -344,7 +344,24 @@ TEST(CliCommands, CoupledRunSwitchesFromFluctuatingToDeterministic) {
     expect_refused(base + " --set continuum.fluctuating=true --set continuum.fixed_step=0.025", dir,
                    "continuum.fluctuating");
     expect_refused(base + " --set coupling.fluctuating_step=0", dir, "coupling.fluctuating_step");
+    expect_refused(base + " --set coupling.fluctuating_noise=\"brey\"", dir,
+                   "coupling.fluctuating_noise");
+    expect_refused(base + " --set coupling.fluctuating_noise=\"granular\" --set system.epsilon=0.5",
+                   dir, "coupling.fluctuating_noise");
     EXPECT_FALSE(fs::exists(dir / "bad"));
+    // The fluctuating phase's noise: the particles' measured one, recorded in its dynamics.
+    const auto granular = dir / "granular";
+    ASSERT_EQ(run("run " + scene.string() + " --out " + granular.string() +
+                      " --set coupling.fluctuating_noise=\"granular\"",
+                  dir)
+                  .code,
+              0);
+    EXPECT_EQ(summary(granular)["fluctuating_noise"], "granular");
+    auto f =
+        granflow::h5::File::open((granular / "continuum_fluctuating" / "continuum.h5").string());
+    const auto dynamics = nlohmann::json::parse(
+        f.root().group("restart").group("frame_0").attribute_string("dynamics"));
+    EXPECT_EQ(dynamics["continuum.noise"], "granular");
 }
 
 // The per-shell filters' noise model is the particles' own sampling noise: in an elastic gas
