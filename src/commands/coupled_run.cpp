@@ -65,19 +65,10 @@ std::string run_coupled(const Scene& scene, const std::filesystem::path& out, bo
         // The fluctuating phase's noise (continuum.noise of that phase: the deterministic one
         // has none).
         switch_noise = scene.get_string("coupling.fluctuating_noise", "landau_lifshitz");
-        if (switch_noise != "landau_lifshitz" && switch_noise != "granular")
-            scene.fail("coupling.fluctuating_noise",
-                       "must be \"landau_lifshitz\" or \"granular\" (the particles' measured "
-                       "stress noise, docs/physics.md)");
-        if (switch_noise == "granular") {
-            if (pc.system.dimension != 2)
-                scene.fail("coupling.fluctuating_noise",
-                           "\"granular\" is measured for disks (2D) only");
-            try {
-                physics::check_stress_noise_range(pc.system.alpha);
-            } catch (const std::invalid_argument& e) {
-                scene.fail("coupling.fluctuating_noise", e.what());
-            }
+        try {
+            physics::parse_noise(switch_noise, pc.system.dimension, pc.system.alpha);
+        } catch (const std::invalid_argument& e) {
+            scene.fail("coupling.fluctuating_noise", e.what());
         }
     } else {
         for (const char* key : {"coupling.fluctuating_step", "coupling.fluctuating_noise"})

@@ -54,16 +54,14 @@ int run_dispersion(const DispersionOptions& o) {
         throw InputError(std::string("--transport: ") + e.what());
     }
     const LinearTheory theory(model, o.phi);
-    if (o.noise != "landau_lifshitz" && o.noise != "granular")
-        throw InputError("--noise " + o.noise + ": must be landau_lifshitz or granular");
     NoiseScale noise;
-    if (o.noise == "granular") {
-        if (o.dimension != 2) throw InputError("--noise granular: measured for disks (2D) only");
-        try {
-            physics::check_stress_noise_range(o.alpha);
-        } catch (const std::invalid_argument& e) {
-            throw InputError(std::string("--noise granular: ") + e.what());
-        }
+    bool granular = false;
+    try {
+        granular = physics::parse_noise(o.noise, o.dimension, o.alpha);
+    } catch (const std::invalid_argument& e) {
+        throw InputError("--noise " + o.noise + ": " + e.what());
+    }
+    if (granular) {
         noise.stress = physics::measured_stress_noise_ratio(o.alpha, o.phi);
     }
     const double q_perp = theory.q_perp_star();

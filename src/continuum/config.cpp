@@ -268,19 +268,12 @@ ContinuumConfig read_continuum_config(const Scene& scene) {
         if (form != "energy" && form != "spectral")
             scene.fail("continuum.fluctuating_rhs", "must be \"energy\" or \"spectral\"");
         h.energy_keeping = form == "energy";
-        const std::string noise = scene.get_string("continuum.noise", "landau_lifshitz");
-        if (noise != "landau_lifshitz" && noise != "granular")
-            scene.fail("continuum.noise", "must be \"landau_lifshitz\" or \"granular\" (the "
-                                          "particles' measured stress noise, docs/physics.md)");
-        h.granular_noise = noise == "granular";
-        if (h.granular_noise) {
-            if (c.system.dimension != 2)
-                scene.fail("continuum.noise", "\"granular\" is measured for disks (2D) only");
-            try {
-                physics::check_stress_noise_range(c.system.alpha);
-            } catch (const std::invalid_argument& e) {
-                scene.fail("continuum.noise", e.what());
-            }
+        try {
+            h.granular_noise =
+                physics::parse_noise(scene.get_string("continuum.noise", "landau_lifshitz"),
+                                     c.system.dimension, c.system.alpha);
+        } catch (const std::invalid_argument& e) {
+            scene.fail("continuum.noise", e.what());
         }
     } else {
         for (const char* key : {"continuum.fluctuating_rhs", "continuum.noise"})

@@ -111,6 +111,17 @@ inline void check_stress_noise_range(double alpha) {
                                     std::to_string(kStressNoise2D.front()[0]) +
                                     ", 1], not at alpha = " + std::to_string(alpha));
 }
+// continuum.noise (and coupling.fluctuating_noise, dispersion --noise): "landau_lifshitz" or
+// "granular"; true for the granular one, which is measured for disks in the table's alpha range.
+inline bool parse_noise(const std::string& name, int d, double alpha) {
+    if (name == "landau_lifshitz") return false;
+    if (name != "granular")
+        throw std::invalid_argument("must be \"landau_lifshitz\" or \"granular\" (the particles' "
+                                    "measured stress noise, docs/physics.md)");
+    if (d != 2) throw std::invalid_argument("\"granular\" is measured for disks (2D) only");
+    check_stress_noise_range(alpha);
+    return true;
+}
 inline double measured_stress_noise_ratio(double alpha, double phi) {
     const auto& t = kStressNoise2D;
     const auto& f = kStressNoisePhi;
