@@ -99,10 +99,11 @@ inline double measured_viscosity_factor(double phi) {
 // equipartition. Rows alpha, columns phi = kStressNoisePhi; linear in both between the measured
 // points, phi held at the table's ends.
 inline constexpr std::array<double, 3> kStressNoisePhi{0.05, 0.245, 0.4};
-inline constexpr std::array<std::array<double, 4>, 4> kStressNoise2D{{
+inline constexpr std::array<std::array<double, 4>, 5> kStressNoise2D{{
     {0.8, 1.131, 1.015, 0.916},
     {0.9, 1.074, 1.018, 0.954},
     {0.95, 1.037, 1.014, 0.979},
+    {0.975, 1.032, 1.023, 1.005},
     {1.0, 1.0, 1.0, 1.0},
 }};
 inline void check_stress_noise_range(double alpha) {
