@@ -490,17 +490,18 @@ template <int D>
 
 template <int D>
 [[gnu::always_inline]] inline void Engine<D>::prefetch_ahead() const {
-    std::int32_t second = 0, third = 0;
-    calendar_.next_two(second, third);
-    prefetch_search(second);
-    __builtin_prefetch(&particles_[static_cast<std::size_t>(third)]);
-    __builtin_prefetch(&crossings_[static_cast<std::size_t>(third)]);
+    const std::int32_t second = calendar_.ahead(1), third = calendar_.ahead(2);
+    if (second >= 0) prefetch_search(second);
+    if (third >= 0) {
+        __builtin_prefetch(&particles_[static_cast<std::size_t>(third)]);
+        __builtin_prefetch(&crossings_[static_cast<std::size_t>(third)]);
+    }
 }
 
 template <int D>
 bool Engine<D>::run_until_collisions(std::uint64_t target) {
     while (stats_.collisions < target) {
-        const EventCalendar::Entry e = calendar_.top();
+        const BucketCalendar::Entry e = calendar_.pop();
         if (e.time == kInf) return false;
         now_ = e.time;
         const std::int32_t i = e.index;
