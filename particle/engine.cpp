@@ -501,7 +501,7 @@ template <int D>
 template <int D>
 bool Engine<D>::run_until_collisions(std::uint64_t target) {
     while (stats_.collisions < target) {
-        const BucketCalendar::Entry e = calendar_.pop();
+        const EventCalendar::Entry e = calendar_.pop();
         if (e.time == kInf) return false;
         now_ = e.time;
         const std::int32_t i = e.index;

@@ -18,7 +18,7 @@
 //    the scales is tracked so the real t and E are exact.
 
 #include "cell_list.hpp"
-#include "bucket_calendar.hpp"
+#include "event_calendar.hpp"
 #include "periodic_box.hpp"
 #include "vec.hpp"
 
@@ -179,7 +179,7 @@ class Engine {
     CellList cells_;
     std::vector<std::int32_t> candidates_; // scratch for gather()
     std::vector<double> candidate_times_;  // scratch for earliest_collision()
-    BucketCalendar calendar_;
+    EventCalendar calendar_;
 
     double now_ = 0.0;                  // scaled clock
     long double time_offset_ = 0.0L;    // real time at scaled clock 0

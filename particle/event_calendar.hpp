@@ -1,21 +1,30 @@
 #pragma once
-// Event calendar: a tournament tree over groups of eight particles' event times.
+// Event calendar for large systems: a two-level calendar queue (a ladder queue after Tang, Goh
+// and Thng 2005; the two-level queues of Paul 2007 and DynamO follow the same idea) with a
+// sorted run for the present.
 //
-// Layout (why: at 10^6 particles the calendar is touched on every event at a random place, so
-// its size and the number of cold levels an update crosses set much of the cost per event):
-//  - the event times of particles 8g..8g+7 sit in one 64-byte line (group g);
-//  - a complete binary tree over the groups: node k (1 <= k < 2G) holds the smallest
-//    (time, index) among the particles below it, leaf G+g holds group g's smallest, and
-//    padding particles hold +infinity;
-//  - siblings 2k and 2k+1 are adjacent in memory, so one update touches one line a level;
-//  - ties go to the lower particle index at every level, so the winner is the smallest
-//    (time, index) pair and the order of events is the same as with one leaf per particle.
-// 12 bytes per particle instead of 32, and three levels fewer than a tree with one leaf per
-// particle. Invariants checked by tests/particle/test_event_calendar.cpp.
-// update() costs one group scan and log2(G) comparisons whatever the event; top() is O(1).
+// Why: at 10^6 particles the tournament tree (event_calendar.hpp) is 12 MB touched at a
+// random place by every update, about six cold lines each; with ~3.4 updates per collision that
+// was ~40 % of the lines an event misses. Here an update writes the particle's time and
+// appends one entry to the tail of a bucket, and the tails in use are few enough to stay in
+// cache: the fine buckets of the present window and a short ring of coarse ones beyond it.
+//
+// Layout (f(t) = floor((t - origin) / width) is the fine bucket of a time, f / 2^kFineBits its
+// coarse bucket):
+//  - time_[i] is particle i's current event time, the calendar's truth;
+//  - run_: the current fine bucket's entries, sorted descending by (time, index), so the next
+//    event is at its back; the rare entry that falls in the current bucket joins it in order;
+//  - fine_: 2^kFineBits buckets of the current coarse bucket (the window), filed as they come;
+//  - coarse_: a ring of coarse buckets beyond the window; far_: anything later;
+//  - entries are never removed when a particle's time changes: an entry is valid only while
+//    its time equals time_[index], and stale ones are dropped when met (a window is split or
+//    a fine bucket loaded).
+// f is a monotone function of the time, so events come out in exactly increasing
+// (time, index) order, ties to the lower index: the same order as the tree's, the same run.
+// Invariants checked by tests/particle/test_event_calendar.cpp.
 
-#include <array>
-#include <bit>
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <vector>
@@ -29,167 +38,252 @@ class EventCalendar {
         std::int32_t index;
     };
 
-    static constexpr int kGroup = 8;
-
-    explicit EventCalendar(std::size_t n = 0) { resize(n); }
-
-    void resize(std::size_t n) {
-        groups_ = 1;
-        while (groups_ * kGroup < n) groups_ <<= 1;
-        const int depth = std::bit_width(groups_) - 1;
-        look_ahead_skip_ = depth > kLookAheadLevels ? depth - kLookAheadLevels : 0;
-        times_.assign(groups_, Group{});
-        for (Group& g : times_) g.time.fill(infinity());
-        nodes_.assign(2 * groups_, Entry{infinity(), -1});
-        for (std::size_t g = 0; g < groups_; ++g) nodes_[groups_ + g] = group_best(g);
-        rebuild();
-    }
+    // Fine buckets a window (log2) and entries a fine bucket aimed at when the width is
+    // chosen: a window of 32768 events, whose 1024 tails (64 KiB) stay in the L2 cache.
+    static constexpr int kFineBits = 10;
+    static constexpr double kPerBucket = 32.0;
 
     static constexpr double infinity() { return std::numeric_limits<double>::infinity(); }
 
-    const Entry& top() const { return nodes_[1]; }
-
-    // The particles with (almost always) the second- and third-earliest events, used only to
-    // prefetch the next events' data while the current one is processed. The runner-up is the
-    // best of the siblings along the winner's path; the third is the better of the second-best
-    // of those siblings and the best of the siblings along the runner-up's path inside its
-    // subtree. Only the top kLookAheadLevels levels are read, and the winner's group mates are
-    // left out: the missed cases have probability ~2^skip / G, and the lines below are cold
-    // at large sizes (reading them cost more than the prefetch saved).
-    void next_two(std::int32_t& second, std::int32_t& third) const {
-        const std::size_t winner_leaf =
-            groups_ + static_cast<std::size_t>(nodes_[1].index) / kGroup;
-        Best best, next;
-        std::size_t best_node = 1;
-        for (std::size_t k = winner_leaf >> look_ahead_skip_; k > 1; k >>= 1) {
-            const std::size_t s = k ^ 1;
-            const std::uint64_t t = std::bit_cast<std::uint64_t>(nodes_[s].time);
-            const std::uint64_t index = static_cast<std::uint32_t>(nodes_[s].index);
-            // Branch-free: the new sibling displaces best (best moves to next) or only next.
-            const std::uint64_t beats_best = -static_cast<std::uint64_t>(t < best.time);
-            const std::uint64_t beats_next = -static_cast<std::uint64_t>(t < next.time);
-            next.time = (best.time & beats_best) |
-                        (((t & beats_next) | (next.time & ~beats_next)) & ~beats_best);
-            next.index = (best.index & beats_best) |
-                         (((index & beats_next) | (next.index & ~beats_next)) & ~beats_best);
-            best.time = (t & beats_best) | (best.time & ~beats_best);
-            best.index = (index & beats_best) | (best.index & ~beats_best);
-            best_node = (s & beats_best) | (best_node & ~beats_best);
-        }
-        const std::size_t second_leaf = groups_ + best.index / kGroup;
-        for (std::size_t k = second_leaf >> look_ahead_skip_; k > best_node; k >>= 1)
-            next.consider(nodes_[k ^ 1]);
-        second = static_cast<std::int32_t>(best.index);
-        third = static_cast<std::int32_t>(next.index);
+    // fine_bits: a smaller window for tests, so that few events cross many windows.
+    explicit EventCalendar(std::size_t n = 0, int fine_bits = kFineBits)
+        : fine_bits_(fine_bits), fine_mask_((std::int64_t{1} << fine_bits) - 1) {
+        resize(n);
     }
 
-    // Sets particle i's next event time and restores the invariant on the path to the root.
-    // Replays the tournament along the group's path: at each level the running winner meets
-    // the sibling subtree's winner. The sibling addresses are known up front, so their loads
-    // overlap; the select is done on bit patterns so that the compiler cannot turn it into a
-    // branch (the outcome is a coin flip, a branch would mispredict half the time).
+    void resize(std::size_t n) {
+        time_.assign(n, infinity());
+        refile();
+    }
+
+    // Removes and returns the earliest valid event (time +infinity when there is none). The
+    // caller then gives that particle its next time with update().
+    Entry pop() {
+        for (;;) {
+            while (!run_.empty()) {
+                const Entry e = run_.back();
+                run_.pop_back();
+                if (time_[static_cast<std::size_t>(e.index)] == e.time) {
+                    ++popped_since_refile_;
+                    return e;
+                }
+            }
+            if (!load_next()) return Entry{infinity(), -1};
+        }
+    }
+
+    // The particle of the k-th event after the one just popped (k >= 1) when the current
+    // bucket holds it, else -1. Possibly stale: for prefetching only.
+    std::int32_t ahead(std::size_t k) const {
+        return k <= run_.size() ? run_[run_.size() - k].index : -1;
+    }
+
     void update(std::int32_t i, double time) {
-        const std::size_t g = static_cast<std::size_t>(i) / kGroup;
-        times_[g].time[static_cast<std::size_t>(i) % kGroup] = time;
-        const Entry best = group_best(g);
-        std::size_t k = groups_ + g;
-        time = best.time;
-        std::uint64_t up_time = std::bit_cast<std::uint64_t>(time);
-        std::uint64_t up_index = static_cast<std::uint32_t>(best.index);
-        nodes_[k] = best;
-        while (k > 1) {
-            const Entry& sibling = nodes_[k ^ 1];
-            // Left wins ties, so equal times go to the lower index.
-            const bool take = (sibling.time < time) | ((k & 1) & (sibling.time == time));
-            const std::uint64_t mask = -static_cast<std::uint64_t>(take);
-            up_time = (std::bit_cast<std::uint64_t>(sibling.time) & mask) | (up_time & ~mask);
-            up_index = (static_cast<std::uint32_t>(sibling.index) & mask) | (up_index & ~mask);
-            time = std::bit_cast<double>(up_time);
-            k >>= 1;
-            nodes_[k] = Entry{time, static_cast<std::int32_t>(up_index)};
-        }
+        time_[static_cast<std::size_t>(i)] = time;
+        file(Entry{time, i});
     }
 
-    // Sets all times at once (size n), then rebuilds the tree bottom-up in O(n).
+    // Sets all times at once (size n) and refiles everything, choosing the width anew.
     template <class TimeOf>
     void assign(std::size_t n, TimeOf time_of) {
-        for (std::size_t g = 0; g < groups_; ++g) {
-            for (std::size_t m = 0; m < kGroup; ++m) {
-                const std::size_t i = g * kGroup + m;
-                times_[g].time[m] = i < n ? time_of(i) : infinity();
-            }
-            nodes_[groups_ + g] = group_best(g);
-        }
-        rebuild();
+        time_.resize(n);
+        for (std::size_t i = 0; i < n; ++i) time_[i] = time_of(i);
+        refile();
     }
 
-    double time_of(std::int32_t i) const {
-        return times_[static_cast<std::size_t>(i) / kGroup]
-            .time[static_cast<std::size_t>(i) % kGroup];
-    }
+    double time_of(std::int32_t i) const { return time_[static_cast<std::size_t>(i)]; }
 
-    // Prefetches what an update of particle i touches in the cold part of the calendar: its
-    // group's line and the bottom levels of the group's path (the upper levels stay cached).
+    // What update(i, .) touches in memory that is not already at hand: particle i's time.
     void prefetch_path(std::int32_t i) const {
-        const std::size_t g = static_cast<std::size_t>(i) / kGroup;
-        __builtin_prefetch(&times_[g], 1);
-        for (std::size_t k = groups_ + g, level = 0; k > 1 && level < 4; k >>= 1, ++level)
-            __builtin_prefetch(&nodes_[k], 1);
+        __builtin_prefetch(&time_[static_cast<std::size_t>(i)], 1);
     }
 
     std::size_t memory_bytes() const {
-        return times_.capacity() * sizeof(Group) + nodes_.capacity() * sizeof(Entry);
+        std::size_t bytes = time_.capacity() * sizeof(double) +
+                            (run_.capacity() + far_.capacity()) * sizeof(Entry) +
+                            (fine_.capacity() + coarse_.capacity()) * sizeof(std::vector<Entry>);
+        for (const auto& b : fine_) bytes += b.capacity() * sizeof(Entry);
+        for (const auto& b : coarse_) bytes += b.capacity() * sizeof(Entry);
+        return bytes;
     }
 
   private:
-    // A running minimum on bit patterns (times are non-negative or +inf, so their bit patterns
-    // order like the values), branch-free.
-    struct Best {
-        std::uint64_t time = std::bit_cast<std::uint64_t>(infinity());
-        std::uint64_t index = 0;
-        void consider(const Entry& e) {
-            const std::uint64_t t = std::bit_cast<std::uint64_t>(e.time);
-            const std::uint64_t mask = -static_cast<std::uint64_t>(t < time);
-            time = (t & mask) | (time & ~mask);
-            index = (static_cast<std::uint32_t>(e.index) & mask) | (index & ~mask);
+    static constexpr std::int64_t kBeyond = std::numeric_limits<std::int64_t>::max() / 2;
+
+    // The fine bucket of a time: monotone in t (IEEE subtraction, division and floor are),
+    // so a later time never lands in an earlier bucket.
+    std::int64_t fine_of(double t) const {
+        const double b = std::floor((t - origin_) / width_);
+        return b < 1.0e18 ? static_cast<std::int64_t>(std::max(b, 0.0)) : kBeyond;
+    }
+    std::int64_t ring() const { return static_cast<std::int64_t>(coarse_.size()); } // 2^k
+
+    void file(const Entry& e) {
+        if (e.time == infinity()) return;
+        const std::int64_t f = fine_of(e.time);
+        if (f <= current_) {
+            // The current bucket: into the sorted run, in order (rare at large N).
+            run_.insert(std::upper_bound(run_.begin(), run_.end(), e, later_first), e);
+            return;
         }
-    };
-    struct alignas(64) Group {
-        std::array<double, kGroup> time;
-    };
+        place(e, f);
+    }
 
-    // The smallest (time, index) of a group, branch-free; strict < keeps the lower index on
-    // ties.
-    Entry group_best(std::size_t g) const {
-        const Group& grp = times_[g];
-        double best_time = grp.time[0];
-        int best = 0;
-        for (int m = 1; m < kGroup; ++m) {
-            const double t = grp.time[static_cast<std::size_t>(m)];
-            const bool take = t < best_time;
-            best_time = take ? t : best_time;
-            best = take ? m : best;
+    // Files an entry of fine bucket f beyond the current one: into the window, the coarse
+    // ring (the next ring() coarse buckets) or the far list.
+    void place(const Entry& e, std::int64_t f) {
+        const std::int64_t c = f >> fine_bits_;
+        if (c == window_) {
+            fine_[static_cast<std::size_t>(f & fine_mask_)].push_back(e);
+            ++in_fine_;
+        } else if (c - window_ <= ring()) {
+            coarse_[static_cast<std::size_t>(c & (ring() - 1))].push_back(e);
+            ++in_coarse_;
+        } else {
+            far_.push_back(e);
+            far_first_ = std::min(far_first_, c);
         }
-        return Entry{best_time,
-                     static_cast<std::int32_t>(g * kGroup + static_cast<std::size_t>(best))};
     }
 
-    // Non-short-circuit logic: the comparisons are data-dependent coin flips, so no branches.
-    static bool beats(const Entry& a, const Entry& b) {
-        return (a.time < b.time) | ((a.time == b.time) & (a.index < b.index));
-    }
-    const Entry& better_child(std::size_t k) const {
-        return nodes_[2 * k + static_cast<std::size_t>(beats(nodes_[2 * k + 1], nodes_[2 * k]))];
-    }
-    void rebuild() {
-        for (std::size_t k = groups_ - 1; k >= 1; --k) nodes_[k] = better_child(k);
+    // Descending by (time, index): the earliest event sits at the back.
+    static bool later_first(const Entry& a, const Entry& b) {
+        return a.time > b.time || (a.time == b.time && a.index > b.index);
     }
 
-    static constexpr int kLookAheadLevels = 12; // 2^13 nodes of 16 bytes: 128 KiB
-    std::size_t groups_ = 1;
-    int look_ahead_skip_ = 0;
-    std::vector<Group> times_;
-    std::vector<Entry> nodes_;
+    bool valid(const Entry& e) const { return time_[static_cast<std::size_t>(e.index)] == e.time; }
+
+    // Moves the next non-empty fine bucket into the run; false when no valid event is left.
+    bool load_next() {
+        for (;;) {
+            if (in_fine_ == 0) {
+                // The window is spent: open the next coarse bucket that holds anything.
+                if (in_coarse_ == 0 && far_.empty()) return false;
+                if (in_coarse_ == 0 ||
+                    (far_.size() > time_.size() / 4 && popped_since_refile_ > time_.size())) {
+                    // Only far entries left, or many of them (the gas's events have spread
+                    // out, as in a cooling gas): refile from the truth with a new width.
+                    refile();
+                    if (in_fine_ == 0 && in_coarse_ == 0 && far_.empty() && run_.empty())
+                        return false;
+                    if (!run_.empty()) return true;
+                    continue;
+                }
+                open_next_window();
+                continue;
+            }
+            ++current_;
+            std::vector<Entry>& b = fine_[static_cast<std::size_t>(current_ & fine_mask_)];
+            if (b.empty()) continue;
+            in_fine_ -= b.size();
+            // A bucket far fuller than aimed at: the width no longer fits the times (a first
+            // fill before any prediction, a gas that sped up). Choose it anew, but not again
+            // within n events, so that many equal times cannot make this loop.
+            if (b.size() > 16 * static_cast<std::size_t>(kPerBucket) &&
+                popped_since_refile_ > time_.size()) {
+                b.clear();
+                refile();
+                popped_since_refile_ = 0;
+                if (!run_.empty()) return true;
+                continue;
+            }
+            run_.clear();
+            for (const Entry& e : b)
+                if (valid(e)) run_.push_back(e);
+            b.clear();
+            if (run_.empty()) continue;
+            std::sort(run_.begin(), run_.end(), later_first);
+            return true;
+        }
+    }
+
+    // The next coarse bucket with entries becomes the window: its valid entries are split into
+    // the fine buckets (their times read ahead, since they sit at random places). Then far
+    // entries are moved into the ring once it reaches half a lap past the first of them, so
+    // each is read about once per half lap, not once per window.
+    void open_next_window() {
+        std::int64_t c = window_ + 1;
+        while (coarse_[static_cast<std::size_t>(c & (ring() - 1))].empty()) ++c;
+        window_ = c;
+        current_ = (c << fine_bits_) - 1;
+        std::vector<Entry>& b = coarse_[static_cast<std::size_t>(c & (ring() - 1))];
+        in_coarse_ -= b.size();
+        constexpr std::size_t kAhead = 16;
+        for (std::size_t k = 0; k < b.size(); ++k) {
+            if (k + kAhead < b.size())
+                __builtin_prefetch(&time_[static_cast<std::size_t>(b[k + kAhead].index)]);
+            const Entry& e = b[k];
+            if (!valid(e)) continue;
+            fine_[static_cast<std::size_t>(fine_of(e.time) & fine_mask_)].push_back(e);
+            ++in_fine_;
+        }
+        b.clear(); // before the spill: this slot now stands for coarse bucket c + ring()
+        if (window_ + 1 + ring() / 2 > far_first_) spill_far();
+    }
+
+    void spill_far() {
+        std::vector<Entry> far;
+        far.swap(far_);
+        far_first_ = kBeyond;
+        for (const Entry& e : far)
+            if (valid(e)) place(e, fine_of(e.time));
+    }
+
+    // Empties every bucket and files each particle's current time anew. The width is chosen
+    // for kPerBucket entries a fine bucket at the density of the coming events, N / (mean
+    // lead), the mean lead taken as median / ln 2 from a sample (robust against the few
+    // particles whose next event lies far ahead: the slowest in a cooling gas). The coarse
+    // ring then spans about four mean leads.
+    void refile() {
+        const std::size_t n = time_.size();
+        popped_since_refile_ = n + 1; // a badly sized bucket may refile at once
+        std::size_t ring = 16;
+        const std::size_t fine = std::size_t{1} << fine_bits_;
+        while (static_cast<double>(ring * fine) * kPerBucket < 4.0 * static_cast<double>(n))
+            ring <<= 1;
+        for (auto& b : fine_) b.clear();
+        for (auto& b : coarse_) b.clear();
+        if (fine_.size() != fine) fine_.assign(fine, {});
+        if (coarse_.size() != ring) coarse_.assign(ring, {});
+        run_.clear();
+        far_.clear();
+        in_fine_ = in_coarse_ = 0;
+        far_first_ = kBeyond;
+        double earliest = infinity();
+        std::size_t finite = 0;
+        for (double t : time_)
+            if (t != infinity()) {
+                earliest = std::min(earliest, t);
+                ++finite;
+            }
+        origin_ = finite > 0 ? earliest : 0.0;
+        width_ = 1.0;
+        if (finite > 0) {
+            const std::size_t step = std::max<std::size_t>(1, n / 4096);
+            sample_.clear();
+            for (std::size_t i = 0; i < n; i += step)
+                if (time_[i] != infinity()) sample_.push_back(time_[i] - earliest);
+            if (!sample_.empty()) {
+                auto mid = sample_.begin() + static_cast<std::ptrdiff_t>(sample_.size() / 2);
+                std::nth_element(sample_.begin(), mid, sample_.end());
+                const double mean_lead = *mid / std::log(2.0);
+                if (mean_lead > 0.0) width_ = kPerBucket * mean_lead / static_cast<double>(finite);
+            }
+        }
+        window_ = 0; // window 0 is open, its first bucket not yet loaded
+        current_ = -1;
+        for (std::size_t i = 0; i < n; ++i)
+            if (time_[i] != infinity()) file(Entry{time_[i], static_cast<std::int32_t>(i)});
+    }
+
+    int fine_bits_;
+    std::int64_t fine_mask_;
+    std::vector<double> time_;
+    std::vector<std::vector<Entry>> fine_, coarse_;
+    std::vector<Entry> run_, far_;
+    std::vector<double> sample_;
+    std::size_t in_fine_ = 0, in_coarse_ = 0, popped_since_refile_ = 0;
+    std::int64_t window_ = 0, current_ = -1, far_first_ = kBeyond;
+    double origin_ = 0.0, width_ = 1.0;
 };
 
 } // namespace granflow::particle
