@@ -442,12 +442,8 @@ void Engine<D>::cross(std::int32_t i) {
 
 // The event loop is bound by memory latency once the particles no longer fit in the caches:
 // events follow each other in time, not in space, so each one starts with cold lines, and a
-// prefetch issued when its event starts comes too late. So three events are in flight: while
-// event n runs, the records of event n + 2 are fetched, and from event n + 1's records (fetched
-// one event ago) everything it will touch: the slot rows of the cells it will search (the 3^D
-// block for a collision, the entered cell and the slab beyond for a crossing), the partner's
-// record and both calendar paths. Measured at N = 10^6 (2D, phi = 0.245): 3500 -> 1700-2000
-// ns per collision with the calendar layout; +10% at N = 5000, where it is off (constructor).
+// prefetch issued when its event starts comes too late. So events are prefetched in stages,
+// several events ahead (prefetch_ahead below), and prefetch_cells fetches a block's slot rows.
 template <int D>
 [[gnu::always_inline]] inline void Engine<D>::prefetch_cells(const std::array<int, D>& home,
                                                              const std::array<int, D>& lo,
@@ -468,33 +464,75 @@ template <int D>
     }
 }
 
+// The cells particle i's next event will search, as offsets from its present cell: the 3^D
+// block for a collision, a stale event or a wall; for a cell crossing (true) the cell it
+// enters and the slab beyond.
 template <int D>
-[[gnu::always_inline]] inline void Engine<D>::prefetch_search(std::int32_t i) const {
+[[gnu::always_inline]] inline bool Engine<D>::search_block(std::int32_t i, std::array<int, D>& lo,
+                                                           std::array<int, D>& hi) const {
     const Particle& q = particles_[static_cast<std::size_t>(i)];
     const Crossing& x = crossings_[static_cast<std::size_t>(i)];
-    calendar_.prefetch_path(i);
-    const auto home = box_.coords_of_cell(q.cell);
-    std::array<int, D> lo, hi;
     lo.fill(-1);
     hi.fill(1);
     if (q.coll_time > x.time && (x.dir == 1 || x.dir == -1)) {
-        __builtin_prefetch(cells_.slots(q.cell), 1); // it leaves this cell
-        lo[x.dim] = std::min(x.dir, 2 * x.dir);      // the cell it enters and the slab beyond
+        lo[x.dim] = std::min(x.dir, 2 * x.dir);
         hi[x.dim] = std::max(x.dir, 2 * x.dir);
-    } else if (q.coll_partner >= 0) {
-        __builtin_prefetch(&particles_[static_cast<std::size_t>(q.coll_partner)]);
-        calendar_.prefetch_path(q.coll_partner);
+        return true;
     }
-    prefetch_cells(home, lo, hi);
+    return false;
 }
 
+// Stage 2 of prefetch_ahead: the slot rows particle i's event will search, its time in the
+// calendar and, for a collision, its partner's record and time.
 template <int D>
-[[gnu::always_inline]] inline void Engine<D>::prefetch_ahead() const {
-    const std::int32_t second = calendar_.ahead(1), third = calendar_.ahead(2);
-    if (second >= 0) prefetch_search(second);
-    if (third >= 0) {
-        __builtin_prefetch(&particles_[static_cast<std::size_t>(third)]);
-        __builtin_prefetch(&crossings_[static_cast<std::size_t>(third)]);
+[[gnu::always_inline]] inline void Engine<D>::prefetch_search(std::int32_t i) const {
+    const Particle& q = particles_[static_cast<std::size_t>(i)];
+    calendar_.prefetch_path(i);
+    std::array<int, D> lo, hi;
+    if (search_block(i, lo, hi)) {
+        __builtin_prefetch(cells_.slots(q.cell), 1); // it leaves this cell
+    } else if (q.coll_partner >= 0) {
+        __builtin_prefetch(&particles_[static_cast<std::size_t>(q.coll_partner)]);
+        __builtin_prefetch(&crossings_[static_cast<std::size_t>(q.coll_partner)]);
+        calendar_.prefetch_path(q.coll_partner);
+    }
+    prefetch_cells(box_.coords_of_cell(q.cell), lo, hi);
+}
+
+// Stage 1: the records of the candidates particle i's event will test, read from the slot
+// rows stage 2 fetched one event ago (for a crossing the slab beyond the cell it enters), and
+// for a collision the partner's slot rows (its record arrived one event ago).
+template <int D>
+[[gnu::always_inline]] inline void Engine<D>::prefetch_candidates(std::int32_t i) {
+    const Particle& q = particles_[static_cast<std::size_t>(i)];
+    std::array<int, D> lo, hi;
+    if (search_block(i, lo, hi)) {
+        const Crossing& x = crossings_[static_cast<std::size_t>(i)];
+        lo[x.dim] = hi[x.dim] = 2 * x.dir;
+    } else if (q.coll_partner >= 0) {
+        prefetch_cells(
+            box_.coords_of_cell(particles_[static_cast<std::size_t>(q.coll_partner)].cell), lo,
+            hi);
+    }
+    const int n = gather(box_.coords_of_cell(q.cell), lo, hi);
+    for (int k = 0; k < n; ++k)
+        __builtin_prefetch(&particles_[static_cast<std::size_t>(candidates_[k])]);
+}
+
+// Three events in flight besides the present one, each a stage further: while event n runs,
+// the records of event n + 3 are fetched, event n + 2's slot rows and partner, and event
+// n + 1's candidates. Each stage reads only lines the stage before fetched one event ago, so
+// no prefetch waits on memory. Measured at N = 10^6 (2D, phi = 0.245) against two events in
+// flight (all the tree calendar could name cheaply): 1120-1480 against 1400-1640 ns per
+// collision; one more stage (the partner's candidates too) gained nothing. Off below a few
+// MiB of records, where the lines are at hand anyway (constructor).
+template <int D>
+[[gnu::always_inline]] inline void Engine<D>::prefetch_ahead() {
+    if (const std::int32_t i = calendar_.ahead(1); i >= 0) prefetch_candidates(i);
+    if (const std::int32_t i = calendar_.ahead(2); i >= 0) prefetch_search(i);
+    if (const std::int32_t i = calendar_.ahead(3); i >= 0) {
+        __builtin_prefetch(&particles_[static_cast<std::size_t>(i)]);
+        __builtin_prefetch(&crossings_[static_cast<std::size_t>(i)]);
     }
 }
 

@@ -151,8 +151,10 @@ class Engine {
     void schedule(std::int32_t i);
     void collide(std::int32_t i, std::int32_t j);
     void cross(std::int32_t i);
-    void prefetch_ahead() const;
+    bool search_block(std::int32_t i, std::array<int, D>& lo, std::array<int, D>& hi) const;
+    void prefetch_ahead();
     void prefetch_search(std::int32_t i) const;
+    void prefetch_candidates(std::int32_t i);
     void prefetch_cells(const std::array<int, D>& home, const std::array<int, D>& lo,
                         const std::array<int, D>& hi) const;
     void rescale_velocities();

@@ -45,9 +45,9 @@ class EventCalendar {
 
     static constexpr double infinity() { return std::numeric_limits<double>::infinity(); }
 
-    // fine_bits: a smaller window for tests, so that few events cross many windows.
-    explicit EventCalendar(std::size_t n = 0, int fine_bits = kFineBits)
-        : fine_bits_(fine_bits), fine_mask_((std::int64_t{1} << fine_bits) - 1) {
+    // max_fine_bits: a smaller window for tests, so that few events cross many windows.
+    explicit EventCalendar(std::size_t n = 0, int max_fine_bits = kFineBits)
+        : max_fine_bits_(max_fine_bits) {
         resize(n);
     }
 
@@ -216,7 +216,10 @@ class EventCalendar {
             fine_[static_cast<std::size_t>(fine_of(e.time) & fine_mask_)].push_back(e);
             ++in_fine_;
         }
-        b.clear(); // before the spill: this slot now stands for coarse bucket c + ring()
+        // Before the spill, for this slot now stands for coarse bucket c + ring(). Its memory
+        // goes too: every slot in turn holds a whole window's entries, and keeping each slot's
+        // largest fill would hold about four entries per particle.
+        std::vector<Entry>().swap(b);
         if (window_ + 1 + ring() / 2 > far_first_) spill_far();
     }
 
@@ -236,6 +239,14 @@ class EventCalendar {
     void refile() {
         const std::size_t n = time_.size();
         popped_since_refile_ = n + 1; // a badly sized bucket may refile at once
+        // A window of at most a quarter of the events (small systems would otherwise spread
+        // theirs thinly over 1024 buckets), at least 16 buckets.
+        fine_bits_ = std::min(4, max_fine_bits_);
+        while (fine_bits_ < max_fine_bits_ &&
+               static_cast<double>(std::size_t{2} << fine_bits_) * kPerBucket <=
+                   0.25 * static_cast<double>(n))
+            ++fine_bits_;
+        fine_mask_ = (std::int64_t{1} << fine_bits_) - 1;
         std::size_t ring = 16;
         const std::size_t fine = std::size_t{1} << fine_bits_;
         while (static_cast<double>(ring * fine) * kPerBucket < 4.0 * static_cast<double>(n))
@@ -275,8 +286,8 @@ class EventCalendar {
             if (time_[i] != infinity()) file(Entry{time_[i], static_cast<std::int32_t>(i)});
     }
 
-    int fine_bits_;
-    std::int64_t fine_mask_;
+    int max_fine_bits_, fine_bits_ = 4;
+    std::int64_t fine_mask_ = 15;
     std::vector<double> time_;
     std::vector<std::vector<Entry>> fine_, coarse_;
     std::vector<Entry> run_, far_;

@@ -33,8 +33,8 @@ std::int32_t earliest(const std::vector<double>& key) {
 // buckets makes a few hundred particles' events cross many windows, the coarse ring and the
 // far list, as 10^6 particles' events do with the full window.
 void run_against_reference(std::size_t n, int events, double drift, std::uint64_t seed,
-                           int fine_bits = EventCalendar::kFineBits) {
-    EventCalendar cal(n, fine_bits);
+                           int max_fine_bits = EventCalendar::kFineBits) {
+    EventCalendar cal(n, max_fine_bits);
     std::vector<double> key(n);
     Random rng(seed);
     double now = 0.0, lead = 1.0;
