@@ -105,7 +105,7 @@ Engine<D>::Engine(double L, const std::vector<Vec<D>>& positions,
         id_[i] = static_cast<std::int32_t>(i);
     }
     if (tc_real_ > 0.0) last_collision_.assign(n, -kInf);
-    crossings_.assign(n, Crossing{kInf, 0, 0});
+    crossing_axis_.assign(n, 0);
     calendar_.resize(n);
     refresh_energy();
     energy_at_rescale_ = kinetic_energy_scaled_;
@@ -278,8 +278,7 @@ void Engine<D>::predict(std::int32_t i, const std::array<int, D>& home,
         p.coll_partner_collisions =
             best_partner >= 0 ? particles_[static_cast<std::size_t>(best_partner)].collisions : 0;
     }
-    predict_crossing(i, home);
-    schedule(i);
+    calendar_.update(i, std::min(p.coll_time, predict_crossing(i, home).time));
 }
 
 template <int D>
@@ -291,7 +290,8 @@ void Engine<D>::predict_all_neighbours(std::int32_t i) {
 }
 
 template <int D>
-void Engine<D>::predict_crossing(std::int32_t i, const std::array<int, D>& home) {
+typename Engine<D>::Crossing Engine<D>::predict_crossing(std::int32_t i,
+                                                         const std::array<int, D>& home) {
     const Particle& p = particles_[static_cast<std::size_t>(i)];
     Crossing best{kInf, 0, 0};
     for (int k = 0; k < D; ++k) {
@@ -317,12 +317,15 @@ void Engine<D>::predict_crossing(std::int32_t i, const std::array<int, D>& home)
             if (now_ + dt < best.time) best = Crossing{now_ + dt, k, up ? 2 : -2};
         }
     }
-    crossings_[static_cast<std::size_t>(i)] = best;
+    crossing_axis_[static_cast<std::size_t>(i)] =
+        static_cast<std::uint8_t>(best.dim * 8 + best.dir + 2);
+    return best;
 }
 
 template <int D>
-inline void Engine<D>::schedule(std::int32_t i) {
-    calendar_.update(i, std::min(particles_[i].coll_time, crossings_[i].time));
+typename Engine<D>::Crossing Engine<D>::crossing_of(std::int32_t i, double time) const {
+    const int code = crossing_axis_[static_cast<std::size_t>(i)];
+    return Crossing{time, code >> 3, (code & 7) - 2};
 }
 
 template <int D>
@@ -368,10 +371,9 @@ void Engine<D>::collide(std::int32_t i, std::int32_t j) {
 // Specular reflection: the normal velocity changes sign. Partners' predictions with this
 // particle become stale through its collision count, as after a collision.
 template <int D>
-void Engine<D>::wall(std::int32_t i) {
+void Engine<D>::wall(std::int32_t i, const Crossing& x) {
     Particle& p = particles_[i];
     advance(p);
-    const Crossing x = crossings_[i];
     p.r[x.dim] = x.dir > 0 ? box_.L[x.dim] - 1.5 : 0.5;
     const double s_real = static_cast<double>(velocity_scale_);
     const double vn_before = p.v[x.dim];
@@ -410,15 +412,13 @@ void Engine<D>::wall(std::int32_t i) {
 }
 
 template <int D>
-void Engine<D>::cross(std::int32_t i) {
+void Engine<D>::cross(std::int32_t i, const Crossing& x) {
     Particle& p = particles_[i];
-    const Crossing x0 = crossings_[i];
-    if (x0.dir == 2 || x0.dir == -2) {
-        wall(i);
+    if (x.dir == 2 || x.dir == -2) {
+        wall(i, x);
         return;
     }
     advance(p);
-    const Crossing x = crossings_[i];
     auto c = box_.coords_of_cell(p.cell);
     c[x.dim] += x.dir;
     if (c[x.dim] < 0) {
@@ -464,55 +464,56 @@ template <int D>
     }
 }
 
-// The cells particle i's next event will search, as offsets from its present cell: the 3^D
-// block for a collision, a stale event or a wall; for a cell crossing (true) the cell it
-// enters and the slab beyond.
+// The cells particle i's next event (at `time`) will search, as offsets from its present
+// cell: the 3^D block for a collision, a stale event or a wall; for a cell crossing (true) the
+// cell it enters and the slab beyond.
 template <int D>
-[[gnu::always_inline]] inline bool Engine<D>::search_block(std::int32_t i, std::array<int, D>& lo,
+[[gnu::always_inline]] inline bool Engine<D>::search_block(std::int32_t i, double time,
+                                                           std::array<int, D>& lo,
                                                            std::array<int, D>& hi) const {
-    const Particle& q = particles_[static_cast<std::size_t>(i)];
-    const Crossing& x = crossings_[static_cast<std::size_t>(i)];
     lo.fill(-1);
     hi.fill(1);
-    if (q.coll_time > x.time && (x.dir == 1 || x.dir == -1)) {
-        lo[x.dim] = std::min(x.dir, 2 * x.dir);
-        hi[x.dim] = std::max(x.dir, 2 * x.dir);
-        return true;
+    if (particles_[static_cast<std::size_t>(i)].coll_time > time) {
+        const Crossing x = crossing_of(i, time);
+        if (x.dir == 1 || x.dir == -1) {
+            lo[x.dim] = std::min(x.dir, 2 * x.dir);
+            hi[x.dim] = std::max(x.dir, 2 * x.dir);
+            return true;
+        }
     }
     return false;
 }
 
-// Stage 2 of prefetch_ahead: the slot rows particle i's event will search, its time in the
-// calendar and, for a collision, its partner's record and time.
+// Stage 2 of prefetch_ahead: the slot rows event e will search, its particle's time in the
+// calendar and, for a collision, its partner's record, crossing and time.
 template <int D>
-[[gnu::always_inline]] inline void Engine<D>::prefetch_search(std::int32_t i) const {
-    const Particle& q = particles_[static_cast<std::size_t>(i)];
-    calendar_.prefetch_path(i);
+[[gnu::always_inline]] inline void Engine<D>::prefetch_search(const EventCalendar::Entry& e) const {
+    const Particle& q = particles_[static_cast<std::size_t>(e.index)];
+    calendar_.prefetch_path(e.index);
     std::array<int, D> lo, hi;
-    if (search_block(i, lo, hi)) {
+    if (search_block(e.index, e.time, lo, hi)) {
         __builtin_prefetch(cells_.slots(q.cell), 1); // it leaves this cell
     } else if (q.coll_partner >= 0) {
         __builtin_prefetch(&particles_[static_cast<std::size_t>(q.coll_partner)]);
-        __builtin_prefetch(&crossings_[static_cast<std::size_t>(q.coll_partner)]);
+        __builtin_prefetch(&crossing_axis_[static_cast<std::size_t>(q.coll_partner)]);
         calendar_.prefetch_path(q.coll_partner);
     }
     prefetch_cells(box_.coords_of_cell(q.cell), lo, hi);
 }
 
-// Stage 1: the records of the candidates particle i's event will test, read from the slot
-// rows stage 2 fetched one event ago (for a crossing the slab beyond the cell it enters), and
-// for a collision the partner's slot rows (its record arrived one event ago).
+// Stage 1: the records of the candidates event e will test, read from the slot rows stage 2
+// fetched one event ago (for a crossing the slab beyond the cell it enters), and for a
+// collision the partner's slot rows (its record arrived one event ago).
 template <int D>
-[[gnu::always_inline]] inline void Engine<D>::prefetch_candidates(std::int32_t i) {
-    const Particle& q = particles_[static_cast<std::size_t>(i)];
+[[gnu::always_inline]] inline void Engine<D>::prefetch_candidates(const EventCalendar::Entry& e) {
+    const Particle& q = particles_[static_cast<std::size_t>(e.index)];
     std::array<int, D> lo, hi;
-    if (search_block(i, lo, hi)) {
-        const Crossing& x = crossings_[static_cast<std::size_t>(i)];
+    if (search_block(e.index, e.time, lo, hi)) {
+        const Crossing x = crossing_of(e.index, e.time);
         lo[x.dim] = hi[x.dim] = 2 * x.dir;
     } else if (q.coll_partner >= 0) {
         prefetch_cells(
-            box_.coords_of_cell(particles_[static_cast<std::size_t>(q.coll_partner)].cell), lo,
-            hi);
+            box_.coords_of_cell(particles_[static_cast<std::size_t>(q.coll_partner)].cell), lo, hi);
     }
     const int n = gather(box_.coords_of_cell(q.cell), lo, hi);
     for (int k = 0; k < n; ++k)
@@ -528,11 +529,11 @@ template <int D>
 // MiB of records, where the lines are at hand anyway (constructor).
 template <int D>
 [[gnu::always_inline]] inline void Engine<D>::prefetch_ahead() {
-    if (const std::int32_t i = calendar_.ahead(1); i >= 0) prefetch_candidates(i);
-    if (const std::int32_t i = calendar_.ahead(2); i >= 0) prefetch_search(i);
-    if (const std::int32_t i = calendar_.ahead(3); i >= 0) {
-        __builtin_prefetch(&particles_[static_cast<std::size_t>(i)]);
-        __builtin_prefetch(&crossings_[static_cast<std::size_t>(i)]);
+    if (const EventCalendar::Entry e = calendar_.ahead(1); e.index >= 0) prefetch_candidates(e);
+    if (const EventCalendar::Entry e = calendar_.ahead(2); e.index >= 0) prefetch_search(e);
+    if (const EventCalendar::Entry e = calendar_.ahead(3); e.index >= 0) {
+        __builtin_prefetch(&particles_[static_cast<std::size_t>(e.index)]);
+        __builtin_prefetch(&crossing_axis_[static_cast<std::size_t>(e.index)]);
     }
 }
 
@@ -545,7 +546,7 @@ bool Engine<D>::run_until_collisions(std::uint64_t target) {
         const std::int32_t i = e.index;
         if (prefetch_) prefetch_ahead();
         const Particle& p = particles_[i];
-        if (p.coll_time <= crossings_[i].time) {
+        if (p.coll_time <= e.time) {
             const std::int32_t j = p.coll_partner;
             if (particles_[j].collisions != p.coll_partner_collisions) {
                 ++stats_.stale_events;
@@ -561,7 +562,7 @@ bool Engine<D>::run_until_collisions(std::uint64_t target) {
                 next_sort_ += static_cast<std::uint64_t>(sort_interval_ * 0.5 * particles_.size());
             }
         } else {
-            cross(i);
+            cross(i, crossing_of(i, e.time));
         }
     }
     return true;
@@ -606,14 +607,15 @@ void Engine<D>::rebase_clock(double s) {
         p.coll_time = shift(p.coll_time);
         for (int k = 0; k < D; ++k) p.v[k] *= s;
     }
-    for (Crossing& x : crossings_) x.time = shift(x.time);
     for (double& t : last_collision_) t = t == -kInf ? -kInf : (t - t0) / s;
     now_ = 0.0;
     velocity_scale_ *= s;
     ln_velocity_scale_ += std::log(s);
     kinetic_energy_scaled_ *= s * s;
-    calendar_.assign(particles_.size(), [this](std::size_t i) {
-        return std::min(particles_[i].coll_time, crossings_[i].time);
+    // Each event's time is the earlier of its collision and its crossing; shifting the earlier
+    // gives the same bits as taking the earlier of the shifted two (the shift is monotone).
+    calendar_.assign(particles_.size(), [this, &shift](std::size_t i) {
+        return shift(calendar_.time_of(static_cast<std::int32_t>(i)));
     });
 }
 
@@ -637,11 +639,16 @@ void Engine<D>::rescale_velocities() {
     if (!any_wall)
         for (Particle& p : particles_)
             for (int k = 0; k < D; ++k) p.v[k] -= mean[k];
-    for (std::size_t i = 0; i < particles_.size(); ++i)
-        predict_crossing(static_cast<std::int32_t>(i), box_.coords_of_cell(particles_[i].cell));
+    // The boost moves every crossing: each event becomes the earlier of the new crossing and
+    // the (unchanged) collision, and rebase_clock then shifts and refiles them all.
+    calendar_.assign(particles_.size(), [this](std::size_t i) {
+        const auto k = static_cast<std::int32_t>(i);
+        return std::min(particles_[i].coll_time,
+                        predict_crossing(k, box_.coords_of_cell(particles_[i].cell)).time);
+    });
     refresh_energy();
     const double s = std::sqrt(energy_at_rescale_ / kinetic_energy_scaled_);
-    rebase_clock(s); // rebuilds the calendar from the new crossing times
+    rebase_clock(s);
     ++stats_.rescalings;
 }
 
@@ -804,7 +811,7 @@ std::size_t Engine<D>::count_overlaps(double tolerance) const {
 
 template <int D>
 std::size_t Engine<D>::memory_bytes() const {
-    return particles_.capacity() * sizeof(Particle) + crossings_.capacity() * sizeof(Crossing) +
+    return particles_.capacity() * sizeof(Particle) + crossing_axis_.capacity() +
            last_collision_.capacity() * sizeof(double) +
            (id_.capacity() + candidates_.capacity()) * sizeof(std::int32_t) +
            cells_.memory_bytes() + calendar_.memory_bytes();

@@ -140,6 +140,7 @@ class Engine {
     };
 
     void advance(Particle& p) const;
+    Crossing crossing_of(std::int32_t i, double time) const;
     int gather(const std::array<int, D>& home, const std::array<int, D>& lo,
                const std::array<int, D>& hi);
     void earliest_collision(std::int32_t i, int candidates, double& best_time,
@@ -147,14 +148,14 @@ class Engine {
     void predict(std::int32_t i, const std::array<int, D>& home, const std::array<int, D>& lo,
                  const std::array<int, D>& hi, bool keep_current);
     void predict_all_neighbours(std::int32_t i);
-    void predict_crossing(std::int32_t i, const std::array<int, D>& home);
-    void schedule(std::int32_t i);
+    Crossing predict_crossing(std::int32_t i, const std::array<int, D>& home);
     void collide(std::int32_t i, std::int32_t j);
-    void cross(std::int32_t i);
-    bool search_block(std::int32_t i, std::array<int, D>& lo, std::array<int, D>& hi) const;
+    void cross(std::int32_t i, const Crossing& x);
+    bool search_block(std::int32_t i, double time, std::array<int, D>& lo,
+                      std::array<int, D>& hi) const;
     void prefetch_ahead();
-    void prefetch_search(std::int32_t i) const;
-    void prefetch_candidates(std::int32_t i);
+    void prefetch_search(const EventCalendar::Entry& e) const;
+    void prefetch_candidates(const EventCalendar::Entry& e);
     void prefetch_cells(const std::array<int, D>& home, const std::array<int, D>& lo,
                         const std::array<int, D>& hi) const;
     void rescale_velocities();
@@ -168,14 +169,17 @@ class Engine {
     std::array<bool, 3> walls_{};
     std::array<double, 6> wall_temperature_{};
     Random wall_rng_{1};
-    void wall(std::int32_t i); // reflection at the wall the particle's next event is at
-    double omega_unit_ = 0.0;  // Enskog collision frequency at T = 1 (mean free time = 1/omega)
+    void wall(std::int32_t i, const Crossing& x); // reflection at the wall of its next event
+    double omega_unit_ = 0.0; // Enskog collision frequency at T = 1 (mean free time = 1/omega)
     double rescale_factor_;
     double sort_interval_;
     bool prefetch_ = true; // see the constructor
 
     std::vector<Particle> particles_;
-    std::vector<Crossing> crossings_;
+    // The axis and direction of each particle's next crossing, dim * 8 + dir + 2 (dir = +-1
+    // a cell boundary, +-2 a wall); its time is the calendar's whenever it comes before the
+    // collision. One byte instead of a 16-byte record: a line fewer per event at large N.
+    std::vector<std::uint8_t> crossing_axis_;
     std::vector<double> last_collision_; // for the TC model (scaled clock); empty if tc = 0
     std::vector<std::int32_t> id_;       // storage index -> particle id
     CellList cells_;

@@ -72,10 +72,10 @@ class EventCalendar {
         }
     }
 
-    // The particle of the k-th event after the one just popped (k >= 1) when the current
-    // bucket holds it, else -1. Possibly stale: for prefetching only.
-    std::int32_t ahead(std::size_t k) const {
-        return k <= run_.size() ? run_[run_.size() - k].index : -1;
+    // The k-th event after the one just popped (k >= 1) when the current bucket holds it,
+    // else index -1. Possibly stale: for prefetching only.
+    Entry ahead(std::size_t k) const {
+        return k <= run_.size() ? run_[run_.size() - k] : Entry{infinity(), -1};
     }
 
     void update(std::int32_t i, double time) {

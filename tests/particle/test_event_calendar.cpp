@@ -132,7 +132,7 @@ TEST(EventCalendar, AheadNamesTheComingEvents) {
         ASSERT_GE(e.index, 0);
         popped.push_back(e.index);
         for (std::size_t k = 1; k <= 3; ++k)
-            if (const std::int32_t a = cal.ahead(k); a >= 0) named.emplace_back(step + k, a);
+            if (const std::int32_t a = cal.ahead(k).index; a >= 0) named.emplace_back(step + k, a);
     }
     std::size_t checked = 0;
     for (const auto& [at, index] : named)
