@@ -110,10 +110,10 @@ class EventCalendar {
   private:
     static constexpr std::int64_t kBeyond = std::numeric_limits<std::int64_t>::max() / 2;
 
-    // The fine bucket of a time: monotone in t (IEEE subtraction, division and floor are),
-    // so a later time never lands in an earlier bucket.
+    // The fine bucket of a time: monotone in t (IEEE subtraction, multiplication by a positive
+    // number and floor are), so a later time never lands in an earlier bucket.
     std::int64_t fine_of(double t) const {
-        const double b = std::floor((t - origin_) / width_);
+        const double b = std::floor((t - origin_) * inverse_width_);
         return b < 1.0e18 ? static_cast<std::int64_t>(std::max(b, 0.0)) : kBeyond;
     }
     std::int64_t ring() const { return static_cast<std::int64_t>(coarse_.size()); } // 2^k
@@ -145,10 +145,15 @@ class EventCalendar {
         }
     }
 
-    // Descending by (time, index): the earliest event sits at the back.
-    static bool later_first(const Entry& a, const Entry& b) {
-        return a.time > b.time || (a.time == b.time && a.index > b.index);
-    }
+    // Descending by (time, index): the earliest event sits at the back. A function object,
+    // so that std::sort inlines it (through a function pointer it cost 4 % of the in-cache
+    // engine).
+    struct LaterFirst {
+        bool operator()(const Entry& a, const Entry& b) const {
+            return a.time > b.time || (a.time == b.time && a.index > b.index);
+        }
+    };
+    static constexpr LaterFirst later_first{};
 
     bool valid(const Entry& e) const { return time_[static_cast<std::size_t>(e.index)] == e.time; }
 
@@ -267,7 +272,7 @@ class EventCalendar {
                 ++finite;
             }
         origin_ = finite > 0 ? earliest : 0.0;
-        width_ = 1.0;
+        double width = 1.0;
         if (finite > 0) {
             const std::size_t step = std::max<std::size_t>(1, n / 4096);
             sample_.clear();
@@ -277,9 +282,10 @@ class EventCalendar {
                 auto mid = sample_.begin() + static_cast<std::ptrdiff_t>(sample_.size() / 2);
                 std::nth_element(sample_.begin(), mid, sample_.end());
                 const double mean_lead = *mid / std::log(2.0);
-                if (mean_lead > 0.0) width_ = kPerBucket * mean_lead / static_cast<double>(finite);
+                if (mean_lead > 0.0) width = kPerBucket * mean_lead / static_cast<double>(finite);
             }
         }
+        inverse_width_ = width > 1e-290 ? 1.0 / width : 1.0; // never +inf: 0 * inf is NaN
         window_ = 0; // window 0 is open, its first bucket not yet loaded
         current_ = -1;
         for (std::size_t i = 0; i < n; ++i)
@@ -294,7 +300,7 @@ class EventCalendar {
     std::vector<double> sample_;
     std::size_t in_fine_ = 0, in_coarse_ = 0, popped_since_refile_ = 0;
     std::int64_t window_ = 0, current_ = -1, far_first_ = kBeyond;
-    double origin_ = 0.0, width_ = 1.0;
+    double origin_ = 0.0, inverse_width_ = 1.0;
 };
 
 } // namespace granflow::particle
