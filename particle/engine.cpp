@@ -182,30 +182,51 @@ void Engine<D>::earliest_collision(std::int32_t i, int candidates, double& best_
     const std::int32_t* cand = candidates_.data();
     double* times = candidate_times_.data();
 #if defined(__AVX512F__)
-    // Eight candidates at a time: their fields are gathered straight from the particle records.
-    static_assert(sizeof(Particle) % sizeof(double) == 0);
+    // Eight candidates at a time. Each candidate's leading 2D + 2 doubles (r, v, t, coll_time)
+    // are loaded as one vector and the eight are transposed into one vector per field: 8 loads
+    // and ~22 shuffles instead of 2D + 2 gathers, which cost about twice as much on this core.
     constexpr int stride = static_cast<int>(sizeof(Particle) / sizeof(double));
-    constexpr int off_r = static_cast<int>(offsetof(Particle, r) / sizeof(double));
-    constexpr int off_v = static_cast<int>(offsetof(Particle, v) / sizeof(double));
-    constexpr int off_t = static_cast<int>(offsetof(Particle, t) / sizeof(double));
-    constexpr int off_c = static_cast<int>(offsetof(Particle, coll_time) / sizeof(double));
+    static_assert(sizeof(Particle) % sizeof(double) == 0);
+    static_assert(offsetof(Particle, r) == 0 && offsetof(Particle, v) == D * sizeof(double) &&
+                  offsetof(Particle, t) == 2 * D * sizeof(double) &&
+                  offsetof(Particle, coll_time) == (2 * D + 1) * sizeof(double));
+    constexpr int fields = 2 * D + 2;
+    constexpr __mmask8 field_mask = static_cast<__mmask8>((1u << fields) - 1u);
     const double* data = reinterpret_cast<const double*>(base);
     const __m512d vnow = _mm512_set1_pd(now);
     const __m512d half = _mm512_set1_pd(0.5), one = _mm512_set1_pd(1.0), zero = _mm512_setzero_pd();
     const __m512d inf = _mm512_set1_pd(kInf);
+    const __m512i pair_lo = _mm512_setr_epi64(0, 1, 8, 9, 4, 5, 12, 13);
+    const __m512i pair_hi = _mm512_setr_epi64(2, 3, 10, 11, 6, 7, 14, 15);
+    const __m512i half_lo = _mm512_setr_epi64(0, 1, 2, 3, 8, 9, 10, 11);
+    const __m512i half_hi = _mm512_setr_epi64(4, 5, 6, 7, 12, 13, 14, 15);
     for (int c0 = 0; c0 < candidates; c0 += 8) {
         const int lanes = std::min(8, candidates - c0);
         const __mmask8 live = static_cast<__mmask8>((1u << lanes) - 1u);
-        const __m256i idx = _mm256_mullo_epi32(_mm256_maskz_loadu_epi32(live, cand + c0),
-                                               _mm256_set1_epi32(stride));
-        auto gather = [&](int offset) {
-            return _mm512_mask_i32gather_pd(zero, live, idx, data + offset, 8);
-        };
-        const __m512d tb = gather(off_t);
+        __m512d row[8];
+        for (int k = 0; k < 8; ++k) // lanes past the end read nothing (mask 0) and hold zeros
+            row[k] = _mm512_maskz_loadu_pd(k < lanes ? field_mask : 0,
+                                           data + (k < lanes ? cand[c0 + k] * stride : 0));
+        // row[k][f] -> field[f][k]: pairs, then 128-bit pairs, then 256-bit halves.
+        __m512d t[8], u[8], field[8];
+        for (int k = 0; k < 8; k += 2) {
+            t[k] = _mm512_unpacklo_pd(row[k], row[k + 1]);
+            t[k + 1] = _mm512_unpackhi_pd(row[k], row[k + 1]);
+        }
+        for (int k = 0; k < 8; k += 4)
+            for (int m = 0; m < 2; ++m) {
+                u[k + m] = _mm512_permutex2var_pd(t[k + m], pair_lo, t[k + 2 + m]);
+                u[k + 2 + m] = _mm512_permutex2var_pd(t[k + m], pair_hi, t[k + 2 + m]);
+            }
+        for (int f = 0; f < 4; ++f) {
+            field[f] = _mm512_permutex2var_pd(u[f], half_lo, u[4 + f]);
+            field[f + 4] = _mm512_permutex2var_pd(u[f], half_hi, u[4 + f]);
+        }
+        const __m512d tb = field[2 * D];
         const __m512d dtj = _mm512_sub_pd(vnow, tb);
         __m512d bdot = zero, r2 = zero, v2 = zero;
         for (int k = 0; k < D; ++k) {
-            const __m512d rb = gather(off_r + k), vb = gather(off_v + k);
+            const __m512d rb = field[k], vb = field[D + k];
             __m512d dr = _mm512_sub_pd(_mm512_set1_pd(a.r[k]), _mm512_fmadd_pd(vb, dtj, rb));
             const __m512d wraps =
                 _mm512_roundscale_pd(_mm512_fmadd_pd(dr, _mm512_set1_pd(inv_L[k]), half),
@@ -221,11 +242,11 @@ void Engine<D>::earliest_collision(std::int32_t i, int candidates, double& best_
         const __m512d root =
             _mm512_div_pd(cgap, _mm512_sub_pd(_mm512_sqrt_pd(_mm512_max_pd(disc, zero)), bdot));
         const __mmask8 touching = _mm512_cmp_pd_mask(cgap, zero, _CMP_LE_OQ);
-        const __m512d t = _mm512_add_pd(vnow, _mm512_mask_blend_pd(touching, root, zero));
+        const __m512d t_hit = _mm512_add_pd(vnow, _mm512_mask_blend_pd(touching, root, zero));
         __mmask8 hit = live & _mm512_cmp_pd_mask(bdot, zero, _CMP_LT_OQ) &
                        (touching | _mm512_cmp_pd_mask(disc, zero, _CMP_GT_OQ)) &
-                       _mm512_cmp_pd_mask(t, gather(off_c), _CMP_LE_OQ);
-        _mm512_mask_storeu_pd(times + c0, live, _mm512_mask_blend_pd(hit, inf, t));
+                       _mm512_cmp_pd_mask(t_hit, field[2 * D + 1], _CMP_LE_OQ);
+        _mm512_mask_storeu_pd(times + c0, live, _mm512_mask_blend_pd(hit, inf, t_hit));
     }
 #else
     // Pass 1, free of control flow so that it vectorises (gathers) where the target allows:

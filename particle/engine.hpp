@@ -123,13 +123,15 @@ class Engine {
     void rebuild();
 
   private:
+    // What a prediction reads of a candidate (r, v, t, coll_time) comes first, in one run of
+    // 2D + 2 <= 8 doubles: earliest_collision loads it as one vector per candidate.
     struct alignas(D == 2 ? 64 : 16) Particle {
         Vec<D> r;                 // position at time t
         Vec<D> v;                 // velocity (scaled units)
         double t;                 // the particle's own clock (scaled units)
+        double coll_time;         // best predicted collision
         std::uint32_t collisions; // counter that invalidates predictions involving it
         std::int32_t cell;
-        double coll_time; // best predicted collision
         std::int32_t coll_partner;
         std::uint32_t coll_partner_collisions;
     };
