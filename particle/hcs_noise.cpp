@@ -61,6 +61,24 @@ void to_unit_temperature(std::vector<Vec<2>>& v) {
     }
 }
 
+// Runs the gas in segments of at most 200 collisions per particle, each restarted at T = 1
+// (T falls by at most e^{-200 zeta} in one), until `total` collisions per particle have run.
+// segment(gas, part) runs one segment of at most `part` and returns how many it ran.
+template <class Segment>
+void run_in_segments(double L, std::vector<Vec<2>>& r, std::vector<Vec<2>>& v,
+                     const EngineOptions& options, double total, Segment segment) {
+    constexpr double kSegment = 200.0;
+    for (double done = 0.0; done < total;) {
+        to_unit_temperature(v);
+        Engine<2> gas(L, r, v, options);
+        const double ran = segment(gas, std::min(kSegment, total - done));
+        r = gas.positions();
+        v = gas.velocities();
+        if (!(ran > 0.0)) break; // a remainder shorter than one sample
+        done += ran;
+    }
+}
+
 } // namespace
 
 HcsNoise measure_hcs_noise(const HcsNoiseOptions& o) {
@@ -86,50 +104,32 @@ HcsNoise measure_hcs_noise(const HcsNoiseOptions& o) {
     }
     EngineOptions inelastic;
     inelastic.alpha = o.alpha;
-    // Segments of at most 200 collisions per particle: T falls by at most e^{-200 zeta} in one.
-    const double segment = 200.0;
-    {
-        double done = 0.0; // relax to the HCS, in segments
-        while (done < o.relax) {
-            const double part = std::min(segment, o.relax - done);
-            to_unit_temperature(v);
-            Engine<2> gas(L, r, v, inelastic);
-            gas.run_until_collisions(per_particle(part));
-            r = gas.positions();
-            v = gas.velocities();
-            done += part;
-        }
-    }
+    run_in_segments(L, r, v, inelastic, o.relax, [&](Engine<2>& gas, double part) {
+        gas.run_until_collisions(per_particle(part)); // relax to the HCS
+        return part;
+    });
 
     std::vector<Mode> series;
     series.reserve(static_cast<std::size_t>(o.length / o.sample) + 1);
     double ln_T_drop = 0.0, s_total = 0.0, c_total = 0.0;
-    {
-        double done = 0.0;
-        while (done < o.length) {
-            const double part = std::min(segment, o.length - done);
-            to_unit_temperature(v);
-            Engine<2> gas(L, r, v, inelastic);
-            gas.reset_clock();
-            double t_prev = 0.0, sqrt_T_prev = 1.0, T = 1.0;
-            const auto steps = static_cast<long>(std::llround(part / o.sample));
-            for (long s = 1; s <= steps; ++s) {
-                gas.run_until_collisions(per_particle(static_cast<double>(s) * o.sample));
-                Mode w;
-                T = sample_modes(gas.positions(), gas.velocities(), k, w);
-                series.push_back(w);
-                const double t = static_cast<double>(gas.time());
-                s_total += 0.5 * (std::sqrt(T) + sqrt_T_prev) * (t - t_prev); // ds = sqrt(T) dt
-                t_prev = t;
-                sqrt_T_prev = std::sqrt(T);
-            }
-            ln_T_drop += std::log(T);
-            r = gas.positions();
-            v = gas.velocities();
-            done += static_cast<double>(steps) * o.sample;
-            c_total += static_cast<double>(steps) * o.sample;
+    run_in_segments(L, r, v, inelastic, o.length, [&](Engine<2>& gas, double part) {
+        gas.reset_clock();
+        double t_prev = 0.0, sqrt_T_prev = 1.0, T = 1.0;
+        const auto steps = static_cast<long>(std::llround(part / o.sample));
+        for (long s = 1; s <= steps; ++s) {
+            gas.run_until_collisions(per_particle(static_cast<double>(s) * o.sample));
+            Mode w;
+            T = sample_modes(gas.positions(), gas.velocities(), k, w);
+            series.push_back(w);
+            const double t = static_cast<double>(gas.time());
+            s_total += 0.5 * (std::sqrt(T) + sqrt_T_prev) * (t - t_prev); // ds = sqrt(T) dt
+            t_prev = t;
+            sqrt_T_prev = std::sqrt(T);
         }
-    }
+        ln_T_drop += std::log(T);
+        c_total += static_cast<double>(steps) * o.sample;
+        return static_cast<double>(steps) * o.sample;
+    });
 
     // C(lag) = Re <w(c) w*(c + lag)>, averaged over both modes.
     const std::size_t M = series.size();

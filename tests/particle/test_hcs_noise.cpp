@@ -52,6 +52,19 @@ TEST(HcsNoise, CoolingGasCoolsAtGarzoDuftysRateAndItsShearModeIsEnhanced) {
     EXPECT_LT(e.mean.ratio, 1.25);
 }
 
+// A run whose length is not a whole number of samples ends after its last whole sample (it
+// used to loop for ever on the remainder), with as many samples as fit.
+TEST(HcsNoise, LengthThatIsNoWholeNumberOfSamplesEnds) {
+    particle::HcsNoiseOptions o;
+    o.n = 60;
+    o.alpha = 0.9;
+    o.length = 300.0 + 0.3 * o.sample;
+    o.relax = 10.0;
+    const auto h = particle::measure_hcs_noise(o);
+    EXPECT_GT(h.zeta, 0.0);
+    EXPECT_GT(h.lambda, 0.0);
+}
+
 TEST(HcsNoise, RefusesOptionsOutOfRange) {
     particle::HcsNoiseOptions o;
     o.alpha = 1.2;
