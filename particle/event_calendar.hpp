@@ -63,7 +63,7 @@ class EventCalendar {
             while (!run_.empty()) {
                 const Entry e = run_.back();
                 run_.pop_back();
-                if (time_[static_cast<std::size_t>(e.index)] == e.time) {
+                if (valid(e)) {
                     ++popped_since_refile_;
                     return e;
                 }
@@ -166,11 +166,9 @@ class EventCalendar {
                 if (in_coarse_ == 0 ||
                     (far_.size() > time_.size() / 4 && popped_since_refile_ > time_.size())) {
                     // Only far entries left, or many of them (the gas's events have spread
-                    // out, as in a cooling gas): refile from the truth with a new width.
+                    // out, as in a cooling gas): refile from the truth with a new width (a
+                    // refile leaves the run empty; what is left is loaded on the next turn).
                     refile();
-                    if (in_fine_ == 0 && in_coarse_ == 0 && far_.empty() && run_.empty())
-                        return false;
-                    if (!run_.empty()) return true;
                     continue;
                 }
                 open_next_window();
@@ -188,7 +186,6 @@ class EventCalendar {
                 b.clear();
                 refile();
                 popped_since_refile_ = 0;
-                if (!run_.empty()) return true;
                 continue;
             }
             run_.clear();
@@ -216,10 +213,7 @@ class EventCalendar {
         for (std::size_t k = 0; k < b.size(); ++k) {
             if (k + kAhead < b.size())
                 __builtin_prefetch(&time_[static_cast<std::size_t>(b[k + kAhead].index)]);
-            const Entry& e = b[k];
-            if (!valid(e)) continue;
-            fine_[static_cast<std::size_t>(fine_of(e.time) & fine_mask_)].push_back(e);
-            ++in_fine_;
+            if (valid(b[k])) place(b[k], fine_of(b[k].time)); // into the new window
         }
         // Before the spill, for this slot now stands for coarse bucket c + ring(). Its memory
         // goes too: every slot in turn holds a whole window's entries, and keeping each slot's
