@@ -1,6 +1,7 @@
 #include "granflow/continuum/config.hpp"
 
 #include "granflow/analysis/field_file.hpp"
+#include "granflow/continuum/local_terms.hpp"
 #include "granflow/io/hdf5.hpp"
 #include "granflow/physics/kinetic_theory.hpp"
 #include "granflow/scene.hpp"
@@ -10,6 +11,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <set>
 #include <stdexcept>
 
@@ -252,6 +254,15 @@ ContinuumConfig read_continuum_config(const Scene& scene) {
     }
     if (h.linearised && h.packing_pressure > 0)
         scene.fail("continuum.packing_pressure", "is for the nonlinear equations");
+    // The Knudsen limit of the transport (local_terms.hpp), in grid cells.
+    h.knudsen_limit =
+        scene.get_double("continuum.knudsen_limit", closure ? kDefaultKnudsenLimit : 0.0);
+    if (!(h.knudsen_limit == 0 || (h.knudsen_limit >= 0.5 && h.knudsen_limit <= 100)))
+        scene.fail("continuum.knudsen_limit", "must be 0 (off) or lie in [0.5, 100] grid cells");
+    if (!closure && h.knudsen_limit > 0)
+        scene.fail("continuum.knudsen_limit",
+                   "is for deterministic nonlinear runs (the linear theory and the random fluxes "
+                   "use the unlimited coefficients)");
     if (h.linearised && h.tc > 0)
         scene.fail("continuum.tc", "the TC model is for the nonlinear equations");
     h.threads = static_cast<int>(scene.get_int("continuum.threads", 1));
@@ -426,6 +437,21 @@ WallContinuumConfig read_wall_continuum_config(const Scene& scene) {
     return c;
 }
 
+std::string knudsen_note(const ContinuumConfig& c) {
+    const auto& h = c.hydro;
+    if (!(h.knudsen_limit > 0)) return {};
+    const double l0 = reduced_units(h.model, c.system.phi, true).l0; // in sigma
+    const double cells = h.knudsen_limit * c.system.L / h.grid;
+    if (l0 <= cells) return {};
+    char buf[320];
+    std::snprintf(buf, sizeof buf,
+                  "granflow: note: the mean free path %.3g sigma exceeds continuum.knudsen_limit "
+                  "= %g cells (%.3g sigma): the transport of the mean state is limited too "
+                  "(docs/physics.md section 4)",
+                  l0, h.knudsen_limit, cells);
+    return buf;
+}
+
 std::string restart_dynamics(const ContinuumConfig& c) {
     const auto& h = c.hydro;
     const auto& in = c.integrator;
@@ -454,7 +480,8 @@ std::string restart_dynamics(const ContinuumConfig& c) {
         {"continuum.dense_viscosity", physics::dense_viscosity_name(h.model.measured_viscosity)},
         {"continuum.tc", h.tc},
         {"continuum.shock_viscosity", h.shock_viscosity},
-        {"continuum.packing_pressure", h.packing_pressure}};
+        {"continuum.packing_pressure", h.packing_pressure},
+        {"continuum.knudsen_limit", h.knudsen_limit}};
     if (h.variable_implicit) j["continuum.implicit"] = "variable"; // older files: "constant"
     if (h.fluctuating) j["continuum.fluctuating_rhs"] = h.energy_keeping ? "energy" : "spectral";
     if (h.granular_noise) j["continuum.noise"] = "granular"; // older files: Landau-Lifshitz
@@ -518,6 +545,7 @@ void check_initial_file(ContinuumConfig& c) {
             static const nlohmann::json defaults = {{"continuum.tc", 0.0},
                                                     {"continuum.shock_viscosity", 0.0},
                                                     {"continuum.packing_pressure", 0.0},
+                                                    {"continuum.knudsen_limit", 0.0},
                                                     {"continuum.dense_viscosity", "enskog"},
                                                     {"continuum.fluctuating_rhs", "spectral"}};
             if (!then.contains(name) && defaults.contains(name) && defaults[name] == value)

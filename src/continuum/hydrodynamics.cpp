@@ -75,6 +75,7 @@ Hydrodynamics::Hydrodynamics(const HydroOptions& options, const parallel::Commun
     {
         const double h = grid_->side() / o_.grid; // grid spacing in l0
         local_.shock_q = 2.0 * o_.shock_viscosity * h * h;
+        local_.knudsen_length = o_.knudsen_limit * h;
     }
     if (o_.linearised) {
         linear_ = linear_coefficients(m, o_.phi0);
@@ -433,11 +434,11 @@ void Hydrodynamics::precondition_at(const double* y) const {
 // ln theta (0 without the energy equation).
 Hydrodynamics::Diffusivities Hydrodynamics::diffusivities(double rho, double sqrt_theta) const {
     const auto tr = o_.model.transport(units_.n0 * rho, 1.0);
-    const double eta = tr.eta * sqrt_theta * units_.eta_scale,
-                 eta_b = tr.eta_bulk * sqrt_theta * units_.eta_scale;
+    // With the Knudsen limit, the coefficients the right-hand side uses (local_terms.hpp).
+    const double f = knudsen_factor(local_, rho, o_.model.chi(o_.phi0 * rho)) * sqrt_theta;
+    const double eta = tr.eta * f * units_.eta_scale, eta_b = tr.eta_bulk * f * units_.eta_scale;
     return {eta / (2.0 * rho), ((2.0 - 2.0 / d_) * eta + eta_b) / (2.0 * rho),
-            o_.energy_equation ? (2.0 / d_) * tr.kappa * sqrt_theta * units_.kappa_scale / rho
-                               : 0.0};
+            o_.energy_equation ? (2.0 / d_) * tr.kappa * f * units_.kappa_scale / rho : 0.0};
 }
 
 // The pointwise terms for padded points [p0, p0 + nb): the results overwrite the padded

@@ -843,6 +843,9 @@ grid = 16
          "continuum.shock_viscosity"},
         {&continuum, "continuum.equations=\"linearised\" --set continuum.packing_pressure=10",
          "continuum.packing_pressure"},
+        {&continuum, "continuum.knudsen_limit=0.1", "continuum.knudsen_limit"},
+        {&continuum, "continuum.equations=\"linearised\" --set continuum.knudsen_limit=1",
+         "continuum.knudsen_limit"},
         {&continuum,
          "continuum.fluctuating=true --set continuum.fixed_step=0.01 --set "
          "continuum.shock_viscosity=1",

@@ -3,6 +3,7 @@
 // work; the shock viscosity acting only where the flow compresses (a shear wave, whose
 // divergence vanishes, and the HCS are untouched); the step limits of a state.
 
+#include "granflow/continuum/config.hpp"
 #include "granflow/continuum/hydrodynamics.hpp"
 #include "granflow/continuum/local_terms.hpp"
 #include "granflow/physics/kinetic_theory.hpp"
@@ -170,4 +171,94 @@ TEST(ClusterClosure, PackingPotentialIsTheIntegralOfThePressure) {
     }
     EXPECT_NEAR(h.packing_potential(y.data()), rho * integral, 1e-8 * rho * integral);
     EXPECT_GT(integral, 0.0);
+}
+
+// The Knudsen limit (continuum.knudsen_limit): where the local mean free path l = l0 chi0/(rho
+// chi) is at most c_K cells the stress is Enskog's bit for bit; beyond, the coefficients are
+// those of a path that never exceeds 2 c_K h. In a dilute gas eta does not depend on n, so the
+// kinematic viscosity eta/rho grows like l: with the limit it stays below its value at
+// l = 2 c_K h (within the few per cent the collisional parts add at that density).
+TEST(ClusterClosure, KnudsenLimitActsOnlyWhereTheMeanFreePathPassesTheCells) {
+    const auto o = options(0.0, 0.0);
+    const auto u = reduced_units(o.model, o.phi0, true);
+    const double h = o.L / o.grid / u.l0; // grid spacing in l0
+    auto plain = local_constants(o, u, 1.0), limited = plain;
+    limited.knudsen_length = 1.0 * h;
+    // l = c_K h where rho chi(phi0 rho) = chi0/(c_K h): bisection in rho.
+    auto ell = [&](double phi) { return u.chi0 / (phi / o.phi0 * o.model.chi(phi)); };
+    double lo = 1e-8, hi = o.phi0;
+    for (int i = 0; i < 200; ++i) (ell(0.5 * (lo + hi)) > h ? lo : hi) = 0.5 * (lo + hi);
+    const double phi_k = hi; // the densest phi at which the limit acts
+    ASSERT_GT(phi_k, 1e-3);
+    ASSERT_LT(phi_k, o.phi0); // the mean state is below the limit: the HCS is untouched
+    const std::array<double, Block::n> phi{o.phi0, 1.0001 * phi_k, 0.5 * phi_k, 1e-2 * phi_k,
+                                           1e-4 * phi_k};
+    const double div = -0.3; // a compression: bulk and shear viscosity both act
+    Block a(phi, o.phi0, div), b(phi, o.phi0, div);
+    double clock = 0, loss = 0;
+    ASSERT_TRUE((local_terms<2>(plain, a.blk, Block::n, clock, loss)));
+    ASSERT_TRUE((local_terms<2>(limited, b.blk, Block::n, clock, loss)));
+    for (std::size_t i = 0; i < 2; ++i) EXPECT_EQ(a.blk.F[0][i], b.blk.F[0][i]) << phi[i];
+    // The viscous part of F_xx = Pi_xx/rho is -(eta_b + eta) div/rho (S_xx = div at d = 2).
+    auto viscous = [&](const Block& blk, std::size_t i) {
+        return blk.blk.F[0][i] - o.model.reduced_pressure(phi[i]); // theta = 1
+    };
+    const double nu_k = viscous(a, 1); // the kinematic viscosity's stress where l = c_K h
+    for (std::size_t i = 2; i < Block::n; ++i) {
+        const double x = ell(phi[i]) / h;
+        EXPECT_GT(x, 1.9) << phi[i];
+        EXPECT_LT(viscous(b, i), viscous(a, i)) << phi[i]; // limited: less stress
+        EXPECT_NEAR(viscous(b, i) / viscous(a, i), (1.0 + std::tanh(x - 1.0)) / x, 1e-12)
+            << phi[i];
+        // eta/rho at the limit is at most twice its value where l = c_K h.
+        EXPECT_LT(std::abs(viscous(b, i)), 2.0 * 1.03 * std::abs(nu_k)) << phi[i];
+    }
+    // Unlimited, the sparsest cell's kinematic viscosity is about l/(c_K h) times larger.
+    EXPECT_GT(std::abs(viscous(a, 4)), 1e3 * std::abs(nu_k));
+}
+
+// The Knudsen limit in the solver: the HCS stays a fixed point, and a dilute uniform gas's
+// explicit diffusive limit (on its grid, the limited coefficients) rises by the factor l/l_K.
+TEST(ClusterClosure, KnudsenLimitRaisesTheDiluteGasDiffusiveLimit) {
+    auto o = options(10.0, 10.0);
+    auto k = o;
+    k.knudsen_limit = 1.0;
+    const Hydrodynamics plain(o), limited(k);
+    std::vector<double> y(plain.size(), 0.0), f(plain.size());
+    limited.rhs(y.data(), f.data());
+    double worst = 0.0;
+    for (std::size_t i = 0; i < limited.clock_index(); ++i) worst = std::max(worst, std::abs(f[i]));
+    EXPECT_LT(worst, 1e-12);
+    EXPECT_EQ(plain.step_limits(y.data(), false).diffusive,
+              limited.step_limits(y.data(), false).diffusive);
+    // A uniform gas at phi = 0.0025 (rho = 0.01): l ~ 100 l0, cells of 6.3 l0 here.
+    auto a = plain.grid().real_field(std::log(0.01));
+    plain.from_real(a, 0, y.data());
+    const double before = plain.step_limits(y.data(), false).diffusive;
+    const double after = limited.step_limits(y.data(), false).diffusive;
+    const auto u = reduced_units(o.model, o.phi0, true);
+    const double x = u.chi0 / (0.01 * o.model.chi(0.0025)) / (o.L / o.grid / u.l0);
+    EXPECT_GT(x, 5.0);
+    EXPECT_NEAR(after / before, x / (1.0 + std::tanh(x - 1.0)), 1e-9 * after / before);
+}
+
+// The note a run prints when the limit acts at the mean state: phi = 0.05 (l0 = 5.78 sigma) on
+// cells of 4 sigma, not on cells of 8 sigma nor with the limit off.
+TEST(ClusterClosure, KnudsenNoteNamesTheMeanStateOnlyWhereItIsLimited) {
+    ContinuumConfig c;
+    c.system.phi = 0.05;
+    c.system.L = 256.0;
+    c.hydro = options(10.0, 30.0);
+    c.hydro.phi0 = 0.05;
+    c.hydro.L = 256.0;
+    c.hydro.knudsen_limit = 1.0;
+    c.hydro.grid = 64;
+    const auto note = knudsen_note(c);
+    EXPECT_NE(note.find("continuum.knudsen_limit"), std::string::npos) << note;
+    EXPECT_NE(note.find("mean free path 5.7"), std::string::npos) << note;
+    c.hydro.grid = 32;
+    EXPECT_EQ(knudsen_note(c), "");
+    c.hydro.grid = 64;
+    c.hydro.knudsen_limit = 0.0;
+    EXPECT_EQ(knudsen_note(c), "");
 }

@@ -159,6 +159,7 @@ TEST(ContinuumValidation, ClusterClosureLeavesTheLinearModesUnchanged) {
     auto closed_options = options();
     closed_options.shock_viscosity = 10.0;
     closed_options.packing_pressure = 10.0;
+    closed_options.knudsen_limit = 1.0; // l0 = 0.79 sigma, cells of 3.1 sigma: inactive
     const Hydrodynamics plain(options()), closed(closed_options);
     const LinearTheory lt(options().model, 0.25);
     for (int m : {1, 2}) {

@@ -68,6 +68,8 @@ struct SceneText {
 // viscosity's c_q and the packed-phase pressure's K, on unless a scene sets them to 0.
 inline constexpr double kDefaultShockViscosity = 10.0;
 inline constexpr double kDefaultPackingPressure = 30.0;
+// The Knudsen limit of the transport, in grid cells (local_terms.hpp), on with the closure.
+inline constexpr double kDefaultKnudsenLimit = 1.0;
 
 // What the periodic and the wall-bounded runs share.
 struct RunSettings {
@@ -101,6 +103,11 @@ WallContinuumConfig read_wall_continuum_config(const Scene& scene);
 // read_continuum_config calls it; a coupled run calls it again once the particles wrote their
 // file. Throws InputError naming the key and the file.
 void check_initial_file(ContinuumConfig& config);
+
+// A one-line note when the Knudsen limit acts at the mean state itself (the mean free path at
+// phi exceeds continuum.knudsen_limit cells), so that the linear modes are the limited
+// transport's, not Enskog's; empty otherwise.
+std::string knudsen_note(const ContinuumConfig& config);
 
 // Everything a restart must share with the run it continues for the steps to repeat exactly,
 // as scene keys and values (stored in every restart frame).

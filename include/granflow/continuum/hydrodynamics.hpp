@@ -52,6 +52,8 @@ struct HydroOptions {
     // packing phi_max (negative: random close packing and the crystalline close packing of d).
     double packing_pressure = 0.0;
     double packing_onset = -1.0, packing_limit = -1.0;
+    // Knudsen limit of the transport c_K in grid cells (local_terms.hpp); 0 switches it off.
+    double knudsen_limit = 0.0;
     bool mu_term = true;
     bool viscous_heating = true;
     bool cooling = true;

@@ -50,6 +50,15 @@ struct LocalConstants {
     // p_s div u, is stored (the solver books it beside the dissipation) and given back when a
     // cluster expands. packing_k = K (n_max/n0) T_g/T_H, set per right-hand side; 0: off.
     double packing_k = 0.0, packing_onset = 1.0, packing_span = 1.0;
+    // Knudsen limit of the transport (continuum.knudsen_limit = c_K, in grid cells): where the
+    // local mean free path l = l0 chi0/(rho chi) exceeds c_K h, the Navier-Stokes coefficients
+    // eta, eta_b, kappa, mu (all proportional to l in a dilute gas) are those of the effective
+    // path l_K = c_K h (1 + tanh(l/(c_K h) - 1)): equal to l up to c_K h, twice continuously
+    // differentiable there, and never above 2 c_K h. Across a cell a gas with l > h streams
+    // freely, so its kinematic viscosity ~ v l cannot act at the grid scale; left at Enskog's,
+    // it sets the explicit step in the hot dilute voids between clusters (dilute_large:
+    // docs/clustered_state.md). knudsen_length = c_K h~ (h~ the grid spacing in l0); 0: off.
+    double knudsen_length = 0.0;
     // Which terms (continuum.implicit = "variable", an ImEx split with the variable-coefficient
     // diffusion implicit): all; all but the diffusive fluxes (viscous stress, heat flux; the
     // viscous heating stays); the diffusive fluxes alone.
@@ -122,6 +131,14 @@ struct LocalBlock {
     const double* compression = nullptr;
 };
 
+// The factor the Knudsen limit puts on the transport coefficients at rho = n/n0 with the
+// contact value chi (LocalConstants::knudsen_length): l_K/l, exactly 1 where l <= c_K h.
+inline double knudsen_factor(const LocalConstants& k, double rho, double chi) {
+    if (k.knudsen_length <= 0.0) return 1.0;
+    const double x = k.chi0 / (rho * chi * k.knudsen_length); // l/(c_K h)
+    return x <= 1.0 ? 1.0 : (1.0 + std::tanh(x - 1.0)) / x;
+}
+
 // The packed-phase pressure p_s/(n0 T_H) at volume fraction phi (LocalConstants), and its
 // slope d p_s/d phi (what it adds to the sound speed).
 inline double packed_pressure(const LocalConstants& k, double phi) {
@@ -167,6 +184,15 @@ bool local_terms(const LocalConstants& k, const LocalBlock<D>& blk, std::size_t 
     }
     if (!finite) return false; // the caller throws, outside the parallel region
     k.model.local_block(k.transport, phi, nb, {chi, p_star, eta_c, eta_b_c, kappa_c, mu_c});
+    if (k.knudsen_length > 0.0) {
+        for (std::size_t i = 0; i < nb; ++i) {
+            const double f = knudsen_factor(k, rho[i], chi[i]);
+            eta_c[i] *= f;
+            eta_b_c[i] *= f;
+            kappa_c[i] *= f;
+            mu_c[i] *= f;
+        }
+    }
     // The TC model's counterpart: a collision dissipates only if neither partner collided
     // within t_c; for collisions at the local rate omega as a Poisson process that is the
     // fraction exp(-2 t_c omega) of them (the clock still counts every collision). Kept in
