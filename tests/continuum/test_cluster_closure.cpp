@@ -208,8 +208,7 @@ TEST(ClusterClosure, KnudsenLimitActsOnlyWhereTheMeanFreePathPassesTheCells) {
         const double x = ell(phi[i]) / h;
         EXPECT_GT(x, 1.9) << phi[i];
         EXPECT_LT(viscous(b, i), viscous(a, i)) << phi[i]; // limited: less stress
-        EXPECT_NEAR(viscous(b, i) / viscous(a, i), (1.0 + std::tanh(x - 1.0)) / x, 1e-12)
-            << phi[i];
+        EXPECT_NEAR(viscous(b, i) / viscous(a, i), (1.0 + std::tanh(x - 1.0)) / x, 1e-12) << phi[i];
         // eta/rho at the limit is at most twice its value where l = c_K h.
         EXPECT_LT(std::abs(viscous(b, i)), 2.0 * 1.03 * std::abs(nu_k)) << phi[i];
     }
