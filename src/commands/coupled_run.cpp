@@ -121,14 +121,15 @@ std::string run_coupled(const Scene& scene, const std::filesystem::path& out, bo
         std::find_if(ft.begin(), ft.end(), [&](double t) { return std::abs(t - tau0) < 1e-9; }) -
         ft.begin();
     // The fluctuating phase's configuration: the scene's continuum with fluctuations, their
-    // integrator and fixed step, and without the shock viscosity (which they refuse).
+    // integrator and fixed step, and without the shock viscosity and the Knudsen limit (which
+    // they refuse).
     std::optional<continuum::ContinuumConfig> fluct;
     if (chained) {
         auto o = scene.overrides();
         char step[64];
         std::snprintf(step, sizeof step, "continuum.fixed_step=%.17g", switch_step);
         for (const char* kv : {"continuum.fluctuating=true", "continuum.integrator=\"srk3\"",
-                               "continuum.shock_viscosity=0"})
+                               "continuum.shock_viscosity=0", "continuum.knudsen_limit=0"})
             o.emplace_back(kv);
         o.emplace_back(step);
         o.emplace_back("continuum.noise=\"" + switch_noise + "\"");
