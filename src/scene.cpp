@@ -252,6 +252,11 @@ bool Scene::has(const std::string& key) const {
     return lookup(impl_->root, key) != nullptr;
 }
 
+bool Scene::is_string(const std::string& key) const {
+    const toml::node* v = lookup(impl_->root, key);
+    return v && v->is_string();
+}
+
 namespace {
 // An integer or a float as a double.
 double number(const toml::node& v) {

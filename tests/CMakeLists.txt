@@ -14,6 +14,7 @@ add_executable(granflow_unit_tests
   continuum/test_walls.cpp
   continuum/test_tc_model.cpp
   continuum/test_cluster_closure.cpp
+  continuum/test_auto_grid.cpp
   continuum/test_random_fluxes.cpp
   continuum/test_handover_filter.cpp
   particle/test_event_calendar.cpp

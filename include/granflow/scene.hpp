@@ -24,6 +24,8 @@ class Scene {
                              const std::vector<std::string>& overrides = {});
 
     bool has(const std::string& key) const;
+    // Present and a TOML string (for keys that take a number or a word, e.g. "auto").
+    bool is_string(const std::string& key) const;
 
     double get_double(const std::string& key) const;
     double get_double(const std::string& key, double fallback) const;

@@ -4,6 +4,7 @@
 
 #include "granflow/analysis/field_file.hpp"
 #include "granflow/analysis/frame_analysis.hpp"
+#include "granflow/continuum/config.hpp"
 #include "granflow/io/hdf5.hpp"
 #include "granflow/output.hpp"
 #include "granflow/scene.hpp"
@@ -128,7 +129,8 @@ std::string run_tradeoff(const TradeoffOptions& o) {
 
     std::vector<Setting> settings;
     if (kind == "continuum" || kind == "coupled") {
-        const int grid = static_cast<int>(scene.get_int("continuum.grid", 64));
+        // The scene's grid as the run would take it (a number, or the "auto" rule's).
+        const int grid = continuum::read_continuum_config(scene).hydro.grid;
         auto grids = o.grids;
         if (grids.empty()) grids = {std::max(8, grid / 2), grid, 2 * grid};
         auto rtols = o.rtols;

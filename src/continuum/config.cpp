@@ -3,6 +3,7 @@
 #include "granflow/analysis/field_file.hpp"
 #include "granflow/continuum/local_terms.hpp"
 #include "granflow/io/hdf5.hpp"
+#include "granflow/linear_theory.hpp"
 #include "granflow/physics/kinetic_theory.hpp"
 #include "granflow/scene.hpp"
 #include "granflow/system_config.hpp"
@@ -12,6 +13,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <set>
 #include <stdexcept>
 
@@ -199,7 +201,15 @@ ContinuumConfig read_continuum_config(const Scene& scene) {
     h.model = read_gas_model(scene, c.system);
     h.phi0 = c.system.phi;
     h.L = c.system.L;
-    h.grid = static_cast<int>(scene.get_int("continuum.grid", 64));
+    // A number, or "auto" (the default): the cell size from the linear theory (auto_grid).
+    c.grid_auto = !scene.has("continuum.grid") || scene.is_string("continuum.grid");
+    if (c.grid_auto) {
+        if (scene.get_string("continuum.grid", "auto") != "auto")
+            scene.fail("continuum.grid", "a multiple of 4 in [8, 8192], or \"auto\"");
+        h.grid = auto_grid(c.system.L, auto_cell_size(h.model, c.system.phi));
+    } else {
+        h.grid = static_cast<int>(scene.get_int("continuum.grid"));
+    }
     if (h.grid < 8 || h.grid % 4 || h.grid > 8192)
         scene.fail("continuum.grid", "must be a multiple of 4 in [8, 8192]");
     // Hydrodynamics describes averages over many particles: cells far below sigma are not a
@@ -437,6 +447,56 @@ WallContinuumConfig read_wall_continuum_config(const Scene& scene) {
     return c;
 }
 
+double auto_cell_size(const physics::GasModel& model, double phi) {
+    if (!(model.alpha < 1)) return kAutoCellMax;
+    const LinearTheory lt(model, phi);
+    const double k_perp = lt.q_perp_star() * std::sqrt(lt.gamma0()); // 1/sigma
+    return std::min(kAutoCellPerInverseKperp / k_perp, kAutoCellMax);
+}
+
+namespace {
+// Only the primes 2, 3, 5 and 7.
+bool fft_friendly(int m) {
+    for (int p : {2, 3, 5, 7})
+        while (m % p == 0) m /= p;
+    return m == 1;
+}
+} // namespace
+
+int auto_grid(double L, double cell) {
+    const double need = std::ceil(L / cell - 1e-9);
+    if (need > 8192)
+        throw InputError("continuum.grid = \"auto\": " + std::to_string(L / cell) + " cells of " +
+                         std::to_string(cell) + " sigma a side exceed 8192; set continuum.grid");
+    int m = std::max(8, static_cast<int>(need));
+    m += (4 - m % 4) % 4;
+    while (!fft_friendly(m)) m += 4;
+    return m;
+}
+
+int grid_dividing(int file_grid, int wanted) {
+    int best = file_grid;
+    for (int g = file_grid; g >= std::max(wanted, 1); --g)
+        if (file_grid % g == 0 && g % 4 == 0) best = g;
+    return best;
+}
+
+std::string grid_note(const ContinuumConfig& c) {
+    if (!c.grid_auto) return {};
+    const bool frame =
+        c.initial.kind == InitialKind::restart || c.initial.kind == InitialKind::continuum;
+    const bool file = c.initial.kind == InitialKind::file;
+    char buf[320];
+    std::snprintf(buf, sizeof buf,
+                  "granflow: note: continuum.grid = \"auto\": %d cells of %.3g sigma (%sthe "
+                  "rule: at most min(%g/k_perp*, %g sigma) = %.3g sigma; docs/tradeoff.md)",
+                  c.hydro.grid, c.system.L / c.hydro.grid,
+                  frame ? "the frame's grid; " : (file ? "one the file's divides; " : ""),
+                  kAutoCellPerInverseKperp, kAutoCellMax,
+                  auto_cell_size(c.hydro.model, c.system.phi));
+    return buf;
+}
+
 std::string knudsen_note(const ContinuumConfig& c) {
     const auto& h = c.hydro;
     if (!(h.knudsen_limit > 0)) return {};
@@ -503,6 +563,8 @@ void check_initial_file(ContinuumConfig& c) {
             fail_file(key, ic.path, "holds no particle fields");
         if (f.d != c.system.dimension)
             fail_file(key, ic.path, "fields of dimension " + std::to_string(f.d));
+        // "auto": the rule's grid, or the nearest finer one the file's divides.
+        if (c.grid_auto) c.hydro.grid = grid_dividing(f.M, c.hydro.grid);
         if (f.M % c.hydro.grid)
             fail_file("continuum.grid", ic.path,
                       "neither matches nor divides the file's grid " + std::to_string(f.M));
@@ -538,6 +600,9 @@ void check_initial_file(ContinuumConfig& c) {
         ic.frame = k;
         auto fr = rs.group("frame_" + std::to_string(k));
         const auto then = nlohmann::json::parse(fr.attribute_string("dynamics"));
+        // "auto" continues on the frame's own grid: a run changes its grid only when asked.
+        if (c.grid_auto && then.contains("continuum.grid"))
+            c.hydro.grid = then["continuum.grid"].get<int>();
         const auto now = nlohmann::ordered_json::parse(restart_dynamics(c));
         for (const auto& [name, value] : now.items()) {
             if (other_dynamics && !meaning.count(name)) continue;

@@ -529,8 +529,8 @@ std::string run_distributed(const ContinuumConfig& c, const std::filesystem::pat
 std::string run_continuum(const ContinuumConfig& c, const std::filesystem::path& out_dir,
                           bool progress) {
     const auto& world = parallel::Communicator::world();
-    if (const auto note = knudsen_note(c); !note.empty() && world.root())
-        std::fprintf(stderr, "%s\n", note.c_str());
+    for (const auto& note : {grid_note(c), knudsen_note(c)})
+        if (!note.empty() && world.root()) std::fprintf(stderr, "%s\n", note.c_str());
     if (world.distributed()) return run_distributed(c, out_dir, progress, world);
     const Hydrodynamics hydro(c.hydro);
     ContinuumOutput output(out_dir, c.scene, hydro.length_unit());

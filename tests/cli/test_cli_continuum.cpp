@@ -190,6 +190,17 @@ fields_tau = [0.0, 4.0, 8.0]
     ASSERT_EQ(down.code, 0) << down.err;
     const auto coarse = restart("g32", 16, "g16", 1);
     ASSERT_EQ(coarse.code, 0) << coarse.err;
+    // continuum.grid = "auto" continues on the frame's own grid (the rule alone would give 16
+    // cells here): a restart changes its grid only when the scene names one.
+    const auto keep = run("run " + scene.string() + " --out " + (dir / "keep").string() +
+                              " --set continuum.initial.kind=\"restart\" "
+                              "--set continuum.initial.path=\"" +
+                              (dir / "g64" / "continuum.h5").string() +
+                              "\" --set continuum.initial.frame=0 --set continuum.grid=\"auto\"",
+                          dir);
+    ASSERT_EQ(keep.code, 0) << keep.err;
+    EXPECT_EQ(summary(dir / "keep")["grid"].get<int>(), 64);
+    EXPECT_NE(keep.err.find("continuum.grid = \"auto\": 64 cells"), std::string::npos) << keep.err;
     auto a = granflow::h5::File::open((dir / "g32" / "continuum.h5").string());
     auto b = granflow::h5::File::open((dir / "back" / "continuum.h5").string());
     const auto sa = a.root().group("restart/frame_1").read_doubles("state");

@@ -85,11 +85,34 @@ struct RunSettings {
 
 struct ContinuumConfig : RunSettings {
     HydroOptions hydro;
+    // continuum.grid = "auto" (or left out): hydro.grid was chosen by auto_grid; a file start
+    // then takes a grid that divides the file's, a restart the frame's own grid.
+    bool grid_auto = false;
 };
 
 struct WallContinuumConfig : RunSettings {
     WallHydroOptions hydro;
 };
+
+// The default cell size of periodic runs: h = min(kAutoCellPerInverseKperp / k_perp*,
+// kAutoCellMax), with k_perp* the linear theory's shear threshold at the mean state. Measured on
+// one sample each (docs/tradeoff.md, "The default cell size"): at epsilon = 0.1 (2/k_perp* = 8
+// sigma) E, xi and the density statistics on 7.8 sigma cells agree with 3.9 sigma cells
+// within 10 % through the vortex phase; at epsilon = 0.025 (2/k_perp* = 16 sigma) E still does
+// on 15.6 sigma cells, xi only within 18 %, and on 7.8 sigma within 3 %. So no cell coarser than
+// 8 sigma has been shown to converge, and the rule takes the smaller of the two; an elastic gas
+// (no k_perp*) gets kAutoCellMax.
+inline constexpr double kAutoCellPerInverseKperp = 2.0;
+inline constexpr double kAutoCellMax = 8.0; // sigma
+// The rule's cell size in sigma.
+double auto_cell_size(const physics::GasModel& model, double phi);
+// The grid for a box of side L with cells of at most `cell` sigma: the smallest multiple of 4
+// (at least 8) whose prime factors are 2, 3, 5 and 7 (sizes FFTW transforms fastest). Throws
+// InputError naming continuum.grid above 8192.
+int auto_grid(double L, double cell);
+// A start from particle fields on file_grid cells a side: the coarsest grid that divides
+// file_grid (a multiple of 4) and is at least `wanted`; file_grid itself when none is.
+int grid_dividing(int file_grid, int wanted);
 
 // True when the scene's [boundary] has walls (then the continuum is the wall solver).
 bool has_walls(const Scene& scene);
@@ -108,6 +131,9 @@ void check_initial_file(ContinuumConfig& config);
 // phi exceeds continuum.knudsen_limit cells), so that the linear modes are the limited
 // transport's, not Enskog's; empty otherwise.
 std::string knudsen_note(const ContinuumConfig& config);
+// A one-line note of the grid the rule chose (grid_auto), with its cell and the rule's; empty
+// when the scene set the grid.
+std::string grid_note(const ContinuumConfig& config);
 
 // Everything a restart must share with the run it continues for the steps to repeat exactly,
 // as scene keys and values (stored in every restart frame).
