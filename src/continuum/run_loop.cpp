@@ -82,7 +82,8 @@ LoopResult run_loop(RunDriver& driver, Stepper& stepper, double tau_h, const Loo
         ++next_field;
     while (series_index * c.series_dtau < tau_start - 1e-9) ++series_index;
     const long steps_at_start = stepper.steps();
-    Progress bar(s.label, "tau", 0.0, c.tau_end, s.progress && s.comm->root());
+    // From the run's own start (a restart's frame), so that the time left is this run's.
+    Progress bar(s.label, "tau", tau_start, c.tau_end, s.progress && s.comm->root());
     const auto run_begin = std::chrono::steady_clock::now();
     while (true) {
         const double tau = driver.collision_clock();
