@@ -3,6 +3,7 @@ include(GoogleTest)
 # Fast unit tests (seconds).
 add_executable(granflow_unit_tests
   core/test_scene.cpp
+  core/test_progress.cpp
   core/test_hdf5.cpp
   core/test_kinetic_theory.cpp
   core/test_gas_model.cpp

@@ -4,6 +4,8 @@
 
 #include <chrono>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace granflow {
 
@@ -18,11 +20,19 @@ class Progress {
     void finish();
     static bool terminal();
 
+    // Seconds left to reach `total` from `value`, at the rate of the last `window` seconds of
+    // (elapsed seconds, value) samples, or of the whole run while it is shorter: a run whose
+    // rate falls (a continuum entering the clustered state takes ten times more steps per tau)
+    // is not promised its early speed. NaN before the value has moved.
+    static double time_left(const std::vector<std::pair<double, double>>& samples, double total,
+                            double window);
+
   private:
     std::string what_, variable_;
     double start_, total_;
     bool enabled_, open_ = false;
     std::chrono::steady_clock::time_point begin_, last_;
+    std::vector<std::pair<double, double>> samples_; // (elapsed s, value), one per update shown
 };
 
 } // namespace granflow
