@@ -13,7 +13,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <limits>
 #include <set>
 #include <stdexcept>
 
@@ -475,7 +474,7 @@ int auto_grid(double L, double cell) {
 }
 
 int grid_dividing(int file_grid, int wanted) {
-    int best = file_grid;
+    int best = file_grid % 4 == 0 ? file_grid : 0;
     for (int g = file_grid; g >= std::max(wanted, 1); --g)
         if (file_grid % g == 0 && g % 4 == 0) best = g;
     return best;
@@ -564,7 +563,13 @@ void check_initial_file(ContinuumConfig& c) {
         if (f.d != c.system.dimension)
             fail_file(key, ic.path, "fields of dimension " + std::to_string(f.d));
         // "auto": the rule's grid, or the nearest finer one the file's divides.
-        if (c.grid_auto) c.hydro.grid = grid_dividing(f.M, c.hydro.grid);
+        if (c.grid_auto) {
+            c.hydro.grid = grid_dividing(f.M, c.hydro.grid);
+            if (c.hydro.grid == 0)
+                fail_file("continuum.grid", ic.path,
+                          "\"auto\": no multiple of 4 divides the file's grid " +
+                              std::to_string(f.M) + " (set continuum.grid)");
+        }
         if (f.M % c.hydro.grid)
             fail_file("continuum.grid", ic.path,
                       "neither matches nor divides the file's grid " + std::to_string(f.M));

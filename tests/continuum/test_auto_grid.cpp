@@ -91,6 +91,8 @@ TEST(AutoGrid, GridIsTheSmallestFastSizeWithCellsNoLargerThanTheRule) {
     EXPECT_EQ(grid_dividing(96, 20), 24);
     EXPECT_EQ(grid_dividing(16, 12), 16);
     EXPECT_EQ(grid_dividing(16, 40), 16); // the file's cells already coarser
+    EXPECT_EQ(grid_dividing(30, 40), 0);  // no grid the continuum can run on
+    EXPECT_EQ(grid_dividing(60, 20), 20);
 }
 
 // A scene without continuum.grid, or with "auto", takes the rule; a number is kept as it is;

@@ -110,8 +110,9 @@ double auto_cell_size(const physics::GasModel& model, double phi);
 // (at least 8) whose prime factors are 2, 3, 5 and 7 (sizes FFTW transforms fastest). Throws
 // InputError naming continuum.grid above 8192.
 int auto_grid(double L, double cell);
-// A start from particle fields on file_grid cells a side: the coarsest grid that divides
-// file_grid (a multiple of 4) and is at least `wanted`; file_grid itself when none is.
+// A start from particle fields on file_grid cells a side: the coarsest multiple of 4 that
+// divides file_grid and is at least `wanted`; file_grid itself when none is (0 when file_grid
+// is no multiple of 4 either).
 int grid_dividing(int file_grid, int wanted);
 
 // True when the scene's [boundary] has walls (then the continuum is the wall solver).
