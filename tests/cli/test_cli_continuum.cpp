@@ -678,6 +678,16 @@ fields_tau = [6.0, 10.0]
         EXPECT_GT(cov / std::sqrt(v8 * vb), 0.8);
         EXPECT_NEAR(f8.root().group("fields").read_doubles("ln_energy_ratio")[0], lnE_p, 1e-12);
     }
+    // "auto" takes the rule's grid or the nearest finer one the file's divides: the rule wants
+    // cells of at most 8 sigma (12 cells here), and of 16's divisors only 16 is that fine.
+    const auto automatic =
+        run("run " + (dir / "c.toml").string() + " --out " + (dir / "cauto").string() +
+                " --set continuum.grid=\"auto\" --set run.tau_end=6.5 --set "
+                "observables.fields_tau=[6.0]",
+            dir);
+    ASSERT_EQ(automatic.code, 0) << automatic.err;
+    EXPECT_EQ(summary(dir / "cauto")["grid"].get<int>(), 16);
+    EXPECT_NE(automatic.err.find("one the file's divides"), std::string::npos) << automatic.err;
     // A grid that neither matches nor divides the file's is refused, naming the key.
     const auto bad = run("run " + (dir / "c.toml").string() + " --out " + (dir / "bad").string() +
                              " --set continuum.grid=32",
