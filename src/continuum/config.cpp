@@ -205,7 +205,8 @@ ContinuumConfig read_continuum_config(const Scene& scene) {
     if (c.grid_auto) {
         if (scene.get_string("continuum.grid", "auto") != "auto")
             scene.fail("continuum.grid", "a multiple of 4 in [8, 8192], or \"auto\"");
-        h.grid = auto_grid(c.system.L, auto_cell_size(h.model, c.system.phi));
+        c.grid_auto_cell = auto_cell_size(h.model, c.system.phi);
+        h.grid = auto_grid(c.system.L, c.grid_auto_cell);
     } else {
         h.grid = static_cast<int>(scene.get_int("continuum.grid"));
     }
@@ -491,8 +492,7 @@ std::string grid_note(const ContinuumConfig& c) {
                   "rule: at most min(%g/k_perp*, %g sigma) = %.3g sigma; docs/tradeoff.md)",
                   c.hydro.grid, c.system.L / c.hydro.grid,
                   frame ? "the frame's grid; " : (file ? "one the file's divides; " : ""),
-                  kAutoCellPerInverseKperp, kAutoCellMax,
-                  auto_cell_size(c.hydro.model, c.system.phi));
+                  kAutoCellPerInverseKperp, kAutoCellMax, c.grid_auto_cell);
     return buf;
 }
 

@@ -88,6 +88,7 @@ struct ContinuumConfig : RunSettings {
     // continuum.grid = "auto" (or left out): hydro.grid was chosen by auto_grid; a file start
     // then takes a grid that divides the file's, a restart the frame's own grid.
     bool grid_auto = false;
+    double grid_auto_cell = 0.0; // the rule's cell in sigma (auto_cell_size), when grid_auto
 };
 
 struct WallContinuumConfig : RunSettings {
