@@ -45,16 +45,22 @@ std::vector<Vec<D>> sequential_addition(std::size_t n, double L, Random& rng) {
             c[k] = std::min(static_cast<int>(x[k] / w), nc - 1);
         }
         bool free = true;
+        // The 3^D neighbour cells, x fastest, their indices summed from per-axis terms (the
+        // integer divisions of a modulo per axis and cell were most of an attempt's cost).
+        std::array<std::array<std::size_t, 3>, D> term;
+        std::size_t stride = 1;
+        for (int k = 0; k < D; ++k) {
+            for (int o = 0; o < 3; ++o) {
+                const int cc = c[k] + o - 1;
+                term[k][o] =
+                    static_cast<std::size_t>(cc < 0 ? cc + nc : (cc >= nc ? cc - nc : cc)) * stride;
+            }
+            stride *= static_cast<std::size_t>(nc);
+        }
         const int span = D == 2 ? 9 : 27;
         for (int o = 0; o < span && free; ++o) {
             std::size_t idx = 0;
-            int rem = o;
-            std::array<int, D> cc;
-            for (int k = 0; k < D; ++k) {
-                cc[k] = ((c[k] + rem % 3 - 1) % nc + nc) % nc;
-                rem /= 3;
-            }
-            for (int k = D - 1; k >= 0; --k) idx = idx * static_cast<std::size_t>(nc) + cc[k];
+            for (int k = 0, rem = o; k < D; ++k, rem /= 3) idx += term[k][rem % 3];
             const std::uint32_t* in = members.data() + idx * capacity;
             for (std::size_t q = 0; q < count[idx]; ++q) {
                 const std::uint32_t j = in[q];
