@@ -5,6 +5,8 @@
 // whose diagonal w sqrt(d)/k is below sigma can hold at most one centre in each, so at most
 // k^d non-overlapping particles fit (k = 2 for sigma <= w < sigma sqrt(2) in 2D: 4 slots).
 
+#include "huge_pages.hpp"
+
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -105,7 +107,7 @@ class CellList {
     std::int32_t* block(std::int32_t cell) {
         return slots_.data() + static_cast<std::size_t>(cell) * static_cast<std::size_t>(stride_);
     }
-    std::vector<std::int32_t> slots_;
+    HugeVector<std::int32_t> slots_;
 };
 
 } // namespace granflow::particle

@@ -685,7 +685,7 @@ void Engine<D>::rebuild() {
         for (int b = 0; b < 21; ++b) r |= ((v >> b) & 1u) << (D * b);
         return r;
     };
-    std::vector<std::pair<std::uint64_t, std::int32_t>> keys(n);
+    HugeVector<std::pair<std::uint64_t, std::int32_t>> keys(n);
     for (std::size_t i = 0; i < n; ++i) {
         for (int k = 0; k < D; ++k) particles_[i].r[k] = box_.wrap(particles_[i].r[k], k);
         const auto c = box_.coords_of_cell(box_.cell_of_position(particles_[i].r));
@@ -697,7 +697,7 @@ void Engine<D>::rebuild() {
     std::vector<std::int32_t> order(n);
     for (std::size_t i = 0; i < n; ++i) order[i] = keys[i].second;
     const std::int64_t ncell = box_.cell_count();
-    std::vector<Particle> sorted(n);
+    HugeVector<Particle> sorted(n);
     std::vector<std::int32_t> sorted_id(n);
     std::vector<double> sorted_last(last_collision_.size());
     for (std::size_t k = 0; k < n; ++k) {

@@ -19,6 +19,7 @@
 
 #include "cell_list.hpp"
 #include "event_calendar.hpp"
+#include "huge_pages.hpp"
 #include "periodic_box.hpp"
 #include "vec.hpp"
 
@@ -177,7 +178,7 @@ class Engine {
     double sort_interval_;
     bool prefetch_ = true; // see the constructor
 
-    std::vector<Particle> particles_;
+    HugeVector<Particle> particles_;
     // The axis and direction of each particle's next crossing, dim * 8 + dir + 2 (dir = +-1
     // a cell boundary, +-2 a wall); its time is the calendar's whenever it comes before the
     // collision. One byte instead of a 16-byte record: a line fewer per event at large N.

@@ -23,6 +23,8 @@
 // (time, index) order, ties to the lower index: the same order as the tree's, the same run.
 // Invariants checked by tests/particle/test_event_calendar.cpp.
 
+#include "huge_pages.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -288,7 +290,7 @@ class EventCalendar {
 
     int max_fine_bits_, fine_bits_ = 4;
     std::int64_t fine_mask_ = 15;
-    std::vector<double> time_;
+    HugeVector<double> time_;
     std::vector<std::vector<Entry>> fine_, coarse_;
     std::vector<Entry> run_, far_;
     std::vector<double> sample_;

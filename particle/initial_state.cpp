@@ -1,5 +1,7 @@
 #include "initial_state.hpp"
 
+#include "huge_pages.hpp"
+
 #include "granflow/physics/kinetic_theory.hpp"
 
 #include <algorithm>
@@ -28,7 +30,7 @@ std::vector<Vec<D>> sequential_addition(std::size_t n, double L, Random& rng) {
     // rho_max = 2/sqrt(3) (2D), sqrt(2) (3D) per unit volume of unit-diameter spheres.
     const double rho_max = D == 2 ? 2.0 / std::sqrt(3.0) : std::sqrt(2.0);
     const auto capacity = static_cast<std::size_t>(std::pow(w + 1.0, D) * rho_max) + 1;
-    std::vector<std::uint32_t> members(ncell * capacity);
+    HugeVector<std::uint32_t> members(ncell * capacity);
     std::vector<std::uint8_t> count(ncell, 0);
     if (capacity > 255) throw std::logic_error("sequential addition: cells too wide");
     std::vector<Vec<D>> r;

@@ -23,6 +23,7 @@ add_executable(granflow_unit_tests
   particle/test_initial_state.cpp
   particle/test_observables.cpp
   particle/test_engine.cpp
+  particle/test_huge_pages.cpp
   particle/test_hcs_noise.cpp
   cli/test_cli_particles.cpp
   cli/test_cli_continuum.cpp
