@@ -283,7 +283,8 @@ std::string PeriodicDriver::last_good_state() const {
         return std::string(buf);
     };
     const ClosureInUse closure{c_.hydro.shock_viscosity > 0, c_.hydro.packing_pressure > 0,
-                               c_.hydro.packing_limit};
+                               c_.hydro.packing_limit,
+                               c_.hydro.knudsen_limit * h / hydro_.length_unit()};
     return continuum::last_good_state(c_.hydro.model, d, c_.system.phi, f[0].size(), f[0].data(),
                                       f.back().data(), u, "T_H", where, closure);
 }

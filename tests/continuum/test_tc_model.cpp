@@ -25,6 +25,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include <sys/wait.h>
 
@@ -207,4 +208,30 @@ TEST(ContinuumDiagnosis, NotesNameTheCauseOfAStop) {
     // Dilute limit: c^2 = 2 T/m in 2D, so M = |u~|/sqrt(theta) (u~ in sqrt(2 T_ref/m)).
     const physics::GasModel dilute{2, 0.9, physics::TransportModel::dilute};
     EXPECT_NEAR(mach_number(dilute, 0.1, 0.25, 4.0), 4.0, 1e-14);
+}
+
+// A stop at a thin, fast, cold stream names the Knudsen limit when the limit has taken most of
+// the stream's transport there, and only then (cases/continuum/unstable.toml stopped so).
+TEST(ContinuumDiagnosis, StopInAThinStreamNamesTheKnudsenLimit) {
+    const physics::GasModel m{2, 0.9, physics::TransportModel::elastic_enskog};
+    const double phi0 = 0.25;
+    // Four points: three of the gas at rest, one thin (phi = 0.01), cold and fast (Mach ~ 16).
+    const std::vector<double> a{0.1, 0.2, std::log(0.04), 0.0}, b{0.0, 0.0, std::log(0.015), 0.0},
+        ux{0.0, 0.0, 2.0, 0.0}, uy{0.0, 0.0, 0.0, 0.0};
+    const std::vector<const double*> u{ux.data(), uy.data()};
+    auto where = [](std::size_t p) { return "point " + std::to_string(p); };
+    auto message = [&](double knudsen_length) {
+        const ClosureInUse closure{true, true, 0.9069, knudsen_length};
+        return last_good_state(m, 2, phi0, 4, a.data(), b.data(), u, "T_H", where, closure);
+    };
+    // l/(c_K h) = chi(phi0)/(rho chi(phi) c_K h): about 40/(c_K h) at the thin point.
+    const double x2 = m.chi(phi0) / (0.04 * m.chi(0.01) * 2.0);
+    ASSERT_GT(x2, 10.0);
+    EXPECT_NEAR(knudsen_cut(m, phi0, 0.01, 2.0), (1.0 + std::tanh(x2 - 1.0)) / x2, 1e-14);
+    EXPECT_NE(message(2.0).find("continuum.knudsen_limit = 0"), std::string::npos);
+    EXPECT_NE(message(2.0).find("max Mach number"), std::string::npos);
+    // The limit off, or too wide to act at the thin point: no word of it.
+    EXPECT_EQ(message(0.0).find("knudsen"), std::string::npos);
+    EXPECT_EQ(message(100.0).find("knudsen"), std::string::npos);
+    EXPECT_EQ(knudsen_cut(m, phi0, 0.01, 100.0), 1.0);
 }

@@ -18,7 +18,18 @@ namespace granflow::continuum {
 struct ClosureInUse {
     bool shock = false, packing = false;
     double packing_limit = 1.0;
+    // The Knudsen limit's length c_K h in units of l0 (local_terms.hpp); 0: off.
+    double knudsen_length = 0.0;
 };
+
+// The factor the Knudsen limit puts on the transport at phi (local_terms.hpp knudsen_factor,
+// from the model's contact value): 1 where the mean free path is within c_K h.
+inline double knudsen_cut(const physics::GasModel& m, double phi0, double phi,
+                          double knudsen_length) {
+    if (knudsen_length <= 0.0) return 1.0;
+    const double x = m.chi(phi0) / ((phi / phi0) * m.chi(phi) * knudsen_length); // l/(c_K h)
+    return x <= 1.0 ? 1.0 : (1.0 + std::tanh(x - 1.0)) / x;
+}
 
 // Past random close packing (2D 0.82, 3D 0.64) the Enskog equation of state no longer holds:
 // Henderson's contact value diverges only at phi = 1, so without the packed-phase pressure
@@ -92,7 +103,21 @@ inline std::string last_good_state(const physics::GasModel& m, int d, double phi
     }
     const double phi = phi0 * std::exp(a[amax]), theta = std::exp(b[bmin]);
     std::string note = cluster_note(d, phi, theta, m.close_packing, closure);
-    if (note.empty()) note = flow_note(mach, closure.shock);
+    if (note.empty()) {
+        note = flow_note(mach, closure.shock);
+        // Where the fastest flow is thin, the Knudsen limit may have taken most of its
+        // viscosity (cases/continuum/unstable.toml stopped so: docs/clustered_state.md).
+        const double cut = knudsen_cut(m, phi0, phi0 * std::exp(a[pm]), closure.knudsen_length);
+        if (!note.empty() && cut < 0.5) {
+            char extra[240];
+            std::snprintf(extra, sizeof extra,
+                          " (the Knudsen limit cuts the transport there to %.2g of Enskog's, "
+                          "which on a fine grid lets such fronts steepen; "
+                          "continuum.knudsen_limit = 0 turns it off)",
+                          cut);
+            note += extra;
+        }
+    }
     char text[900];
     std::snprintf(text, sizeof text,
                   "max n/n0 = %.4g (phi = %.3g) at %s, min T/%s = %.4g at %s, max Mach number "
