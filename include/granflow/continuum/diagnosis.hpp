@@ -2,6 +2,7 @@
 // Why a continuum run's step size collapsed, from its densest, coldest and fastest points
 // (shared by the periodic and the wall-bounded drivers).
 
+#include "granflow/continuum/local_terms.hpp"
 #include "granflow/physics/gas_model.hpp"
 
 #include <cmath>
@@ -23,12 +24,10 @@ struct ClosureInUse {
 };
 
 // The factor the Knudsen limit puts on the transport at phi (local_terms.hpp knudsen_factor,
-// from the model's contact value): 1 where the mean free path is within c_K h.
+// with the model's contact value): 1 where the mean free path is within c_K h.
 inline double knudsen_cut(const physics::GasModel& m, double phi0, double phi,
                           double knudsen_length) {
-    if (knudsen_length <= 0.0) return 1.0;
-    const double x = m.chi(phi0) / ((phi / phi0) * m.chi(phi) * knudsen_length); // l/(c_K h)
-    return x <= 1.0 ? 1.0 : (1.0 + std::tanh(x - 1.0)) / x;
+    return knudsen_factor(knudsen_length, m.chi(phi0), phi / phi0, m.chi(phi));
 }
 
 // Past random close packing (2D 0.82, 3D 0.64) the Enskog equation of state no longer holds:
@@ -107,8 +106,10 @@ inline std::string last_good_state(const physics::GasModel& m, int d, double phi
         note = flow_note(mach, closure.shock);
         // Where the fastest flow is thin, the Knudsen limit may have taken most of its
         // viscosity (cases/continuum/unstable.toml stopped so: docs/clustered_state.md).
-        const double cut = knudsen_cut(m, phi0, phi0 * std::exp(a[pm]), closure.knudsen_length);
-        if (!note.empty() && cut < 0.5) {
+        const double cut =
+            note.empty() ? 1.0
+                         : knudsen_cut(m, phi0, phi0 * std::exp(a[pm]), closure.knudsen_length);
+        if (cut < 0.5) {
             char extra[240];
             std::snprintf(extra, sizeof extra,
                           " (the Knudsen limit cuts the transport there to %.2g of Enskog's, "

@@ -133,10 +133,14 @@ struct LocalBlock {
 
 // The factor the Knudsen limit puts on the transport coefficients at rho = n/n0 with the
 // contact value chi (LocalConstants::knudsen_length): l_K/l, exactly 1 where l <= c_K h.
-inline double knudsen_factor(const LocalConstants& k, double rho, double chi) {
-    if (k.knudsen_length <= 0.0) return 1.0;
-    const double x = k.chi0 / (rho * chi * k.knudsen_length); // l/(c_K h)
+// knudsen_length = c_K h~ in l0 (0: off), chi0 the contact value at the mean density.
+inline double knudsen_factor(double knudsen_length, double chi0, double rho, double chi) {
+    if (knudsen_length <= 0.0) return 1.0;
+    const double x = chi0 / (rho * chi * knudsen_length); // l/(c_K h)
     return x <= 1.0 ? 1.0 : (1.0 + std::tanh(x - 1.0)) / x;
+}
+inline double knudsen_factor(const LocalConstants& k, double rho, double chi) {
+    return knudsen_factor(k.knudsen_length, k.chi0, rho, chi);
 }
 
 // The packed-phase pressure p_s/(n0 T_H) at volume fraction phi (LocalConstants), and its
