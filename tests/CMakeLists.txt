@@ -18,6 +18,7 @@ add_executable(granflow_unit_tests
   continuum/test_auto_grid.cpp
   continuum/test_random_fluxes.cpp
   continuum/test_handover_filter.cpp
+  continuum/test_filter_energy.cpp
   particle/test_event_calendar.cpp
   particle/test_collision_rule.cpp
   particle/test_initial_state.cpp

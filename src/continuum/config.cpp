@@ -273,6 +273,9 @@ ContinuumConfig read_continuum_config(const Scene& scene) {
         scene.fail("continuum.knudsen_limit",
                    "is for deterministic nonlinear runs (the linear theory and the random fluxes "
                    "use the unlimited coefficients)");
+    // The spectral filter's energy in the balance (hydrodynamics.hpp, filter_energy): exact,
+    // for 2(d + 2) more transforms per right-hand side (about a tenth of a 2D run's time).
+    h.book_filter = scene.get_bool("continuum.book_filter", true);
     if (h.linearised && h.tc > 0)
         scene.fail("continuum.tc", "the TC model is for the nonlinear equations");
     h.threads = static_cast<int>(scene.get_int("continuum.threads", 1));
@@ -540,7 +543,8 @@ std::string restart_dynamics(const ContinuumConfig& c) {
         {"continuum.tc", h.tc},
         {"continuum.shock_viscosity", h.shock_viscosity},
         {"continuum.packing_pressure", h.packing_pressure},
-        {"continuum.knudsen_limit", h.knudsen_limit}};
+        {"continuum.knudsen_limit", h.knudsen_limit},
+        {"continuum.book_filter", h.book_filter}};
     if (h.variable_implicit) j["continuum.implicit"] = "variable"; // older files: "constant"
     if (h.fluctuating) j["continuum.fluctuating_rhs"] = h.energy_keeping ? "energy" : "spectral";
     if (h.granular_noise) j["continuum.noise"] = "granular"; // older files: Landau-Lifshitz
@@ -616,6 +620,7 @@ void check_initial_file(ContinuumConfig& c) {
                                                     {"continuum.shock_viscosity", 0.0},
                                                     {"continuum.packing_pressure", 0.0},
                                                     {"continuum.knudsen_limit", 0.0},
+                                                    {"continuum.book_filter", false},
                                                     {"continuum.dense_viscosity", "enskog"},
                                                     {"continuum.fluctuating_rhs", "spectral"}};
             if (!then.contains(name) && defaults.contains(name) && defaults[name] == value)

@@ -60,7 +60,7 @@ class PeriodicDriver final : public RunDriver {
     double* state() { return state_.data(); }
     const PeriodicStart& start() const { return start_; }
     double collision_clock() const override { return state_[hydro_.clock_index()]; }
-    std::optional<double> record_series(double tau_h) override;
+    std::optional<EnergyCheck> record_series(double tau_h) override;
     void write_frame(double tau_h, double h_next, long steps, long rhs) override;
     bool restarts_at_frames() const override { return true; }
     std::string last_good_state() const override;
@@ -92,7 +92,7 @@ class PeriodicDriver final : public RunDriver {
     std::vector<double> state_;
     ContinuumOutput& output_;
     std::string dynamics_;
-    std::vector<double> s_balance_, s_limits_, s_store_, s_potential_;
+    std::vector<double> s_balance_, s_filter_, s_limits_, s_store_, s_potential_;
     std::vector<double> s_tau_, s_tau_h_, s_t_, s_lnE_, s_thermal_, s_flow_, s_mass_, s_momentum_;
     std::optional<h5::Series> f_tau_, f_tau_h_, f_time_, f_lnTH_, f_lnE_, f_n_, f_theta_, f_vort_;
     std::optional<h5::Series> sp_tau_, sp_nn_, sp_par_, sp_perp_, sp_ee_;
@@ -101,7 +101,7 @@ class PeriodicDriver final : public RunDriver {
     std::vector<double> frame_tau_;
 };
 
-std::optional<double> PeriodicDriver::record_series(double tau_h) {
+std::optional<EnergyCheck> PeriodicDriver::record_series(double tau_h) {
     const auto m = field_means(hydro_, state_.data());
     const double mass = m.mass, thermal = m.thermal, flow = m.flow;
     const double lnTH = -hydro_.zeta_star() * tau_h;
@@ -109,12 +109,15 @@ std::optional<double> PeriodicDriver::record_series(double tau_h) {
     s_tau_h_.push_back(tau_h);
     s_t_.push_back(real_time(tau_h));
     s_lnE_.push_back(std::log((thermal + flow) / start_.energy0) + lnTH + start_.ln_energy_offset);
-    // Energy balance: (E + W) T_H = E(0), relative residual.
-    s_balance_.push_back(
-        ((thermal + flow + hydro_.dissipated(state_.data()) + hydro_.packing_store(state_.data())) *
-             std::exp(lnTH) -
-         start_.energy0) /
-        start_.energy0);
+    // Energy balance: (E + W + S + F) T_H = E(0), relative residual (hydrodynamics.hpp:
+    // dissipated, packing_store, filter_energy).
+    const double filtered = hydro_.filter_energy(state_.data());
+    s_balance_.push_back(((thermal + flow + hydro_.dissipated(state_.data()) +
+                           hydro_.packing_store(state_.data()) + filtered) *
+                              std::exp(lnTH) -
+                          start_.energy0) /
+                         start_.energy0);
+    s_filter_.push_back(filtered * std::exp(lnTH) / start_.energy0);
     s_store_.push_back(hydro_.packing_store(state_.data()) / (thermal + flow));
     s_potential_.push_back(hydro_.packing_potential(state_.data()) / (thermal + flow));
     s_thermal_.push_back(thermal / (thermal + flow));
@@ -127,7 +130,7 @@ std::optional<double> PeriodicDriver::record_series(double tau_h) {
     // Linearised runs have no energy balance. Fluctuating ones keep it: their random fluxes
     // move energy between flow and heat and create none.
     if (c_.hydro.linearised) return std::nullopt;
-    return s_balance_.back();
+    return EnergyCheck{s_balance_.back(), s_filter_.back()};
 }
 
 void PeriodicDriver::write_frame(double tau_h, double h_next, long steps, long rhs) {
@@ -214,6 +217,9 @@ void PeriodicDriver::write_frame(double tau_h, double h_next, long steps, long r
     fr.attribute("time_offset", start_.time_offset);
     fr.attribute("time_scale", start_.time_scale);
     fr.attribute("dynamics", dynamics_);
+    std::string scalars;
+    for (const auto& name : hydro_.scalar_names()) scalars += (scalars.empty() ? "" : ",") + name;
+    fr.attribute("scalars", scalars);
     rs.attribute("latest_frame", static_cast<std::int64_t>(frames_));
     ++frames_;
 }
@@ -325,6 +331,10 @@ std::string PeriodicDriver::finish(const LoopResult& r, const Stepper& stepper) 
     put("flow_fraction", s_flow_, {frames});
     put("mass", s_mass_, {frames});
     put("energy_balance", s_balance_, {frames});
+    if (hydro_.books_filter())
+        output_.put_series("filter_energy", s_filter_, s_tau_, {frames},
+                           "energy the spectral filter has taken from the fields since tau = 0 "
+                           "(negative: added) over E(0), booked in energy_balance");
     put("momentum", s_momentum_, {frames, static_cast<std::uint64_t>(hydro_.dimension())});
     output_.put_step_series(r.steps);
     if (start_.handover) {
@@ -396,6 +406,8 @@ std::string PeriodicDriver::finish(const LoopResult& r, const Stepper& stepper) 
     summary["mass_drift"] = mass_drift;
     summary["momentum_drift"] = momentum_drift;
     summary["energy_balance_residual"] = energy_residual;
+    if (hydro_.books_filter())
+        summary["filter_energy"] = s_filter_.empty() ? 0.0 : s_filter_.back();
     if (start_.handover) {
         // The start's filter: the flow energy it removed (as heat) against the sampling noise's.
         const auto& h = *start_.handover;
@@ -430,16 +442,18 @@ class DistributedDriver final : public RunDriver {
         const auto& comm = dist_.communicator();
         return comm.broadcast(comm.root() ? local_[dist_.clock_index()] : 0.0);
     }
-    std::optional<double> record_series(double tau_h) override {
+    std::optional<EnergyCheck> record_series(double tau_h) override {
         sync();
-        double r = std::nan("");
+        double r[2] = {std::nan(""), 0.0};
         if (root_) {
-            const auto v = root_->record_series(tau_h);
-            r = v ? *v : std::nan("");
+            if (const auto v = root_->record_series(tau_h)) {
+                r[0] = v->residual;
+                r[1] = v->filter;
+            }
         }
-        r = dist_.communicator().broadcast(r);
-        if (std::isnan(r)) return std::nullopt;
-        return r;
+        for (double& x : r) x = dist_.communicator().broadcast(x);
+        if (std::isnan(r[0])) return std::nullopt;
+        return EnergyCheck{r[0], r[1]};
     }
     void write_frame(double tau_h, double h_next, long steps, long rhs) override {
         sync();

@@ -169,6 +169,13 @@ void Hydrodynamics::project(double* state, double mass_target,
             mass_target;
 }
 
+std::vector<std::string> Hydrodynamics::scalar_names() const {
+    std::vector<std::string> names = {"collision_clock", "dissipated"};
+    if (packing_on()) names.push_back("packing_store");
+    if (books_filter()) names.push_back("filter_energy");
+    return names;
+}
+
 std::vector<double> Hydrodynamics::gather_state(const double* local) const {
     const auto& comm = communicator();
     const std::size_t nf = field_count(), P = rank_modes_.size();
@@ -590,7 +597,8 @@ void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
                     field(ydot, B)[s] +=
                         (2.0 / d_) * I * grid_->dk(static_cast<int>(j), s) * flux_hat_[s];
         }
-    // 4. Filter.
+    // 4. Filter, and the energy it takes (filter_energy).
+    const double filter_rate = books_filter() ? filter_power(y, ydot) : 0.0;
     for (std::size_t f = 0; f < nf; ++f) {
         Complex* dst = field(ydot, f);
         for (std::size_t s = 0; s < spec_; ++s) dst[s] *= filter_[s];
@@ -598,10 +606,44 @@ void Hydrodynamics::nonlinear_rhs(const double* y, double* ydot) const {
     if (!holds_scalars()) return;
     if (diffusion_only) { // the clock and the booked energies are the explicit part's
         for (std::size_t i = base_; i < n_unknowns_; ++i) ydot[i] = 0.0;
+        // ... except what the filter takes of the diffusion, booked with the part it acts on
+        if (books_filter()) ydot[filter_index()] = -filter_rate;
         return;
     }
     scalar_tendencies(y, ydot, clock, loss, packing,
                       static_cast<double>(grid_->global_padded_size()));
+    if (books_filter()) ydot[filter_index()] = -filter_rate + units_.zeta_star * y[filter_index()];
+}
+
+// P_f = (1/N) sum_x [E a'_r + 2 rho u~.u~'_r + e b'_r], E = rho u~^2 + e, e = (d/2) rho theta,
+// at the n-grid's points x, with q'_r the part (F - 1) q' of each tendency that the filter F
+// removes: the same weights as field_means' energy, so that the booked loss and the measured
+// energy see one grid.
+double Hydrodynamics::filter_power(const double* y, const double* ydot) const {
+    const std::size_t nf = field_count(), d = static_cast<std::size_t>(d_), B = d + 1;
+    if (grid_fields_.size() < nf + 1) grid_fields_.assign(nf + 1, spectral::RealField());
+    for (std::size_t f = 0; f < nf; ++f) to_real(y, f, grid_fields_[f]);
+    // The fields become their energy weights in place: a -> E, u~ -> 2 rho u~, b -> e.
+    auto* w = grid_fields_.data();
+    for (std::size_t p = 0; p < w[0].size(); ++p) {
+        const double rho = std::exp(w[0][p]), e = 0.5 * d_ * rho * std::exp(w[B][p]);
+        double flow = 0.0;
+        for (std::size_t i = 0; i < d; ++i) {
+            flow += w[1 + i][p] * w[1 + i][p];
+            w[1 + i][p] *= 2.0 * rho;
+        }
+        w[0][p] = rho * flow + e;
+        w[B][p] = e;
+    }
+    auto& removed = grid_fields_[nf];
+    double power = 0.0;
+    for (std::size_t f = 0; f < nf; ++f) {
+        const Complex* q = field(ydot, f);
+        for (std::size_t s = 0; s < spec_; ++s) flux_hat_[s] = (filter_[s] - 1.0) * q[s];
+        grid_->fft().backward(flux_hat_, removed);
+        for (std::size_t p = 0; p < removed.size(); ++p) power += w[f][p] * removed[p];
+    }
+    return communicator().sum(power) / static_cast<double>(grid_->global_real_size());
 }
 
 // The collision clock, the dissipated energy and the packed-phase store from their sums over

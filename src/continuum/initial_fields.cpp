@@ -22,6 +22,18 @@ constexpr double kPi = std::numbers::pi;
     throw InputError("continuum.initial.path (" + path + "): " + what);
 }
 
+// "a,b,c" -> {a, b, c} (a restart frame's scalar names).
+std::vector<std::string> split_names(const std::string& joined) {
+    std::vector<std::string> names;
+    std::size_t from = 0;
+    while (from <= joined.size()) {
+        const auto comma = std::min(joined.find(',', from), joined.size());
+        names.push_back(joined.substr(from, comma - from));
+        from = comma + 1;
+    }
+    return names;
+}
+
 // Equilibrium statistics of cell averages over V_c = (L/N)^d (docs/physics.md section 3):
 // var(dn)/n^2 = S(0)/(n V_c), S(0) = 1/C_n (elastic), var(u~) = 1/(2 n V_c),
 // var(dT)/T^2 = 2/(d n V_c). Density and temperature are drawn log-normal with those
@@ -256,10 +268,11 @@ PeriodicStart restart_state(const Hydrodynamics& hydro, const ContinuumConfig& c
         auto file = h5::File::open(ic.path);
         auto fr = file.root().group("restart").group("frame_" + std::to_string(ic.frame));
         s.state = fr.read_doubles("state");
-        if (ic.kind == InitialKind::continuum) {
-            // Other dynamics may keep other scalars after the fields (the packed-phase
-            // pressure's work): the clock and the dissipated energy carry over, the rest
-            // starts at 0. The step is the integrator's to choose.
+        {
+            // The scalars after the fields by name (the frame's "scalars"; files from before
+            // it held the clock, the dissipated energy and, when there were three, the
+            // packed-phase store): each one this run keeps comes from its own slot, the
+            // others (other dynamics, or a booking the file's run did not have) start at 0.
             const auto m = static_cast<std::size_t>(
                 ic.restart_grid != 0 ? ic.restart_grid : hydro.grid().points_per_side());
             const auto dd = static_cast<std::size_t>(hydro.dimension());
@@ -268,7 +281,23 @@ PeriodicStart restart_state(const Hydrodynamics& hydro, const ContinuumConfig& c
             if (s.state.size() < fields + 2)
                 bad_file(ic.path, "restart state of " + std::to_string(s.state.size()) +
                                       " values, too few for its grid " + std::to_string(m));
-            s.state.resize(fields + hydro.scalar_count(), 0.0);
+            std::vector<std::string> then = {"collision_clock", "dissipated"};
+            if (fr.has_attribute("scalars"))
+                then = split_names(fr.attribute_string("scalars"));
+            else if (s.state.size() == fields + 3)
+                then.push_back("packing_store");
+            if (then.size() != s.state.size() - fields)
+                bad_file(ic.path, "restart state of " + std::to_string(s.state.size()) +
+                                      " values: " + std::to_string(s.state.size() - fields) +
+                                      " after the fields of grid " + std::to_string(m) +
+                                      ", but its scalars name " + std::to_string(then.size()));
+            const auto now = hydro.scalar_names();
+            std::vector<double> scalars(now.size(), 0.0);
+            for (std::size_t i = 0; i < now.size(); ++i)
+                for (std::size_t j = 0; j < then.size(); ++j)
+                    if (now[i] == then[j]) scalars[i] = s.state[fields + j];
+            s.state.resize(fields);
+            s.state.insert(s.state.end(), scalars.begin(), scalars.end());
         }
         if (ic.restart_grid != 0 && ic.restart_grid != hydro.grid().points_per_side()) {
             s.state = regridded(hydro, c, s.state, ic.path, s);

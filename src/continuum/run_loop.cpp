@@ -88,7 +88,7 @@ LoopResult run_loop(RunDriver& driver, Stepper& stepper, double tau_h, const Loo
     while (true) {
         const double tau = driver.collision_clock();
         if (tau >= series_index * c.series_dtau - 1e-9) {
-            const auto residual = driver.record_series(tau_h);
+            const auto check = driver.record_series(tau_h);
             auto& st = r.steps;
             st.tau.push_back(tau);
             st.steps.push_back(static_cast<double>(stepper.steps()));
@@ -97,14 +97,22 @@ LoopResult run_loop(RunDriver& driver, Stepper& stepper, double tau_h, const Loo
             st.next_step.push_back(stepper.next_step());
             while (series_index * c.series_dtau <= tau + 1e-9) ++series_index;
             // The energy balance (docs/physics.md section 8) holds to the integrator's
-            // tolerance; a large residual means the filter is removing the energy of
-            // unresolved gradients: say so and stop.
-            if (s.check_energy && residual && std::abs(*residual) > c.max_energy_error) {
+            // tolerance; a large residual, or a filter that has taken a large share of the
+            // energy, means unresolved gradients: say so and stop.
+            if (s.check_energy && check &&
+                std::max(std::abs(check->residual), std::abs(check->filter)) > c.max_energy_error) {
                 char msg[480];
-                std::snprintf(msg, sizeof msg,
-                              "continuum: stopped at tau = %.6g: energy balance broken by %.3g "
-                              "(continuum.max_energy_error = %.3g): %s",
-                              tau, *residual, c.max_energy_error, s.unbalanced.c_str());
+                if (std::abs(check->residual) > c.max_energy_error)
+                    std::snprintf(msg, sizeof msg,
+                                  "continuum: stopped at tau = %.6g: energy balance broken by "
+                                  "%.3g (continuum.max_energy_error = %.3g): %s",
+                                  tau, check->residual, c.max_energy_error, s.unbalanced.c_str());
+                else
+                    std::snprintf(msg, sizeof msg,
+                                  "continuum: stopped at tau = %.6g: the spectral filter has "
+                                  "taken %.3g of the initial energy (negative: added) "
+                                  "(continuum.max_energy_error = %.3g): %s",
+                                  tau, check->filter, c.max_energy_error, s.unbalanced.c_str());
                 r.status = "failed";
                 r.failure = msg;
                 break;

@@ -117,14 +117,22 @@ class StochasticStepper final : public Stepper {
     Projection project_;
 };
 
+// A series point's energy check: the balance's relative residual (with everything the run
+// books) and the share of E(0) the spectral filter has taken (negative: added; booked in the
+// balance, 0 where nothing is filtered). Either beyond continuum.max_energy_error stops the run.
+struct EnergyCheck {
+    double residual = 0.0;
+    double filter = 0.0;
+};
+
 // What the loop asks of a driver.
 class RunDriver {
   public:
     virtual ~RunDriver() = default;
     virtual double collision_clock() const = 0;
-    // Appends a series point; returns the energy-balance residual to check against
+    // Appends a series point; returns the energy check (EnergyCheck) against
     // continuum.max_energy_error, or nothing where it is not checked.
-    virtual std::optional<double> record_series(double tau_h) = 0;
+    virtual std::optional<EnergyCheck> record_series(double tau_h) = 0;
     // Writes a frame; h_next is the first step a run continued from it takes.
     virtual void write_frame(double tau_h, double h_next, long steps, long rhs) = 0;
     // Periodic runs restart the stepper at every frame so that a run continued from it

@@ -34,7 +34,7 @@ class WallDriver final : public RunDriver {
     double* state() { return y_.data(); }
     double mass0() const { return mass0_; }
     double collision_clock() const override { return y_[4 * h_.points()]; }
-    std::optional<double> record_series(double tau_h) override;
+    std::optional<EnergyCheck> record_series(double tau_h) override;
     void write_frame(double tau_h, double h_next, long steps, long rhs) override;
     bool restarts_at_frames() const override { return false; }
     // The implicit diffusion follows the state: its coefficients are renewed at every output
@@ -64,7 +64,7 @@ class WallDriver final : public RunDriver {
     std::int64_t frames_ = 0;
 };
 
-std::optional<double> WallDriver::record_series(double tau_h) {
+std::optional<EnergyCheck> WallDriver::record_series(double tau_h) {
     double thermal, flow;
     h_.energy(y_.data(), thermal, flow);
     const double lnT = ln_t_ref(tau_h);
@@ -80,7 +80,7 @@ std::optional<double> WallDriver::record_series(double tau_h) {
     s_flow_.push_back(flow / E);
     const auto p = h_.momentum(y_.data());
     for (double m : p) s_momentum_.push_back(m * std::sqrt(2.0) * std::exp(0.5 * lnT));
-    return s_balance_.back();
+    return EnergyCheck{s_balance_.back(), 0.0};
 }
 
 void WallDriver::write_frame(double tau_h, double, long, long) {

@@ -587,6 +587,12 @@ fields_tau = [6.0, 10.0]
     const auto s = summary(dir / "c");
     EXPECT_NEAR(s["tau"].get<double>(), 10.0, 1e-9); // the clock continued from the particles' 6
     EXPECT_LT(s["mass_drift"].get<double>(), 1e-12);
+    // The filter works on the hand-over's grid-scale roughness; its energy is booked, and the
+    // balance with it holds to the integrator's tolerance, well below the filter's share.
+    const double booked = s["energy_balance_residual"].get<double>(),
+                 filtered = s["filter_energy"].get<double>();
+    EXPECT_LT(booked, 0.1 * std::abs(filtered)) << booked << " vs the filter's " << filtered;
+    EXPECT_LT(booked, 1e-5) << booked;
     auto f = granflow::h5::File::open((dir / "c" / "continuum.h5").string());
     const auto taus = f.root().group("fields").read_doubles("tau");
     ASSERT_EQ(taus.size(), 2u);

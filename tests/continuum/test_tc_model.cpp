@@ -75,7 +75,7 @@ TEST(ContinuumTcModel, UniformGasDissipatesOnlyItsInelasticFraction) {
                     ASSERT_NEAR(x, zeta * (1 - fraction * std::sqrt(theta)), 1e-12)
                         << "tc " << tc << " theta " << theta << " U " << U;
                 EXPECT_NEAR(f[h.clock_index()], std::sqrt(theta), 1e-13);
-                EXPECT_NEAR(f.back(), zeta * fraction * std::pow(theta, 1.5), 1e-12);
+                EXPECT_NEAR(f[h.clock_index() + 1], zeta * fraction * std::pow(theta, 1.5), 1e-12);
             }
 }
 

@@ -30,7 +30,9 @@ HydroOptions options(int d, int grid) {
 }
 
 // A smooth random state with order-one contrasts (so that every term of the equations and the
-// packed-phase pressure's onset are exercised): the same on every rank.
+// packed-phase pressure's onset are exercised), with a grid-scale roughness of a hundredth of
+// its amplitude for the spectral filter (and its booked energy) to act on: the same on every
+// rank.
 std::vector<double> random_state(const Hydrodynamics& serial) {
     std::vector<double> y(serial.size(), 0.0);
     Random rng(11);
@@ -39,8 +41,9 @@ std::vector<double> random_state(const Hydrodynamics& serial) {
         auto* c = serial.field(y.data(), f);
         for (std::size_t s = 0; s < g.spectral_size(); ++s) {
             const double k2 = g.k_squared(s) * g.spacing() * g.spacing();
-            if (g.nyquist(s) || k2 > 1.0) continue;
-            const double amp = 0.02 * static_cast<double>(g.real_size()) * std::exp(-4.0 * k2);
+            if (g.nyquist(s)) continue;
+            const double amp =
+                0.02 * static_cast<double>(g.real_size()) * (k2 > 1.0 ? 0.01 : std::exp(-4.0 * k2));
             c[s] = {amp * rng.normal(), amp * rng.normal()};
         }
         // Real fields: the x = 0 plane must be Hermitian; make it so through a round trip.
@@ -84,7 +87,11 @@ void expect_same_rhs(int d, int grid) {
         for (std::size_t i = 0; i < f_serial.size(); ++i)
             worst = std::max(worst, std::abs(gathered[i] - f_serial[i]));
         EXPECT_LT(worst, 1e-12 * scale) << "d = " << d << ": " << worst << " of " << scale;
-        // The clock and the dissipation rates (reductions over both slabs).
+        // The clock, the dissipation, the packed-phase store and the filter's energy rates
+        // (reductions over both slabs); the roughness gives the filter's a rate to compare.
+        ASSERT_TRUE(serial.books_filter());
+        EXPECT_GT(std::abs(f_serial[serial.filter_index()]),
+                  1e-6 * std::abs(f_serial[serial.clock_index() + 1]));
         for (std::size_t i = serial.clock_index(); i < serial.size(); ++i)
             EXPECT_NEAR(gathered[i], f_serial[i], 1e-12 * std::abs(f_serial[i])) << i;
     }

@@ -33,6 +33,7 @@
 
 #include <complex>
 #include <memory>
+#include <string>
 #include <vector>
 
 namespace granflow::continuum {
@@ -54,6 +55,8 @@ struct HydroOptions {
     double packing_onset = -1.0, packing_limit = -1.0;
     // Knudsen limit of the transport c_K in grid cells (local_terms.hpp); 0 switches it off.
     double knudsen_limit = 0.0;
+    // Book the spectral filter's energy in the balance (filter_energy below).
+    bool book_filter = true;
     bool mu_term = true;
     bool viscous_heating = true;
     bool cooling = true;
@@ -115,7 +118,12 @@ class Hydrodynamics {
     const parallel::Communicator& communicator() const { return grid_->communicator(); }
     // Whether this rank holds the unknowns after the fields (rank 0), and their number.
     bool holds_scalars() const { return communicator().root(); }
-    std::size_t scalar_count() const { return o_.packing_pressure > 0 ? 3 : 2; }
+    std::size_t scalar_count() const {
+        return 2 + (packing_on() ? 1 : 0) + (books_filter() ? 1 : 0);
+    }
+    // The scalars' names in the state's order (restart frames keep them, so that a run of
+    // other dynamics takes each one from its own slot).
+    std::vector<std::string> scalar_names() const;
     // This rank's share of the field unknowns (the state before the scalars).
     std::size_t field_unknowns() const { return base_; }
     // The whole state in the one-rank layout (every field's modes of all ranks, then the
@@ -141,6 +149,23 @@ class Hydrodynamics {
         return packing_on() ? state[base_ + 2] : 0.0;
     }
     bool packing_on() const { return o_.packing_pressure > 0; }
+    // The energy the spectral filter exp(-36 (k/k_max)^p) has taken from the fields (negative
+    // where it added energy, as it does to the rough fields of a hand-over from particles:
+    // the energy is not quadratic in the log variables), per particle in units of T_H:
+    // dF/dtau_H = -P_f + zeta* F, with P_f the rate at which the
+    // filtered part of the tendency changes the energy on the n-grid (the sum over the points
+    // of dE/da a' + dE/du~ . u~' + dE/db b' for the tendency's removed part), so that
+    // (E + W + S + F) T_H = E(0) holds to the integrator's tolerance and the aliasing of the
+    // pseudo-spectral form. Booked by the pseudo-spectral right-hand side whenever a filter
+    // acts (the energy-keeping form of fluctuating runs gives that energy to the heat instead).
+    bool books_filter() const {
+        return o_.book_filter && o_.filter_order > 0 && !o_.linearised &&
+               !(o_.fluctuating && o_.energy_keeping && o_.shock_viscosity == 0.0);
+    }
+    double filter_energy(const double* state) const {
+        return books_filter() ? state[filter_index()] : 0.0;
+    }
+    std::size_t filter_index() const { return base_ + 2 + (packing_on() ? 1 : 0); }
     // The potential of the packed-phase pressure at its current strength, <psi(rho)> on the
     // n-grid in the units of packing_store: psi = rho int_{rho_s}^rho p_s(r)/r^2 dr, so that
     // d<psi>/dt = -<p_s div u~> wherever the continuity equation holds exactly. Beside the
@@ -212,6 +237,9 @@ class Hydrodynamics {
     void follow_mean_temperature(double ratio) const;
     void scalar_tendencies(const double* y, double* ydot, double clock, double loss, double packing,
                            double points) const;
+    // P_f of filter_energy: the energy rate on the n-grid of the part of the tendency ydot
+    // (before the filter) that the filter removes (collective; every rank gets the sum).
+    double filter_power(const double* y, const double* ydot) const;
     double mean_temperature_ratio() const; // T_g/T_H from the padded fields
     // False when a density or temperature is not finite.
     template <int D>
@@ -247,10 +275,11 @@ class Hydrodynamics {
     mutable long evaluations_ = 0;
     // Scratch: spectral work arrays and padded real fields.
     mutable spectral::SpectralField flux_hat_;
-    mutable std::vector<spectral::RealField> pad_; // fields and gradients in, results out
-    mutable spectral::RealField compression_;      // the shock viscosity's smoothed C
-    std::vector<double> cell_smoothing_;           // exp(-(k h)^2/2) times the filter
-    void smoothed_compression() const;             // compression_ from the padded gradients
+    mutable std::vector<spectral::RealField> grid_fields_; // filter_power's n-grid fields
+    mutable std::vector<spectral::RealField> pad_;         // fields and gradients in, results out
+    mutable spectral::RealField compression_;              // the shock viscosity's smoothed C
+    std::vector<double> cell_smoothing_;                   // exp(-(k h)^2/2) times the filter
+    void smoothed_compression() const;                     // compression_ from the padded gradients
     physics::GasModel::TransportConstants constants_;
     mutable LocalConstants local_;                   // tc_rate follows the state (the TC model)
     double a_eta_ = 0.0, a_kappa_ = 0.0;             // the noise amplitudes A_eta, A_kappa
