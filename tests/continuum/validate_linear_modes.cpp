@@ -103,11 +103,14 @@ TEST(ContinuumValidation, HomogeneousCoolingStateIsAFixedPoint) {
     std::vector<double> y(h.size(), 0.0), f(h.size());
     h.rhs(y.data(), f.data());
     double worst = 0;
-    for (std::size_t i = 0; i + 2 < f.size(); ++i) worst = std::max(worst, std::abs(f[i]));
+    for (std::size_t i = 0; i < h.clock_index(); ++i) worst = std::max(worst, std::abs(f[i]));
     EXPECT_LT(worst, 1e-12);
     EXPECT_NEAR(f[h.clock_index()], 1.0, 1e-14); // the collision clock runs at the HCS rate
     // Haff's dissipation: W = (d/2)(e^{zeta* tau} - 1) in units of T_H, so W' = (d/2) zeta*.
-    EXPECT_NEAR(f.back(), h.zeta_star(), 1e-14);
+    EXPECT_NEAR(f[h.clock_index() + 1], h.zeta_star(), 1e-14);
+    // A uniform state has nothing for the filter to take.
+    ASSERT_TRUE(h.books_filter());
+    EXPECT_EQ(f[h.filter_index()], 0.0);
     EXPECT_NEAR(h.zeta_star(), 2 * physics::gamma0(2, 0.9), 1e-15);
     // Garzo-Dufty's Sonine-corrected cooling rate: zeta* = 2 gamma0 (1 + 3 a2/16).
     const Hydrodynamics gd(options(physics::TransportModel::garzo_dufty));
@@ -210,7 +213,13 @@ TEST(ContinuumValidation, VariableCoefficientImplicitSplitKeepsTheTendencyAndThe
     }
     EXPECT_LT(worst, 1e-12 * scale);
     EXPECT_GT(diffusive, 1e-3 * scale); // the implicit part is not empty
-    for (std::size_t i = h.clock_index(); i < y.size(); ++i) EXPECT_EQ(im[i], 0.0);
+    // The clock and the booked energies are the explicit part's, except what the filter
+    // takes of the implicit part's diffusion (booked with it).
+    for (std::size_t i = h.clock_index(); i < y.size(); ++i) {
+        if (i != h.filter_index()) {
+            EXPECT_EQ(im[i], 0.0);
+        }
+    }
     std::vector<double> hcs(h.size(), 0.0);
     h.implicit_rhs(hcs.data(), im.data());
     for (double v : im) EXPECT_LT(std::abs(v), 1e-14);
