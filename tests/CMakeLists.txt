@@ -94,6 +94,7 @@ set_tests_properties(reference_figures_quick PROPERTIES LABELS validation TIMEOU
 # Benchmarks are programs that print figures; they are built, never run as tests.
 add_executable(particle_bench bench/particle_bench.cpp)
 target_link_libraries(particle_bench PRIVATE granflow_particle)
+add_executable(memory_bench bench/memory_bench.cpp)
 add_executable(continuum_bench bench/continuum_bench.cpp)
 target_link_libraries(continuum_bench PRIVATE granflow_continuum)
 
