@@ -3,6 +3,8 @@
 // work; the shock viscosity acting only where the flow compresses (a shear wave, whose
 // divergence vanishes, and the HCS are untouched); the step limits of a state.
 
+#include "periodic_options.hpp"
+
 #include "granflow/continuum/config.hpp"
 #include "granflow/continuum/hydrodynamics.hpp"
 #include "granflow/continuum/local_terms.hpp"
@@ -22,11 +24,7 @@ using namespace granflow::continuum;
 namespace {
 
 HydroOptions options(double shock, double packing) {
-    HydroOptions o;
-    o.model = physics::GasModel{2, 0.9, physics::TransportModel::elastic_enskog};
-    o.phi0 = 0.25;
-    o.L = 100.0;
-    o.grid = 16;
+    HydroOptions o = test_setup::periodic_box();
     o.shock_viscosity = shock;
     o.packing_pressure = packing;
     return o;

@@ -3,6 +3,8 @@
 // differences of that energy along the filtered and the unfiltered tendencies; where it is
 // booked and where not.
 
+#include "periodic_options.hpp"
+
 #include "granflow/continuum/hydrodynamics.hpp"
 #include "granflow/continuum/initial_fields.hpp"
 #include "granflow/random.hpp"
@@ -18,11 +20,7 @@ using namespace granflow::continuum;
 namespace {
 
 HydroOptions options(double filter_order, double packing) {
-    HydroOptions o;
-    o.model = physics::GasModel{2, 0.9, physics::TransportModel::elastic_enskog};
-    o.phi0 = 0.25;
-    o.L = 60.0;
-    o.grid = 16;
+    HydroOptions o = test_setup::periodic_box();
     o.filter_order = filter_order;
     o.packing_pressure = packing;
     return o;

@@ -8,6 +8,7 @@
 #include "channel_options.hpp"
 #include "engine.hpp"
 #include "initial_state.hpp"
+#include "periodic_options.hpp"
 
 #include "granflow/continuum/diagnosis.hpp"
 #include "granflow/continuum/hydrodynamics.hpp"
@@ -36,11 +37,7 @@ using namespace granflow::particle;
 namespace {
 
 HydroOptions periodic(double tc) {
-    HydroOptions o;
-    o.model = physics::GasModel{2, 0.9, physics::TransportModel::elastic_enskog};
-    o.phi0 = 0.25;
-    o.L = 100.0;
-    o.grid = 16;
+    HydroOptions o = test_setup::periodic_box();
     o.tc = tc;
     return o;
 }
