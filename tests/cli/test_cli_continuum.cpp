@@ -786,6 +786,58 @@ fields_tau = [0.0, 2.0, 4.0, 6.0]
 
 // Values that once crashed, hung or ran silently: each is refused at once, exit 2, one line
 // naming the key, before any output is written (the audit's cases, one per class).
+// The spectral filter's energy is booked: on noise smoothed over three cells it changes the
+// energy by about 2e-3 of E(0) within five collisions while the booked balance stays below 2e-5.
+// A run whose filter passes continuum.max_energy_error stops saying so; without the booking
+// the same run stops on its broken balance.
+TEST(CliContinuum, FilterEnergyIsBookedAndAFilterThatTakesTooMuchStopsTheRun) {
+    const auto dir = scratch("filter_energy");
+    const auto scene = write_scene(dir, R"([run]
+kind = "continuum"
+tau_end = 5.0
+[system]
+dimension = 2
+L = 120.0
+phi = 0.25
+epsilon = 0.1
+seed = 5
+[continuum]
+grid = 32
+integrator = "erk5"
+rtol = 1e-6
+[continuum.initial]
+kind = "noise"
+amplitude = 1.0
+smoothing = 3.0
+[observables]
+series_dtau = 0.5
+fields_tau = [5.0]
+)");
+    const auto r = run("run " + scene.string() + " --out " + (dir / "a").string(), dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto s = summary(dir / "a");
+    const double filtered = s["filter_energy"].get<double>(),
+                 booked = s["energy_balance_residual"].get<double>();
+    EXPECT_GT(std::abs(filtered), 5e-4) << filtered;
+    EXPECT_LT(booked, 0.05 * std::abs(filtered)) << booked << " vs the filter's " << filtered;
+    auto f = granflow::h5::File::open((dir / "a" / "continuum.h5").string());
+    const auto series = f.root().group("observables/filter_energy").read_doubles("value");
+    EXPECT_EQ(series.front(), 0.0);
+    EXPECT_DOUBLE_EQ(series.back(), filtered);
+    const std::string tight = " --set continuum.max_energy_error=1e-4";
+    const auto stopped =
+        run("run " + scene.string() + " --out " + (dir / "b").string() + tight, dir);
+    EXPECT_NE(stopped.code, 0);
+    EXPECT_NE(stopped.err.find("the spectral filter has taken"), std::string::npos) << stopped.err;
+    EXPECT_NE(stopped.err.find("continuum.max_energy_error"), std::string::npos) << stopped.err;
+    const auto unbooked = run("run " + scene.string() + " --out " + (dir / "c").string() + tight +
+                                  " --set continuum.book_filter=false",
+                              dir);
+    EXPECT_NE(unbooked.code, 0);
+    EXPECT_NE(unbooked.err.find("energy balance broken"), std::string::npos) << unbooked.err;
+    EXPECT_FALSE(summary(dir / "c").contains("filter_energy"));
+}
+
 TEST(CliContinuum, ValuesThatCannotFinishOrMeanNothingAreRefused) {
     const auto dir = scratch("limits");
     const auto continuum = write_scene(dir, R"([run]
