@@ -786,7 +786,7 @@ fields_tau = [0.0, 2.0, 4.0, 6.0]
 
 // Values that once crashed, hung or ran silently: each is refused at once, exit 2, one line
 // naming the key, before any output is written (the audit's cases, one per class).
-// The spectral filter's energy is booked: on noise smoothed over three cells it changes the
+// The spectral filter's energy is booked: on noise smoothed over 3 sigma (0.8 cell) it changes the
 // energy by about 2e-3 of E(0) within five collisions while the booked balance stays below 2e-5.
 // A run whose filter passes continuum.max_energy_error stops saying so; without the booking
 // the same run stops on its broken balance.
