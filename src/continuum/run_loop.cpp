@@ -105,8 +105,10 @@ LoopResult run_loop(RunDriver& driver, Stepper& stepper, double tau_h, const Loo
                 if (std::abs(check->residual) > c.max_energy_error)
                     std::snprintf(msg, sizeof msg,
                                   "continuum: stopped at tau = %.6g: energy balance broken by "
-                                  "%.3g (continuum.max_energy_error = %.3g): %s",
-                                  tau, check->residual, c.max_energy_error, s.unbalanced.c_str());
+                                  "%.3g (the filter's energy, booked in it: %.3g of E(0); "
+                                  "continuum.max_energy_error = %.3g): %s",
+                                  tau, check->residual, check->filter, c.max_energy_error,
+                                  s.unbalanced.c_str());
                 else
                     std::snprintf(msg, sizeof msg,
                                   "continuum: stopped at tau = %.6g: the spectral filter has "

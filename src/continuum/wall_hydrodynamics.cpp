@@ -21,9 +21,9 @@ using ConstFieldMap = Eigen::Map<const Eigen::MatrixXd>; // nx x ny, x fastest
 using FieldMap = Eigen::Map<Eigen::MatrixXd>;
 constexpr std::size_t kA = 0, kUx = 1, kUy = 2, kB = 3; // fields
 // Work arrays: d_x, d_y of a, ux, uy, b (8); tendencies (4); F_xx, F_xy, F_yy; G_x, G_y;
-// the pointwise terms' scratch (11); two temporaries.
+// the pointwise terms' scratch (11); two temporaries; a tendency before the filter.
 constexpr std::size_t kGrad = 0, kOut = 8, kFlux = 12, kHeat = 15, kScratch = 17, kTmp = 28,
-                      kWorkArrays = 30;
+                      kUnfiltered = 30, kWorkArrays = 31;
 } // namespace
 
 WallHydrodynamics::WallHydrodynamics(const WallHydroOptions& options) : o_(options) {
@@ -207,11 +207,32 @@ void WallHydrodynamics::rhs(const double* y, double* ydot) const {
     add(W(kOut + kUx), -0.5, W(kFlux + 0), W(kFlux + 1));
     add(W(kOut + kUy), -0.5, W(kFlux + 1), W(kFlux + 2));
     if (o_.energy_equation) add(W(kOut + kB), 1.0, W(kHeat + 0), W(kHeat + 1)); // 2/d = 1
-    // 5. Filter, then the fixed boundary values keep a zero tendency.
+    // 5. Filter, then the fixed boundary values keep a zero tendency. What the filter changes
+    // at the free points moves the energy E = <rho (theta + u~^2)> (energy()) at the rate
+    // P_f = <E a'_r + 2 rho u~.u~'_r + rho theta b'_r>, q'_r the filtered minus the unfiltered
+    // tendency: booked as filter_energy.
+    double filter_rate = 0.0;
+    const double* ln_n = field(y, kA);
+    const double* ln_t = field(y, kB);
     for (std::size_t f = 0; f < 4; ++f) {
-        filter(W(kOut + f), t0);
-        std::copy(work_[kOut + f].begin(), work_[kOut + f].end(), ydot + f * np_);
+        double* out = W(kOut + f);
+        double* before = W(kUnfiltered);
+        std::copy(out, out + np_, before);
+        filter(out, t0);
+        const double* u = f == kUx || f == kUy ? field(y, f) : nullptr;
+        const double* fixed = f == kA ? nullptr : fixed_.data() + (f - 1) * np_;
+        for (std::size_t p = 0; p < np_; ++p) {
+            if (fixed && !std::isnan(fixed[p])) continue; // its tendency is 0 whatever the filter
+            const double rho = std::exp(ln_n[p]), heat = rho * std::exp(ln_t[p]);
+            const double ux = field(y, kUx)[p], uy = field(y, kUy)[p];
+            const double weight = f == kA   ? heat + rho * (ux * ux + uy * uy)
+                                  : f == kB ? heat
+                                            : 2.0 * rho * u[p];
+            filter_rate += wxy_[p] * weight * (out[p] - before[p]);
+        }
+        std::copy(out, out + np_, ydot + f * np_);
     }
+    filter_rate /= volume_;
     for (std::size_t q = 0; q < fixed_.size(); ++q)
         if (!std::isnan(fixed_[q])) ydot[np_ + q] = 0.0;
     // 6. Clock, dissipation, walls' heat (quadrature means over the volume).
@@ -250,6 +271,7 @@ void WallHydrodynamics::rhs(const double* y, double* ydot) const {
             ? 0.5 * 2 * units_.zeta_star * loss + (hcs_ ? units_.zeta_star * y[4 * np_ + 1] : 0.0)
             : 0.0;
     ydot[4 * np_ + 2] = heat;
+    ydot[4 * np_ + 3] = -filter_rate + (hcs_ ? units_.zeta_star * y[4 * np_ + 3] : 0.0);
 }
 
 // Maxwell-Smoluchowski jump with full accommodation, T - T_w = zeta_T dT/dn (n the inward

@@ -57,7 +57,7 @@ class WallDriver final : public RunDriver {
     ContinuumOutput& output_;
     std::vector<double> y_;
     double energy0_ = 1.0, mass0_ = 1.0;
-    std::vector<double> s_tau_, s_tau_h_, s_lnE_, s_balance_, s_mass_, s_heat_, s_diss_,
+    std::vector<double> s_tau_, s_tau_h_, s_lnE_, s_balance_, s_filter_, s_mass_, s_heat_, s_diss_,
         s_momentum_, s_flow_;
     std::vector<double> frame_tau_;
     std::optional<h5::Series> f_tau_, f_tau_h_, f_lnT_, f_n_, f_ux_, f_uy_, f_T_, p_n_, p_T_, p_uy_;
@@ -68,19 +68,22 @@ std::optional<EnergyCheck> WallDriver::record_series(double tau_h) {
     double thermal, flow;
     h_.energy(y_.data(), thermal, flow);
     const double lnT = ln_t_ref(tau_h);
-    const double E = thermal + flow, W = h_.dissipated(y_.data()), Q = h_.wall_heat(y_.data());
+    const double E = thermal + flow, W = h_.dissipated(y_.data()), Q = h_.wall_heat(y_.data()),
+                 F = h_.filter_energy(y_.data());
     s_tau_.push_back(h_.collision_clock(y_.data()));
     s_tau_h_.push_back(tau_h);
     s_lnE_.push_back(std::log(E / energy0_) + lnT);
-    // docs/physics.md section 8 with the walls' heat: (E + W - Q) T_ref = E(0).
-    s_balance_.push_back(((E + W - Q) * std::exp(lnT) - energy0_) / energy0_);
+    // docs/physics.md section 8 with the walls' heat and the filter's energy:
+    // (E + W - Q + F) T_ref = E(0).
+    s_balance_.push_back(((E + W - Q + F) * std::exp(lnT) - energy0_) / energy0_);
+    s_filter_.push_back(F * std::exp(lnT) / energy0_);
     s_mass_.push_back(h_.mass(y_.data()));
     s_heat_.push_back(Q * std::exp(lnT));
     s_diss_.push_back(W * std::exp(lnT));
     s_flow_.push_back(flow / E);
     const auto p = h_.momentum(y_.data());
     for (double m : p) s_momentum_.push_back(m * std::sqrt(2.0) * std::exp(0.5 * lnT));
-    return EnergyCheck{s_balance_.back(), 0.0};
+    return EnergyCheck{s_balance_.back(), s_filter_.back()};
 }
 
 void WallDriver::write_frame(double tau_h, double, long, long) {
@@ -191,7 +194,11 @@ std::string WallDriver::finish(const LoopResult& r, const Stepper& stepper) {
                    const std::string& what) { output_.put_series(name, v, s_tau_, dims, what); };
     put("tau_H", s_tau_h_, {frames}, "omega0 t (fixed reference) or the HCS clock");
     put("ln_energy_ratio", s_lnE_, {frames}, "ln(E/E(0)), E the energy per particle");
-    put("energy_balance", s_balance_, {frames}, "(E + W - Q)/E(0) - 1 (docs/physics.md section 8)");
+    put("energy_balance", s_balance_, {frames},
+        "(E + W - Q + F)/E(0) - 1 (docs/physics.md section 8)");
+    put("filter_energy", s_filter_, {frames},
+        "energy the filter has taken from the fields (negative: added) over E(0), F in "
+        "energy_balance");
     put("mass", s_mass_, {frames}, "<n>/n0");
     put("wall_heat", s_heat_, {frames}, "heat the walls gave, per particle, units of T0");
     put("dissipated", s_diss_, {frames}, "energy lost in collisions, per particle, units of T0");
@@ -209,6 +216,7 @@ std::string WallDriver::finish(const LoopResult& r, const Stepper& stepper) {
     summary["wall_heat_per_particle"] = s_heat_.empty() ? 0.0 : s_heat_.back();
     summary["mass_drift"] = mass_drift;
     summary["energy_balance_residual"] = residual;
+    summary["filter_energy"] = s_filter_.empty() ? 0.0 : s_filter_.back();
     summary["frames"] = frames_;
     summary["grid"] = std::vector<int>(c_.hydro.grid.begin(), c_.hydro.grid.end());
     return output_.finish(summary, describe_frames());

@@ -6,6 +6,7 @@
 #include "granflow/continuum/time_integrator.hpp"
 #include "granflow/continuum/wall_hydrodynamics.hpp"
 #include "granflow/linear_theory.hpp"
+#include "granflow/random.hpp"
 #include "granflow/spectral/collocation.hpp"
 
 #include <gtest/gtest.h>
@@ -277,6 +278,43 @@ TEST(WallContinuum, InelasticChannelAndClosedBoxKeepTheirInvariants) {
 
 // Thermal walls at alpha = 1 and T_w = 2 heat a gas at T0 = 1 to T_w; what they gave is the
 // energy gained (E - Q = E0), and no-slip walls take the flow's momentum.
+// The filter's energy between walls (filter_energy): the booked rate is the change the filter
+// makes to the quadrature energy, measured by central differences along the filtered and the
+// unfiltered tendencies of a rough channel state.
+TEST(WallContinuum, FilterEnergyIsTheFiltersChangeOfTheEnergy) {
+    auto o = channel(0.9, 1.0);
+    o.grid = {16, 8};
+    auto plain_o = o;
+    plain_o.filter_order = 0.0;
+    const WallHydrodynamics h(o), plain(plain_o);
+    auto y = h.rest_state();
+    Random rng(3);
+    for (std::size_t f = 0; f < 4; ++f)
+        for (std::size_t p = 0; p < h.points(); ++p)
+            h.field(y.data(), f)[p] += 0.3 * (2.0 * rng.uniform() - 1.0);
+    h.impose_walls(y.data());
+    std::vector<double> with(h.size()), without(h.size());
+    h.rhs(y.data(), with.data());
+    plain.rhs(y.data(), without.data());
+    auto rate = [&](const std::vector<double>& v) {
+        const double t = 1e-5;
+        double e[2];
+        for (int s = 0; s < 2; ++s) {
+            auto z = y;
+            for (std::size_t q = 0; q < 4 * h.points(); ++q) z[q] += (s ? -t : t) * v[q];
+            double thermal, flow;
+            h.energy(z.data(), thermal, flow);
+            e[s] = thermal + flow;
+        }
+        return (e[0] - e[1]) / (2 * t);
+    };
+    const double change = rate(with) - rate(without);
+    const double booked = -with[4 * h.points() + 3]; // filter_energy is 0 in y
+    EXPECT_GT(std::abs(change), 1e-3 * std::abs(rate(without)));
+    EXPECT_NEAR(booked, change, 1e-6 * std::abs(change));
+    EXPECT_EQ(without[4 * h.points() + 3], 0.0); // no filter, nothing booked
+}
+
 TEST(WallContinuum, ThermalWallsRelaxTheGasToTheirTemperature) {
     auto o = channel(1.0, 2.0);
     o.grid = {16, 4};

@@ -18,10 +18,12 @@
 //
 // Scaling: with thermal walls there is no homogeneous cooling state, so the reference is fixed
 // (T0 = 1, time tau_H = omega0 t); with specular walls only, HCS-scaled as the periodic solver
-// (so the linear theory's rates apply unchanged to wall-bounded modes). The last three
-// unknowns are the collision clock, the dissipated energy W and the walls' heat Q (per
-// particle, units of T0 or T_H): E + W - Q = E(0) in the fixed scaling, (E + W) T_H = E(0) in
-// the HCS one.
+// (so the linear theory's rates apply unchanged to wall-bounded modes). The last four
+// unknowns are the collision clock, the dissipated energy W, the walls' heat Q and the energy F
+// the filter took from the free points' tendencies (per particle, units of T0 or T_H; F as
+// in the periodic solver, hydrodynamics.hpp filter_energy, here at no cost since the filter
+// acts on the points): E + W - Q + F = E(0) in the fixed scaling, (E + W + F) T_H = E(0) in the
+// HCS one.
 
 #include "granflow/continuum/local_terms.hpp"
 #include "granflow/physics/gas_model.hpp"
@@ -65,12 +67,13 @@ class WallHydrodynamics {
     }
     std::size_t points() const { return np_; }    // nx * ny, x fastest
     std::size_t field_count() const { return 4; } // a, ux, uy, b
-    std::size_t size() const { return 4 * np_ + 3; }
+    std::size_t size() const { return 4 * np_ + 4; }
     double* field(double* y, std::size_t f) const { return y + f * np_; }
     const double* field(const double* y, std::size_t f) const { return y + f * np_; }
     double& collision_clock(double* y) const { return y[4 * np_]; }
     double& dissipated(double* y) const { return y[4 * np_ + 1]; }
     double& wall_heat(double* y) const { return y[4 * np_ + 2]; }
+    double& filter_energy(double* y) const { return y[4 * np_ + 3]; }
     double wall_b(std::size_t w) const { return wall_b_[w]; } // ln(T_w/T0) (thermal walls)
 
     // The uniform state that meets the wall conditions: rho = 1, u = 0, b the walls'
