@@ -21,9 +21,10 @@ using ConstFieldMap = Eigen::Map<const Eigen::MatrixXd>; // nx x ny, x fastest
 using FieldMap = Eigen::Map<Eigen::MatrixXd>;
 constexpr std::size_t kA = 0, kUx = 1, kUy = 2, kB = 3; // fields
 // Work arrays: d_x, d_y of a, ux, uy, b (8); tendencies (4); F_xx, F_xy, F_yy; G_x, G_y;
-// the pointwise terms' scratch (11); two temporaries; a tendency before the filter.
+// the pointwise terms' scratch (11); two temporaries; a tendency before the filter and the
+// energy weights of rho and heat (filter_energy).
 constexpr std::size_t kGrad = 0, kOut = 8, kFlux = 12, kHeat = 15, kScratch = 17, kTmp = 28,
-                      kUnfiltered = 30, kWorkArrays = 31;
+                      kUnfiltered = 30, kRho = 31, kRhoTheta = 32, kWorkArrays = 33;
 } // namespace
 
 WallHydrodynamics::WallHydrodynamics(const WallHydroOptions& options) : o_(options) {
@@ -212,23 +213,32 @@ void WallHydrodynamics::rhs(const double* y, double* ydot) const {
     // P_f = <E a'_r + 2 rho u~.u~'_r + rho theta b'_r>, q'_r the filtered minus the unfiltered
     // tendency: booked as filter_energy.
     double filter_rate = 0.0;
-    const double* ln_n = field(y, kA);
-    const double* ln_t = field(y, kB);
+    const bool filtered = o_.filter_order > 0;
+    const double* ux = field(y, kUx);
+    const double* uy = field(y, kUy);
+    double* rho = W(kRho);
+    double* rho_theta = W(kRhoTheta);
+    if (filtered)
+        for (std::size_t p = 0; p < np_; ++p) {
+            rho[p] = std::exp(field(y, kA)[p]);
+            rho_theta[p] = rho[p] * std::exp(field(y, kB)[p]);
+        }
     for (std::size_t f = 0; f < 4; ++f) {
         double* out = W(kOut + f);
-        double* before = W(kUnfiltered);
-        std::copy(out, out + np_, before);
-        filter(out, t0);
-        const double* u = f == kUx || f == kUy ? field(y, f) : nullptr;
-        const double* fixed = f == kA ? nullptr : fixed_.data() + (f - 1) * np_;
-        for (std::size_t p = 0; p < np_; ++p) {
-            if (fixed && !std::isnan(fixed[p])) continue; // its tendency is 0 whatever the filter
-            const double rho = std::exp(ln_n[p]), heat = rho * std::exp(ln_t[p]);
-            const double ux = field(y, kUx)[p], uy = field(y, kUy)[p];
-            const double weight = f == kA   ? heat + rho * (ux * ux + uy * uy)
-                                  : f == kB ? heat
-                                            : 2.0 * rho * u[p];
-            filter_rate += wxy_[p] * weight * (out[p] - before[p]);
+        if (filtered) {
+            double* before = W(kUnfiltered);
+            std::copy(out, out + np_, before);
+            filter(out, t0);
+            const double* u = f == kUx ? ux : uy;
+            const double* fixed = f == kA ? nullptr : fixed_.data() + (f - 1) * np_;
+            for (std::size_t p = 0; p < np_; ++p) {
+                if (fixed && !std::isnan(fixed[p])) continue; // its tendency is 0 regardless
+                const double weight = f == kA
+                                          ? rho_theta[p] + rho[p] * (ux[p] * ux[p] + uy[p] * uy[p])
+                                      : f == kB ? rho_theta[p]
+                                                : 2.0 * rho[p] * u[p];
+                filter_rate += wxy_[p] * weight * (out[p] - before[p]);
+            }
         }
         std::copy(out, out + np_, ydot + f * np_);
     }

@@ -159,8 +159,7 @@ class Hydrodynamics {
     // pseudo-spectral form. Booked by the pseudo-spectral right-hand side whenever a filter
     // acts (the energy-keeping form of fluctuating runs gives that energy to the heat instead).
     bool books_filter() const {
-        return o_.book_filter && o_.filter_order > 0 && !o_.linearised &&
-               !(o_.fluctuating && o_.energy_keeping && o_.shock_viscosity == 0.0);
+        return o_.book_filter && o_.filter_order > 0 && !o_.linearised && !conservative();
     }
     double filter_energy(const double* state) const {
         return books_filter() ? state[filter_index()] : 0.0;
@@ -231,7 +230,7 @@ class Hydrodynamics {
     // Fluctuating runs: the energy-keeping form at the grid's points (conservative_rhs; they
     // have no shock viscosity).
     bool conservative() const {
-        return o_.fluctuating && o_.energy_keeping && local_.shock_q == 0.0;
+        return o_.fluctuating && o_.energy_keeping && o_.shock_viscosity == 0.0;
     }
     void conservative_rhs(const double* y, double* ydot) const;
     void follow_mean_temperature(double ratio) const;
