@@ -98,6 +98,13 @@ add_executable(memory_bench bench/memory_bench.cpp)
 add_executable(continuum_bench bench/continuum_bench.cpp)
 target_link_libraries(continuum_bench PRIVATE granflow_continuum)
 
+# scripts/cluster_order.py (the clusters' bond-orientational order): its analytic limits, and a
+# disordered liquid against an ordered solid run by granflow (a few seconds).
+add_test(NAME cluster_order
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/check_cluster_order.py
+          --granflow $<TARGET_FILE:granflow> --out ${CMAKE_BINARY_DIR}/cluster_order_out)
+set_tests_properties(cluster_order PROPERTIES LABELS unit TIMEOUT 120)
+
 # Between two thermal walls: the particles' steady channel profiles against the continuum's
 # (Navier-Stokes with Enskog transport and the Maxwell-Smoluchowski temperature jump), and the
 # continuum's spectral convergence with the grid (scripts/wall_profiles.py; about 15 s).
