@@ -5,7 +5,8 @@
                                               [--cutoff RC] [--markdown FILE]
     /usr/bin/python3 scripts/cluster_order.py --self-test
 
-Each PARTICLES_H5 is a particle run's particles.h5 with snapshots (observables.snapshot_tau).
+Each PARTICLES_H5 is a particle run's particles.h5 with snapshots (observables.snapshot_tau), in a
+square periodic box.
 For every disk j, psi6_j = (1/n_j) sum_k exp(6 i theta_jk) over its n_j neighbours closer than
 RC (default 1.4 sigma, inside the first minimum of g(r) of the dense disk liquid and solid);
 |psi6_j| is 1 in a perfect triangular lattice and about 1/sqrt(n_j) for neighbours at random
@@ -95,6 +96,13 @@ def read_snapshots(path):
     with h5py.File(path, "r") as f:
         if "particles/all/position" not in f:
             raise SystemExit(f"{path}: no particles/all/position (run with observables.snapshot_tau)")
+        if "parameters/summary" in f:
+            import json
+
+            boundary = json.loads(f["parameters/summary"][()]).get("boundary", "periodic")
+            if boundary != "periodic":
+                raise SystemExit(f"{path}: boundary {boundary!r}: periodic boxes only "
+                                 "(the neighbours are found across the box's edges)")
         pos = f["particles/all/position/value"]
         times = f["particles/all/position/step"][:]
         edges = f["particles/all/box/edges/value"][:]
@@ -105,6 +113,9 @@ def read_snapshots(path):
         out = []
         for s in range(pos.shape[0]):
             L = float(edges[s][0][0])
+            if abs(float(edges[s][1][1]) - L) > 1e-9 * L:
+                raise SystemExit(f"{path}: box {edges[s][0][0]} x {edges[s][1][1]}: "
+                                 "square periodic boxes only")
             out.append((float(taus[s]), np.mod(pos[s], L), L))
         return out
 
