@@ -19,9 +19,12 @@ cluster whose |psi6| stays below the equilibrium value at its density is a disor
 (polycrystalline or glassy) packing, not a crystal. Needs numpy and h5py only.
 """
 import argparse
+import json
 import math
+import os
 import sys
 
+import h5py
 import numpy as np
 
 BANDS = ((0.0, 0.5), (0.5, 0.7), (0.7, 0.8), (0.8, 1.0))
@@ -91,14 +94,10 @@ def bands(r, L, grid, rc):
 
 def read_snapshots(path):
     """[(tau, positions, L)] of a particle run's snapshots (2D)."""
-    import h5py
-
     with h5py.File(path, "r") as f:
         if "particles/all/position" not in f:
             raise SystemExit(f"{path}: no particles/all/position (run with observables.snapshot_tau)")
         if "parameters/summary" in f:
-            import json
-
             boundary = json.loads(f["parameters/summary"][()]).get("boundary", "periodic")
             if boundary != "periodic":
                 raise SystemExit(f"{path}: boundary {boundary!r}: periodic boxes only "
@@ -187,8 +186,6 @@ def main():
     if a.markdown:
         with open(a.markdown + ".tmp", "w") as f:
             f.write(text)
-        import os
-
         os.replace(a.markdown + ".tmp", a.markdown)
 
 

@@ -784,8 +784,6 @@ fields_tau = [0.0, 2.0, 4.0, 6.0]
     EXPECT_NEAR(summary(out)["tau"].get<double>(), 4.0, 1e-9);
 }
 
-// Values that once crashed, hung or ran silently: each is refused at once, exit 2, one line
-// naming the key, before any output is written (the audit's cases, one per class).
 // The spectral filter's energy is booked: on noise smoothed over 3 sigma (0.8 cell) it changes the
 // energy by about 2e-3 of E(0) within five collisions while the booked balance stays below 2e-5.
 // A run whose filter passes continuum.max_energy_error stops saying so; without the booking
@@ -838,6 +836,8 @@ fields_tau = [5.0]
     EXPECT_FALSE(summary(dir / "c").contains("filter_energy"));
 }
 
+// Values that once crashed, hung or ran silently: each is refused at once, exit 2, one line
+// naming the key, before any output is written (the audit's cases, one per class).
 TEST(CliContinuum, ValuesThatCannotFinishOrMeanNothingAreRefused) {
     const auto dir = scratch("limits");
     const auto continuum = write_scene(dir, R"([run]
