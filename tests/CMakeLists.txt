@@ -98,6 +98,10 @@ add_executable(memory_bench bench/memory_bench.cpp)
 add_executable(continuum_bench bench/continuum_bench.cpp)
 target_link_libraries(continuum_bench PRIVATE granflow_continuum)
 
+# scripts/engine_ab.sh (two engine builds in one program): builds, times, same trajectory.
+add_test(NAME engine_ab COMMAND ${PROJECT_SOURCE_DIR}/tests/check_engine_ab.sh)
+set_tests_properties(engine_ab PROPERTIES LABELS unit TIMEOUT 300 SKIP_RETURN_CODE 77)
+
 # scripts/cluster_order.py (the clusters' bond-orientational order): its analytic limits, and a
 # disordered liquid against an ordered solid run by granflow (a few seconds).
 add_test(NAME cluster_order

@@ -11,8 +11,12 @@
 // what memory adds to one event when the data are that large.
 //
 //   memory_bench [--lines K] [--ahead D] [--events E]    (defaults 17, 3, 2e6)
+//   memory_bench --translation
 //
-// Prints, for buffers of 1 MiB to 2 GiB, medians over three passes of ns per event.
+// Prints, for buffers of 1 MiB to 2 GiB, medians over three passes of ns per event. With
+// --translation, instead, what address translation alone adds to a load: a dependent chain
+// through lines that stay in the L2 cache, spaced ever wider apart (a random event at large N
+// lands on a page the TLB does not hold, whether or not its line is cached).
 
 #include "bench_common.hpp"
 
@@ -25,6 +29,7 @@
 #include <cstring>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace {
@@ -124,6 +129,57 @@ double staged_pass(const Buffer& buf, long events, std::uint64_t& sink) {
     return std::chrono::duration<double, std::nano>(t1 - t0).count() / static_cast<double>(events);
 }
 
+void* volatile chain_end = nullptr;
+
+// ns per dependent load around a cycle through `lines` lines spaced `stride` bytes apart: the
+// lines (512 KiB at the default 8192) stay in the L2 cache however far apart they are, so what
+// a load costs above the contiguous case is the address translation of a span of pages that
+// wide. Mapped with huge pages advised or refused (huge = false), as the engine's arrays.
+double translation_pass(std::size_t lines, std::size_t stride, bool huge) {
+    const std::size_t bytes =
+        (lines * stride + (std::size_t{2} << 20) - 1) & ~((std::size_t{2} << 20) - 1);
+    void* p = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (p == MAP_FAILED) throw std::runtime_error("memory_bench: mmap of the buffer failed");
+    madvise(p, bytes, huge ? MADV_HUGEPAGE : MADV_NOHUGEPAGE);
+    char* base = static_cast<char*>(p);
+    // A random cyclic order of the lines (Sattolo's shuffle with the fixed mixing above).
+    std::vector<std::size_t> order(lines);
+    for (std::size_t i = 0; i < lines; ++i) order[i] = i;
+    for (std::size_t i = lines - 1; i > 0; --i) std::swap(order[i], order[mix(i) % i]);
+    for (std::size_t i = 0; i < lines; ++i)
+        *reinterpret_cast<void**>(base + order[i] * stride) =
+            base + order[(i + 1) % lines] * stride;
+    void* at = base + order[0] * stride;
+    for (std::size_t i = 0; i < 2 * lines; ++i) at = *static_cast<void**>(at); // warm
+    const long loads = 4000000;
+    const auto t0 = std::chrono::steady_clock::now();
+    for (long i = 0; i < loads; ++i) at = *static_cast<void**>(at);
+    const auto t1 = std::chrono::steady_clock::now();
+    chain_end = at; // used, so the loads are kept
+    munmap(p, bytes);
+    return std::chrono::duration<double, std::nano>(t1 - t0).count() / loads;
+}
+
+int translation_table() {
+    const std::size_t lines = 8192;
+    std::printf("dependent loads over %zu lines (%zu KiB, in L2) spread over a span, ns per "
+                "load, medians of 3\n",
+                lines, lines * 64 / 1024);
+    std::printf("%12s %12s %16s %16s\n", "spacing", "span", "huge pages", "4 KiB pages");
+    for (std::size_t stride : {64, 4096, 8192, 16384, 32768}) {
+        std::vector<double> huge, small;
+        for (int r = 0; r < 3; ++r) {
+            huge.push_back(translation_pass(lines, stride, true));
+            small.push_back(translation_pass(lines, stride, false));
+        }
+        std::printf("%10zu B %9.1f MB %16.1f %16.1f\n", stride,
+                    static_cast<double>(lines * stride) / (1 << 20), granflow::bench::median(huge),
+                    granflow::bench::median(small));
+        std::fflush(stdout);
+    }
+    return 0;
+}
+
 long option(int argc, char** argv, const char* name, long fallback) {
     for (int i = 1; i + 1 < argc; ++i)
         if (std::strcmp(argv[i], name) == 0) return std::atol(argv[i + 1]);
@@ -133,6 +189,8 @@ long option(int argc, char** argv, const char* name, long fallback) {
 } // namespace
 
 int main(int argc, char** argv) {
+    for (int i = 1; i < argc; ++i)
+        if (std::strcmp(argv[i], "--translation") == 0) return translation_table();
     const int K = static_cast<int>(option(argc, argv, "--lines", 17));
     const int ahead = static_cast<int>(option(argc, argv, "--ahead", 3));
     const long events = option(argc, argv, "--events", 2000000);
