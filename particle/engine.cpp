@@ -5,6 +5,7 @@
 #include "collision_rule.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstddef>
 #include <limits>
@@ -171,6 +172,10 @@ int Engine<D>::gather(const std::array<int, D>& home, const std::array<int, D>& 
 //  - otherwise the smaller root of |r + v t|^2 = sigma^2, in its cancellation-free form;
 //  - a pair whose collision lies after j's own predicted collision is left to j, which
 //    rescans its whole neighbourhood by then.
+// GCC 12's reductions (_mm512_reduce_min_pd and the like) start from _mm256_undefined_pd(),
+// which -Wuninitialized reports; the values are never read.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
 template <int D>
 void Engine<D>::earliest_collision(std::int32_t i, int candidates, double& best_time,
                                    std::int32_t& best_partner) {
@@ -180,7 +185,6 @@ void Engine<D>::earliest_collision(std::int32_t i, int candidates, double& best_
     const double now = now_;
     const Particle* base = particles_.data();
     const std::int32_t* cand = candidates_.data();
-    double* times = candidate_times_.data();
 #if defined(__AVX512F__)
     // Eight candidates at a time. Each candidate's leading 2D + 2 doubles (r, v, t, coll_time)
     // are loaded as one vector and the eight are transposed into one vector per field: 8 loads
@@ -200,6 +204,9 @@ void Engine<D>::earliest_collision(std::int32_t i, int candidates, double& best_
     const __m512i pair_hi = _mm512_setr_epi64(2, 3, 10, 11, 6, 7, 14, 15);
     const __m512i half_lo = _mm512_setr_epi64(0, 1, 2, 3, 8, 9, 10, 11);
     const __m512i half_hi = _mm512_setr_epi64(4, 5, 6, 7, 12, 13, 14, 15);
+    const __m512i lane_index = _mm512_setr_epi64(0, 1, 2, 3, 4, 5, 6, 7);
+    __m512d lane_best = inf;
+    __m512i lane_from = _mm512_setzero_si512();
     for (int c0 = 0; c0 < candidates; c0 += 8) {
         const int lanes = std::min(8, candidates - c0);
         const __mmask8 live = static_cast<__mmask8>((1u << lanes) - 1u);
@@ -246,9 +253,42 @@ void Engine<D>::earliest_collision(std::int32_t i, int candidates, double& best_
         __mmask8 hit = live & _mm512_cmp_pd_mask(bdot, zero, _CMP_LT_OQ) &
                        (touching | _mm512_cmp_pd_mask(disc, zero, _CMP_GT_OQ)) &
                        _mm512_cmp_pd_mask(t_hit, field[2 * D + 1], _CMP_LE_OQ);
-        _mm512_mask_storeu_pd(times + c0, live, _mm512_mask_blend_pd(hit, inf, t_hit));
+        const __m512d when = _mm512_mask_blend_pd(hit, inf, t_hit);
+        if constexpr (D == 2) {
+            // Usually one batch: its earliest, the first lane among equals, taken only if
+            // strictly earlier than the best so far. This replaced a store of the times and a
+            // scalar pass over them (engine_ab, N = 20000: B/A 0.95-0.98 with alpha = 0.975;
+            // the lane-by-lane reduction below is 2 % slower here).
+            const double earliest = _mm512_reduce_min_pd(when);
+            const auto first = static_cast<unsigned>(std::countr_zero(static_cast<unsigned>(
+                _mm512_cmp_pd_mask(when, _mm512_set1_pd(earliest), _CMP_EQ_OQ))));
+            const bool better = earliest < best_time;
+            best_time = better ? earliest : best_time;
+            best_partner = better ? cand[c0 + static_cast<int>(first & 7u)] : best_partner;
+        } else {
+            // About three batches: each lane keeps its earliest time and the candidate it came
+            // from (strictly earlier replaces, so the first of equal times stays), reduced once
+            // after the loop (N = 32000, phi = 0.45: B/A 0.93-0.96; a reduction per batch, as
+            // in 2D, was 9 % slower than the scalar pass).
+            const __mmask8 earlier = _mm512_cmp_pd_mask(when, lane_best, _CMP_LT_OQ);
+            lane_best = _mm512_mask_mov_pd(lane_best, earlier, when);
+            lane_from = _mm512_mask_mov_epi64(lane_from, earlier,
+                                              _mm512_add_epi64(_mm512_set1_epi64(c0), lane_index));
+        }
+    }
+    if constexpr (D == 3) {
+        // The earliest over the lanes, the lowest candidate position among equals: the first
+        // candidate with the least time, taken only if strictly earlier than the best so far.
+        const double earliest = _mm512_reduce_min_pd(lane_best);
+        const __mmask8 at_earliest =
+            _mm512_cmp_pd_mask(lane_best, _mm512_set1_pd(earliest), _CMP_EQ_OQ);
+        const std::int64_t from = _mm512_mask_reduce_min_epi64(at_earliest, lane_from);
+        const bool better = earliest < best_time;
+        best_time = better ? earliest : best_time;
+        best_partner = better ? cand[from] : best_partner;
     }
 #else
+    double* times = candidate_times_.data();
     // Pass 1, free of control flow so that it vectorises (gathers) where the target allows:
     // the collision time with every candidate, or +infinity.
     for (int c = 0; c < candidates; ++c) {
@@ -271,14 +311,15 @@ void Engine<D>::earliest_collision(std::int32_t i, int candidates, double& best_
         const bool hit = (bdot < 0.0) & (touching | (disc > 0.0)) & (t <= b.coll_time);
         times[c] = hit ? t : kInf;
     }
-#endif
     // Pass 2: the earliest, branch-free.
     for (int c = 0; c < candidates; ++c) {
         const bool better = times[c] < best_time;
         best_time = better ? times[c] : best_time;
         best_partner = better ? cand[c] : best_partner;
     }
+#endif
 }
+#pragma GCC diagnostic pop
 
 // Best collision of i with the cells at offsets lo..hi around its cell `home`; with
 // keep_current the stored prediction stands unless a candidate beats it (after a crossing the
