@@ -49,13 +49,14 @@ class CellList {
         return c;
     }
     int count(std::int32_t cell) const { return occupied(slots(cell), stride_); }
-    // Copies a cell's whole slot block to out (stride() entries) and returns its count; the
+    // Copies a slot block of Stride entries (starting at s) to out and returns its count; the
     // usual blocks (4 slots in 2D, 8 in 3D) in one vector load, counted from its sign mask
-    // (a scalar count made the in-cache engine 3% slower).
-    int copy_block(std::int32_t cell, std::int32_t* out) const {
-        const std::int32_t* s = slots(cell);
+    // (a scalar count made the in-cache engine 3% slower). The stride as a template argument
+    // lets a caller's loop over cells keep everything in registers (engine.cpp, gather).
+    template <int Stride>
+    static int copy_block(const std::int32_t* s, std::int32_t* out) {
 #if defined(__SSE2__)
-        if (stride_ == 4) {
+        if constexpr (Stride == 4) {
             const __m128i block = _mm_loadu_si128(reinterpret_cast<const __m128i*>(s));
             _mm_storeu_si128(reinterpret_cast<__m128i*>(out), block);
             return std::popcount(static_cast<unsigned>(
@@ -63,15 +64,19 @@ class CellList {
         }
 #endif
 #if defined(__AVX2__)
-        if (stride_ == 8) {
+        if constexpr (Stride == 8) {
             const __m256i block = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(s));
             _mm256_storeu_si256(reinterpret_cast<__m256i*>(out), block);
             return std::popcount(static_cast<unsigned>(_mm256_movemask_ps(
                 _mm256_castsi256_ps(_mm256_cmpgt_epi32(block, _mm256_set1_epi32(-1))))));
         }
 #endif
-        for (int k = 0; k < stride_; ++k) out[k] = s[k];
-        return occupied(s, stride_);
+        return copy_block(s, out, Stride);
+    }
+    // Any stride (cells widened for a fast flow hold more slots).
+    static int copy_block(const std::int32_t* s, std::int32_t* out, int stride) {
+        for (int k = 0; k < stride; ++k) out[k] = s[k];
+        return occupied(s, stride);
     }
     const std::int32_t* slots(std::int32_t cell) const {
         return slots_.data() + static_cast<std::size_t>(cell) * static_cast<std::size_t>(stride_);

@@ -139,30 +139,49 @@ void Engine<D>::advance(Particle& p) const {
 }
 
 // Copies the slot blocks of the cells at offsets lo..hi around `home` into candidates_;
-// returns how many are real particles (the copy is branch-free, only counts are summed).
+// returns how many are real particles (the copy is branch-free, only counts are summed). The
+// grid, the slot array and the stride are read once into locals: through the members, every
+// store into candidates_ (which might alias them, for all the compiler knows) made it reload
+// them for the next cell (engine_ab: B/A 0.91 at 3D N = 32000, phi = 0.45, 0.95 at phi = 0.25,
+// 0.97 for the hcs_fig1 gas, 0.90 at 2D N = 10^6).
 template <int D>
 int Engine<D>::gather(const std::array<int, D>& home, const std::array<int, D>& lo,
                       const std::array<int, D>& hi) {
-    const auto& nc = box_.cells;
-    std::int32_t* out = candidates_.data();
-    int n = 0;
+    const std::array<int, D> nc = box_.cells;
+    const std::int32_t* const slots = cells_.slots(0);
+    const int stride = cells_.stride();
+    std::int32_t* const out = candidates_.data();
     auto wrap = [&nc](int c, int k) { return c < 0 ? c + nc[k] : (c >= nc[k] ? c - nc[k] : c); };
-    auto take = [&](std::int32_t cell) { n += cells_.copy_block(cell, out + n); };
-    if constexpr (D == 2) {
-        for (int oy = lo[1]; oy <= hi[1]; ++oy) {
-            const int row = wrap(home[1] + oy, 1) * nc[0];
-            for (int ox = lo[0]; ox <= hi[0]; ++ox) take(row + wrap(home[0] + ox, 0));
-        }
-    } else {
-        for (int oz = lo[2]; oz <= hi[2]; ++oz) {
-            const int plane = wrap(home[2] + oz, 2) * nc[1];
+    auto walk = [&](auto copy) {
+        int n = 0;
+        auto take = [&](std::int32_t cell) {
+            n += copy(slots + static_cast<std::ptrdiff_t>(cell) * stride, out + n);
+        };
+        if constexpr (D == 2) {
             for (int oy = lo[1]; oy <= hi[1]; ++oy) {
-                const int row = (plane + wrap(home[1] + oy, 1)) * nc[0];
+                const int row = wrap(home[1] + oy, 1) * nc[0];
                 for (int ox = lo[0]; ox <= hi[0]; ++ox) take(row + wrap(home[0] + ox, 0));
             }
+        } else {
+            for (int oz = lo[2]; oz <= hi[2]; ++oz) {
+                const int plane = wrap(home[2] + oz, 2) * nc[1];
+                for (int oy = lo[1]; oy <= hi[1]; ++oy) {
+                    const int row = (plane + wrap(home[1] + oy, 1)) * nc[0];
+                    for (int ox = lo[0]; ox <= hi[0]; ++ox) take(row + wrap(home[0] + ox, 0));
+                }
+            }
         }
-    }
-    return n;
+        return n;
+    };
+    if (stride == 4)
+        return walk(
+            [](const std::int32_t* s, std::int32_t* o) { return CellList::copy_block<4>(s, o); });
+    if (stride == 8)
+        return walk(
+            [](const std::int32_t* s, std::int32_t* o) { return CellList::copy_block<8>(s, o); });
+    return walk([stride](const std::int32_t* s, std::int32_t* o) {
+        return CellList::copy_block(s, o, stride);
+    });
 }
 
 // Earliest collision of i (at now_) with the gathered candidates, written without branches on
