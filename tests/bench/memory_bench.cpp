@@ -2,7 +2,8 @@
 // synthetic event loops over a buffer of random 64-byte lines, each line read and written:
 //  - independent: K lines per event whose addresses are known D events ahead (prefetched
 //    then), the bound set by how many misses one core keeps in flight;
-//  - staged, the engine's shape: an event names 2 records and 2 calendar lines; each record
+//  - staged, the engine's shape as first estimated (docs/particle_engine.md counts 6.4 missed
+//    lines an event, not 17): an event names 2 records and 2 calendar lines; each record
 //    names its slot rows (3 and 2 lines), the first two rows of each name 2 candidates' records
 //    (8 in all): 17 lines, known in three dependent stages, fetched as the engine does
 //    (records and calendar of event e + 3, the rows of e + 2 from its records, the candidates
@@ -44,16 +45,18 @@ inline std::uint64_t mix(std::uint64_t x) {
     return x;
 }
 
-// A buffer of `bytes` (a power of two) mapped with huge pages advised, as the engine's arrays.
+// A buffer of `bytes` mapped with huge pages advised, as the engine's arrays (or refused, for
+// the translation table), filled with random line indices unless the caller lays it out.
 struct Buffer {
     std::uint64_t* words = nullptr;
     std::size_t bytes = 0;
-    explicit Buffer(std::size_t b) : bytes(b) {
+    explicit Buffer(std::size_t b, bool huge = true, bool fill = true) : bytes(b) {
         void* p = mmap(nullptr, b, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
         if (p == MAP_FAILED) throw std::runtime_error("memory_bench: mmap of the buffer failed");
-        madvise(p, b, MADV_HUGEPAGE);
+        madvise(p, b, huge ? MADV_HUGEPAGE : MADV_NOHUGEPAGE);
         words = static_cast<std::uint64_t*>(p);
-        for (std::size_t i = 0; i < b / 8; ++i) words[i] = mix(i); // random line indices
+        if (fill)
+            for (std::size_t i = 0; i < b / 8; ++i) words[i] = mix(i); // random line indices
     }
     ~Buffer() { munmap(words, bytes); }
     Buffer(const Buffer&) = delete;
@@ -136,12 +139,9 @@ void* volatile chain_end = nullptr;
 // a load costs above the contiguous case is the address translation of a span of pages that
 // wide. Mapped with huge pages advised or refused (huge = false), as the engine's arrays.
 double translation_pass(std::size_t lines, std::size_t stride, bool huge) {
-    const std::size_t bytes =
-        (lines * stride + (std::size_t{2} << 20) - 1) & ~((std::size_t{2} << 20) - 1);
-    void* p = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
-    if (p == MAP_FAILED) throw std::runtime_error("memory_bench: mmap of the buffer failed");
-    madvise(p, bytes, huge ? MADV_HUGEPAGE : MADV_NOHUGEPAGE);
-    char* base = static_cast<char*>(p);
+    const Buffer buf((lines * stride + (std::size_t{2} << 20) - 1) & ~((std::size_t{2} << 20) - 1),
+                     huge, false);
+    char* base = reinterpret_cast<char*>(buf.words);
     // A random cyclic order of the lines (Sattolo's shuffle with the fixed mixing above).
     std::vector<std::size_t> order(lines);
     for (std::size_t i = 0; i < lines; ++i) order[i] = i;
@@ -156,7 +156,6 @@ double translation_pass(std::size_t lines, std::size_t stride, bool huge) {
     for (long i = 0; i < loads; ++i) at = *static_cast<void**>(at);
     const auto t1 = std::chrono::steady_clock::now();
     chain_end = at; // used, so the loads are kept
-    munmap(p, bytes);
     return std::chrono::duration<double, std::nano>(t1 - t0).count() / loads;
 }
 
